@@ -1,0 +1,1 @@
+//! dgmn-benchfns (being built).

@@ -1,0 +1,1 @@
+//! dgmn-degrade (being built).

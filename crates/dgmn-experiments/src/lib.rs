@@ -1,0 +1,1 @@
+//! dgmn-experiments (being built).

@@ -1,0 +1,1 @@
+//! dgmn-fit (being built).

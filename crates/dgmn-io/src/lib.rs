@@ -1,0 +1,1 @@
+//! dgmn-io (being built).

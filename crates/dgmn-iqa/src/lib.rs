@@ -1,0 +1,1 @@
+//! dgmn-iqa (being built).

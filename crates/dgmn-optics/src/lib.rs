@@ -1,0 +1,1 @@
+//! dgmn-optics (being built).

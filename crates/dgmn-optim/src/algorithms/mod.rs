@@ -1,0 +1,1 @@
+//! The algorithms. Each implements [`crate::Optimizer`].

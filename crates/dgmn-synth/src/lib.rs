@@ -1,0 +1,1 @@
+//! dgmn-synth (being built).

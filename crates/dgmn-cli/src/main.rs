@@ -4,7 +4,13 @@
 
 use clap::{Parser, Subcommand};
 
+mod degrade;
+mod fit;
+mod ideal;
+mod kernel;
+mod metric;
 mod optimize;
+mod synth;
 
 /// Realistic synthetic droplet images for inkjet printing (DGMN-MISABO).
 #[derive(Debug, Parser)]
@@ -18,11 +24,29 @@ struct Cli {
 enum Command {
     /// Minimise a benchmark function (F1–F8) with one of the optimizers; prints JSON.
     Optimize(optimize::Args),
+    /// Make an ideal (sharp) droplet image: generated, or derived from a real photograph.
+    Ideal(ideal::Args),
+    /// Degrade an ideal image with a DGMN model (M1–M3 or full DGMN).
+    Degrade(degrade::Args),
+    /// Write a blur kernel (diffraction, defocus, motion or composite) as .npy.
+    Kernel(kernel::Args),
+    /// Score two images with an image-quality metric.
+    Metric(metric::Args),
+    /// Fit DGMN parameters so that a synthetic image matches a real one.
+    Fit(fit::Args),
+    /// Generate a paired (sharp, degraded) dataset for restoration training.
+    Synth(synth::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Optimize(a) => optimize::run(a),
+        Command::Ideal(a) => ideal::run(a),
+        Command::Degrade(a) => degrade::run(a),
+        Command::Kernel(a) => kernel::run(a),
+        Command::Metric(a) => metric::run(a),
+        Command::Fit(a) => fit::run(a),
+        Command::Synth(a) => synth::run(a),
     }
 }

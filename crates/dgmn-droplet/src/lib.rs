@@ -1,0 +1,1 @@
+//! dgmn-droplet (being built).

@@ -1,1 +1,4 @@
 //! The algorithms. Each implements [`crate::Optimizer`].
+
+pub mod cmaes;
+pub mod lshade;

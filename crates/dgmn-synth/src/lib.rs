@@ -1,1 +1,34 @@
-//! dgmn-synth (being built).
+//! # dgmn-synth
+//!
+//! The sample generator behind `dgmn synth`: paired (sharp, degraded)
+//! droplet images for training restoration networks, with degradations drawn
+//! around DGMN parameters fitted to real images.
+//!
+//! Everything about sample `i` follows from `(seed, i)` alone ([`seed`]): its
+//! shape, which fit it is drawn around, its jittered parameters
+//! ([`jitter`]), its droplet geometry and its noise. Samples therefore do not
+//! depend on the number of threads, on sharding ([`shard`]) or on the order
+//! of generation, and any one can be regenerated bit-identically.
+//!
+//! This crate does no file I/O; the command line (`dgmn synth`) owns the
+//! directories, atomic writes, resume and merging of manifests
+//! ([`manifest`]).
+
+pub mod jitter;
+pub mod manifest;
+pub mod seed;
+pub mod shard;
+
+/// Errors of dataset planning and generation.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// A `--shard K/M` that is not `1 ≤ K ≤ M`.
+    #[error("bad shard {0}")]
+    BadShard(String),
+    /// A bad generator setting (count 0, unknown shape, jitter outside [0, 1], …).
+    #[error("{0}")]
+    Settings(String),
+    /// Manifest parts that cannot be joined.
+    #[error("cannot merge manifests: {0}")]
+    Merge(String),
+}

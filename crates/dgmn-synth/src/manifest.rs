@@ -142,7 +142,7 @@ mod tests {
         let m = merge_parts(&[a.clone(), b.clone()], 5).unwrap();
         assert_eq!(m, "index,x\n0,v0\n1,v1\n2,v2\n3,v3\n4,v4\n");
         assert!(
-            merge_parts(&[a.clone()], 5)
+            merge_parts(std::slice::from_ref(&a), 5)
                 .unwrap_err()
                 .to_string()
                 .contains("missing")

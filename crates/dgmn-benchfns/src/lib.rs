@@ -1,1 +1,377 @@
-//! dgmn-benchfns (being built).
+//! # dgmn-benchfns
+//!
+//! The eight benchmark functions of Table 1 of the DGMN-MISABO paper, in
+//! any dimension `n ≥ 1`, each with its search range and minimum, and a
+//! shifted variant of each (optimum moved by a seeded vector) for the
+//! centre-bias audit.
+//!
+//! | fn | name | range | f_min | optimum |
+//! |----|------|-------|-------|---------|
+//! | F1 | sphere `Σ x_i²` | [−100, 100] | 0 | 0 |
+//! | F2 | Schwefel 2.22 `Σ|x_i| + Π|x_i|` | [−10, 10] | 0 | 0 |
+//! | F3 | Schwefel 1.2 `Σ_i (Σ_{j≤i} x_j)²` | [−100, 100] | 0 | 0 |
+//! | F4 | Schwefel 2.21 `max_i |x_i|` | [−100, 100] | 0 | 0 |
+//! | F5 | Rastrigin `Σ [x_i² − 10 cos(2π x_i) + 10]` | [−5.12, 5.12] | 0 | 0 |
+//! | F6 | Ackley | [−32, 32] | 0 | 0 |
+//! | F7 | Griewank | [−600, 600] | 0 | 0 |
+//! | F8 | generalized penalized 1, `u(x, 10, 100, 4)` | [−50, 50] | 0 | −1 |
+//!
+//! F8: Table 1 of the paper prints the first term as `10 sin(π y_1)`; the
+//! standard function (Yao, Liu & Lin 1999, whose minimum 0 at `x = −1` the
+//! table quotes) has `10 sin²(π y_1)`, which is what we implement (with the
+//! printed form the minimum would be negative, not 0).
+//!
+//! ```
+//! use dgmn_benchfns::{BenchFn, Benchmark};
+//! use dgmn_optim::Objective;
+//! let f = Benchmark::new(BenchFn::F5, 30).unwrap();
+//! assert_eq!(f.evaluate(&vec![0.0; 30]), 0.0);
+//! ```
+//!
+//! Evaluation allocates nothing.
+
+use dgmn_optim::{Bounds, Objective};
+use rand::{Rng as _, SeedableRng};
+use std::fmt;
+use std::str::FromStr;
+
+/// One of the eight functions of Table 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum BenchFn {
+    /// Sphere.
+    F1,
+    /// Schwefel 2.22.
+    F2,
+    /// Schwefel 1.2.
+    F3,
+    /// Schwefel 2.21.
+    F4,
+    /// Rastrigin.
+    F5,
+    /// Ackley.
+    F6,
+    /// Griewank.
+    F7,
+    /// Generalized penalized function 1.
+    F8,
+}
+
+/// Errors of this crate.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BenchError {
+    /// An unknown function name.
+    #[error("unknown benchmark function `{0}`: expected F1..F8")]
+    UnknownFunction(String),
+    /// Dimension zero.
+    #[error("benchmark dimension must be at least 1")]
+    ZeroDimension,
+    /// A shift fraction outside [0, 0.5).
+    #[error("shift fraction must be in [0, 0.5), got {0}")]
+    BadShiftFraction(f64),
+}
+
+impl BenchFn {
+    /// All eight, in order.
+    pub const ALL: [BenchFn; 8] = [
+        BenchFn::F1,
+        BenchFn::F2,
+        BenchFn::F3,
+        BenchFn::F4,
+        BenchFn::F5,
+        BenchFn::F6,
+        BenchFn::F7,
+        BenchFn::F8,
+    ];
+
+    /// The search range `[lo, hi]` of every coordinate (Table 1).
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            BenchFn::F1 | BenchFn::F3 | BenchFn::F4 => (-100.0, 100.0),
+            BenchFn::F2 => (-10.0, 10.0),
+            BenchFn::F5 => (-5.12, 5.12),
+            BenchFn::F6 => (-32.0, 32.0),
+            BenchFn::F7 => (-600.0, 600.0),
+            BenchFn::F8 => (-50.0, 50.0),
+        }
+    }
+
+    /// The minimum value (0 for all eight).
+    pub fn f_min(&self) -> f64 {
+        0.0
+    }
+
+    /// The value of every coordinate of the (centred) minimiser: 0, except
+    /// −1 for F8.
+    pub fn optimum_coord(&self) -> f64 {
+        match self {
+            BenchFn::F8 => -1.0,
+            _ => 0.0,
+        }
+    }
+
+    /// Descriptive name.
+    pub fn long_name(&self) -> &'static str {
+        match self {
+            BenchFn::F1 => "sphere",
+            BenchFn::F2 => "Schwefel 2.22",
+            BenchFn::F3 => "Schwefel 1.2",
+            BenchFn::F4 => "Schwefel 2.21",
+            BenchFn::F5 => "Rastrigin",
+            BenchFn::F6 => "Ackley",
+            BenchFn::F7 => "Griewank",
+            BenchFn::F8 => "generalized penalized 1",
+        }
+    }
+
+    /// Whether the function is unimodal (F1–F4) rather than multimodal.
+    pub fn is_unimodal(&self) -> bool {
+        matches!(self, BenchFn::F1 | BenchFn::F2 | BenchFn::F3 | BenchFn::F4)
+    }
+
+    /// Evaluate the centred function at `x` (any length ≥ 1).
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        eval_with(*self, x, |_, v| v)
+    }
+}
+
+/// `u(x, a, k, m)` of F8.
+#[inline]
+fn penalty(x: f64, a: f64, k: f64, m: i32) -> f64 {
+    if x > a {
+        k * (x - a).powi(m)
+    } else if x < -a {
+        k * (-x - a).powi(m)
+    } else {
+        0.0
+    }
+}
+
+/// Evaluate `f` at `z_i = map(i, x_i)` without allocating.
+#[inline]
+fn eval_with(f: BenchFn, x: &[f64], map: impl Fn(usize, f64) -> f64) -> f64 {
+    use std::f64::consts::{E, PI, TAU};
+    let n = x.len();
+    let z = |i: usize| map(i, x[i]);
+    match f {
+        BenchFn::F1 => (0..n).map(|i| z(i) * z(i)).sum(),
+        BenchFn::F2 => {
+            let mut s = 0.0;
+            let mut p = 1.0;
+            for i in 0..n {
+                let a = z(i).abs();
+                s += a;
+                p *= a;
+            }
+            s + p
+        }
+        BenchFn::F3 => {
+            let mut run = 0.0;
+            let mut s = 0.0;
+            for i in 0..n {
+                run += z(i);
+                s += run * run;
+            }
+            s
+        }
+        BenchFn::F4 => (0..n).map(|i| z(i).abs()).fold(0.0, f64::max),
+        BenchFn::F5 => (0..n)
+            .map(|i| {
+                let v = z(i);
+                v * v - 10.0 * (TAU * v).cos() + 10.0
+            })
+            .sum(),
+        BenchFn::F6 => {
+            let mut sq = 0.0;
+            let mut cs = 0.0;
+            for i in 0..n {
+                let v = z(i);
+                sq += v * v;
+                cs += (TAU * v).cos();
+            }
+            let nf = n as f64;
+            -20.0 * (-0.2 * (sq / nf).sqrt()).exp() - (cs / nf).exp() + 20.0 + E
+        }
+        BenchFn::F7 => {
+            let mut s = 0.0;
+            let mut p = 1.0;
+            for i in 0..n {
+                let v = z(i);
+                s += v * v;
+                p *= (v / ((i + 1) as f64).sqrt()).cos();
+            }
+            s / 4000.0 - p + 1.0
+        }
+        BenchFn::F8 => {
+            let y = |i: usize| 1.0 + (z(i) + 1.0) / 4.0;
+            let s1 = (PI * y(0)).sin();
+            let mut s = 10.0 * s1 * s1;
+            for i in 0..n - 1 {
+                let yi = y(i);
+                let s2 = (PI * y(i + 1)).sin();
+                s += (yi - 1.0) * (yi - 1.0) * (1.0 + 10.0 * s2 * s2);
+            }
+            let yn = y(n - 1);
+            s += (yn - 1.0) * (yn - 1.0);
+            let mut pen = 0.0;
+            for i in 0..n {
+                pen += penalty(z(i), 10.0, 100.0, 4);
+            }
+            PI / n as f64 * s + pen
+        }
+    }
+}
+
+impl fmt::Display for BenchFn {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "F{}", *self as usize + 1)
+    }
+}
+
+impl FromStr for BenchFn {
+    type Err = BenchError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let t = s.trim();
+        let num = t
+            .strip_prefix('F')
+            .or_else(|| t.strip_prefix('f'))
+            .and_then(|r| r.parse::<usize>().ok());
+        match num {
+            Some(k @ 1..=8) => Ok(BenchFn::ALL[k - 1]),
+            _ => Err(BenchError::UnknownFunction(s.to_string())),
+        }
+    }
+}
+
+/// Default shift fraction of [`Benchmark::shifted`]: each optimum
+/// coordinate moves uniformly within ±10 % of the range width.
+pub const DEFAULT_SHIFT_FRACTION: f64 = 0.1;
+
+/// A benchmark problem: a function, a dimension, and an optional shift.
+///
+/// With a shift vector `s`, the shifted function is `f(x − s)`: its
+/// minimiser is `x* + s` (with `x*` the centred minimiser) and its minimum
+/// is the same `f_min`. The search box stays the function's range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Benchmark {
+    func: BenchFn,
+    dim: usize,
+    shift: Option<Vec<f64>>,
+}
+
+impl Benchmark {
+    /// The centred function `f` in dimension `dim`.
+    ///
+    /// # Errors
+    /// [`BenchError::ZeroDimension`].
+    pub fn new(func: BenchFn, dim: usize) -> Result<Self, BenchError> {
+        if dim == 0 {
+            return Err(BenchError::ZeroDimension);
+        }
+        Ok(Self {
+            func,
+            dim,
+            shift: None,
+        })
+    }
+
+    /// The shifted function with the default fraction
+    /// ([`DEFAULT_SHIFT_FRACTION`] = 10 % of the range).
+    ///
+    /// # Errors
+    /// As [`Benchmark::shifted_by`].
+    pub fn shifted(func: BenchFn, dim: usize, seed: u64) -> Result<Self, BenchError> {
+        Self::shifted_by(func, dim, seed, DEFAULT_SHIFT_FRACTION)
+    }
+
+    /// The shifted function: every shift coordinate is drawn uniformly in
+    /// `[−fraction·(hi − lo), +fraction·(hi − lo)]` from
+    /// `Pcg64Mcg::seed_from_u64(seed)`, then limited so that the shifted
+    /// optimum stays inside the range (only matters for F8, whose optimum
+    /// −1 is not at the centre, or for large fractions).
+    ///
+    /// # Errors
+    /// [`BenchError::ZeroDimension`], [`BenchError::BadShiftFraction`]
+    /// (fraction outside `[0, 0.5)`).
+    pub fn shifted_by(
+        func: BenchFn,
+        dim: usize,
+        seed: u64,
+        fraction: f64,
+    ) -> Result<Self, BenchError> {
+        if !(0.0..0.5).contains(&fraction) {
+            return Err(BenchError::BadShiftFraction(fraction));
+        }
+        let mut b = Self::new(func, dim)?;
+        let (lo, hi) = func.range();
+        let w = hi - lo;
+        let o = func.optimum_coord();
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed);
+        let shift = (0..dim)
+            .map(|_| {
+                let u: f64 = rng.random();
+                let s = (2.0 * u - 1.0) * fraction * w;
+                (o + s).clamp(lo, hi) - o
+            })
+            .collect();
+        b.shift = Some(shift);
+        Ok(b)
+    }
+
+    /// The function.
+    pub fn func(&self) -> BenchFn {
+        self.func
+    }
+
+    /// The dimension.
+    pub fn dimension(&self) -> usize {
+        self.dim
+    }
+
+    /// The shift vector, if any.
+    pub fn shift(&self) -> Option<&[f64]> {
+        self.shift.as_deref()
+    }
+
+    /// The search box (the function's range in every dimension).
+    pub fn bounds(&self) -> Bounds {
+        let (lo, hi) = self.func.range();
+        Bounds::uniform(self.dim, lo, hi).expect("benchmark ranges are valid")
+    }
+
+    /// The minimum value.
+    pub fn f_min(&self) -> f64 {
+        self.func.f_min()
+    }
+
+    /// The minimiser (shift included).
+    pub fn optimum(&self) -> Vec<f64> {
+        let o = self.func.optimum_coord();
+        match &self.shift {
+            Some(s) => s.iter().map(|v| o + v).collect(),
+            None => vec![o; self.dim],
+        }
+    }
+
+    /// Display name, e.g. `F1` or `F1-shifted`.
+    pub fn name(&self) -> String {
+        if self.shift.is_some() {
+            format!("{}-shifted", self.func)
+        } else {
+            self.func.to_string()
+        }
+    }
+}
+
+impl Objective for Benchmark {
+    fn evaluate(&self, x: &[f64]) -> f64 {
+        match &self.shift {
+            None => self.func.eval(x),
+            Some(s) => eval_with(self.func, x, |i, v| v - s[i]),
+        }
+    }
+
+    fn dim(&self) -> Option<usize> {
+        Some(self.dim)
+    }
+}

@@ -110,8 +110,7 @@ impl Bounds {
     /// Whether `x` has the box's dimension and lies inside it (closed box).
     pub fn contains(&self, x: &[f64]) -> bool {
         x.len() == self.dim()
-            && x
-                .iter()
+            && x.iter()
                 .zip(self.lower.iter().zip(&self.upper))
                 .all(|(&v, (&lo, &hi))| v >= lo && v <= hi)
     }

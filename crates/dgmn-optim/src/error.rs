@@ -28,7 +28,9 @@ pub enum OptError {
         upper: f64,
     },
     /// A bound is inverted or has zero width.
-    #[error("bound of dimension {index} is inverted or empty: lower {lower} must be < upper {upper}")]
+    #[error(
+        "bound of dimension {index} is inverted or empty: lower {lower} must be < upper {upper}"
+    )]
     InvertedBound {
         /// Dimension index.
         index: usize,
@@ -38,7 +40,9 @@ pub enum OptError {
         upper: f64,
     },
     /// The objective declares a dimension that differs from the bounds'.
-    #[error("dimension mismatch: the objective expects {expected} variables but the bounds have {got}")]
+    #[error(
+        "dimension mismatch: the objective expects {expected} variables but the bounds have {got}"
+    )]
     DimensionMismatch {
         /// Dimension the objective expects.
         expected: usize,

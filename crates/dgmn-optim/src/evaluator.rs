@@ -175,7 +175,11 @@ impl<'a> Evaluator<'a> {
     /// the others get `+inf`. Returns the number evaluated.
     pub fn eval_batch(&mut self, xs: &[f64], out: &mut [f64]) -> usize {
         let d = self.dim();
-        assert_eq!(xs.len(), out.len() * d, "eval_batch: xs must hold out.len() rows of dim values");
+        assert_eq!(
+            xs.len(),
+            out.len() * d,
+            "eval_batch: xs must hold out.len() rows of dim values"
+        );
         let n = match self.remaining_evals() {
             Some(r) => out.len().min(r as usize),
             None => out.len(),

@@ -38,4 +38,4 @@ pub use crate::core::{
     Optimizer, StopReason,
 };
 pub use crate::error::OptError;
-pub use crate::evaluator::{Evaluator, rng_from_seed, Rng};
+pub use crate::evaluator::{Evaluator, Rng, rng_from_seed};

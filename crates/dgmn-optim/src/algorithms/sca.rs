@@ -1,0 +1,134 @@
+//! SCA, the Sine Cosine Algorithm (S. Mirjalili, "SCA: A Sine Cosine
+//! Algorithm for solving optimization problems", *Knowledge-Based Systems*
+//! 96:120–133, 2016), as in the author's released MATLAB code.
+//!
+//! Every iteration `t = 1..T`, with the destination `P` = best point found
+//! so far (taken at the start of the iteration) and `r1 = a − t·a/T`
+//! (a = 2, eq. 3.4), every coordinate of every agent moves (eq. 3.3):
+//!
+//! ```text
+//! r2 = 2π·U, r3 = 2·U, r4 = U            (fresh per agent and dimension)
+//! x ← x + r1·sin(r2)·|r3·P − x|   if r4 < 0.5
+//! x ← x + r1·cos(r2)·|r3·P − x|   otherwise
+//! ```
+//!
+//! then the agent is clamped to the box and evaluated. Every move is
+//! accepted: the original has no greedy selection (mealpy's version adds
+//! one; we do not). `T` is [`crate::Budget::schedule_len`].
+//!
+//! Evaluations: `N + N·T`. Both [`EvalMode`]s give bit-identical results
+//! (all agents move from the same destination before any is evaluated);
+//! [`EvalMode::Parallel`] only evaluates the population with rayon.
+
+use super::uniform_init;
+use crate::{
+    Bounds, Budget, EvalMode, Evaluator, Objective, Observer, OptError, OptResult, Optimizer,
+    rng_from_seed,
+};
+use rand::Rng as _;
+
+/// The Sine Cosine Algorithm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sca {
+    /// Population size `N` (≥ 1).
+    pub population: usize,
+    /// Initial amplitude `a` of `r1` (2 in the paper; > 0).
+    pub a: f64,
+    /// Evaluation mode (sequential or rayon; same results).
+    pub mode: EvalMode,
+}
+
+impl Sca {
+    /// SCA with population `population`, `a = 2`, faithful mode.
+    pub fn new(population: usize) -> Self {
+        Self {
+            population,
+            a: 2.0,
+            mode: EvalMode::Faithful,
+        }
+    }
+
+    /// Set the evaluation mode.
+    pub fn mode(mut self, mode: EvalMode) -> Self {
+        self.mode = mode;
+        self
+    }
+
+    /// Set the amplitude `a`.
+    pub fn amplitude(mut self, a: f64) -> Self {
+        self.a = a;
+        self
+    }
+}
+
+impl Default for Sca {
+    fn default() -> Self {
+        Self::new(50)
+    }
+}
+
+impl Optimizer for Sca {
+    fn name(&self) -> String {
+        "SCA".to_string()
+    }
+
+    fn validate(&self) -> Result<(), OptError> {
+        if self.population < 1 {
+            return Err(OptError::PopulationTooSmall {
+                algorithm: "SCA",
+                got: self.population,
+                min: 1,
+            });
+        }
+        if !(self.a.is_finite() && self.a > 0.0) {
+            return Err(OptError::InvalidParameter {
+                algorithm: "SCA",
+                name: "a",
+                reason: format!("must be a finite positive number, got {}", self.a),
+            });
+        }
+        Ok(())
+    }
+
+    fn run(
+        &self,
+        objective: &dyn Objective,
+        bounds: &Bounds,
+        budget: Budget,
+        seed: u64,
+        observer: &mut dyn Observer,
+    ) -> Result<OptResult, OptError> {
+        self.validate()?;
+        let mut ev = Evaluator::new(objective, bounds, budget, self.mode, observer)?;
+        let n = self.population;
+        let d = bounds.dim();
+        let mut rng = rng_from_seed(seed);
+        let mut pop = vec![0.0; n * d];
+        let mut fit = vec![0.0; n];
+        uniform_init(&mut rng, bounds, &mut pop);
+        ev.eval_batch(&pop, &mut fit);
+        let schedule = budget.schedule_len(n as u64, n as u64) as f64;
+        let mut dest = vec![0.0; d];
+        let tau = std::f64::consts::TAU;
+        while ev.should_continue() {
+            let t = (ev.iteration() + 1) as f64;
+            let r1 = self.a - t * self.a / schedule;
+            dest.copy_from_slice(ev.best_x());
+            for row in pop.chunks_exact_mut(d) {
+                for (x, &p) in row.iter_mut().zip(&dest) {
+                    let r2: f64 = tau * rng.random::<f64>();
+                    let r3: f64 = 2.0 * rng.random::<f64>();
+                    let r4: f64 = rng.random();
+                    let trig = if r4 < 0.5 { r2.sin() } else { r2.cos() };
+                    *x += r1 * trig * (r3 * p - *x).abs();
+                }
+                bounds.clamp(row);
+            }
+            let m = ev.eval_batch(&pop, &mut fit);
+            if !ev.end_iteration() || m < n {
+                break;
+            }
+        }
+        Ok(ev.finish())
+    }
+}

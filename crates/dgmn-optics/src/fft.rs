@@ -1,0 +1,738 @@
+//! Planned 2-D FFT convolution with edge-replicate padding.
+//!
+//! # How it works
+//!
+//! An `H × W` image is convolved with a kernel of at most `K_r × K_c`
+//! (odd) by a circular convolution of size `N_r × N_c`, with
+//! `N ≥ H + 2R` (`R = (K − 1)/2`, rounded up to a fast 2·3·5·7-smooth even
+//! length). The image is placed at offset `(R_r, R_c)` and every other
+//! cell of the `N_r × N_c` buffer is filled with the nearest image pixel
+//! (edge replication: the backlit background continues past the crop).
+//! The kernel is placed with *wrap-around centring*: its centre at
+//! `(0, 0)`, offset `(dy, dx)` at `(dy mod N_r, dx mod N_c)`. Because
+//! `N ≥ H + 2R`, the output pixels `[R, R + H)` never see a wrapped
+//! sample, so the circular result there equals the linear convolution of
+//! the padded image, i.e. `scipy.ndimage.convolve(image, kernel,
+//! mode="nearest")`. The output has the size of the input.
+//!
+//! # Caching and composition in the frequency domain
+//!
+//! The spectrum of the padded image ([`FftConvolver::image_spectrum`]) can
+//! be kept, and kernel spectra ([`FftConvolver::kernel_spectrum`]) are
+//! multiplied into it ([`Spectrum::mul_assign`]); one render then costs the
+//! kernel transforms plus one inverse transform. Multiplying the spectra of
+//! several kernels `A`, `B` is exact composition: by the convolution
+//! theorem the product is the spectrum of the circular convolution `A ⊛ B`,
+//! which equals the full linear convolution [`crate::compose`]`(A, B)`
+//! placed with wrap-around centring as long as its size
+//! `K_A + K_B − 1` does not exceed the planned maximum. So the result is
+//! `pad(I) * (A * B)`: the image is padded **once** and blurred by the
+//! composite kernel, the physically right reading of eq. 2 (the scene
+//! beyond the crop is background, and every blur acts on the whole scene).
+//! Re-padding between sequential convolutions would differ near the
+//! borders. The tests check both equivalences.
+//!
+//! Plans, buffers and scratch are made at construction; the `*_into`
+//! methods do not allocate. The engine works in `f32` (images are `f32`;
+//! the relative rounding error is ~1e-6), kernels are given as `f64` and
+//! converted.
+
+use crate::error::{OpticsError, Result};
+use crate::kernel::Kernel;
+use ndarray::{Array2, ArrayView2, ArrayViewMut2};
+use realfft::num_complex::Complex;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftNum, FftPlanner};
+use std::sync::Arc;
+
+/// The smallest even `m >= n` whose prime factors are 2, 3, 5 and 7.
+pub fn good_fft_size(n: usize) -> usize {
+    let mut m = n.max(2);
+    loop {
+        if m % 2 == 0 {
+            let mut r = m;
+            for p in [2, 3, 5, 7] {
+                while r % p == 0 {
+                    r /= p;
+                }
+            }
+            if r == 1 {
+                return m;
+            }
+        }
+        m += 1;
+    }
+}
+
+/// Plans of a real 2-D FFT of size `nr × nc`; spectra are stored
+/// column-major: `spec[c * nr + r]`, `c < nc/2 + 1`.
+pub(crate) struct Fft2<T: FftNum> {
+    pub nr: usize,
+    pub nc: usize,
+    pub nfc: usize,
+    r2c: Arc<dyn RealToComplex<T>>,
+    c2r: Arc<dyn ComplexToReal<T>>,
+    col_fwd: Arc<dyn Fft<T>>,
+    col_inv: Arc<dyn Fft<T>>,
+    scratch_len: usize,
+}
+
+/// Work buffers of an [`Fft2`].
+pub(crate) struct Fft2Work<T: FftNum> {
+    pub row_real: Vec<T>,
+    pub row_cplx: Vec<Complex<T>>,
+    pub col_cplx: Vec<Complex<T>>,
+    scratch: Vec<Complex<T>>,
+}
+
+impl<T: FftNum> Fft2<T> {
+    pub fn new(nr: usize, nc: usize) -> Self {
+        let mut rp = RealFftPlanner::<T>::new();
+        let r2c = rp.plan_fft_forward(nc);
+        let c2r = rp.plan_fft_inverse(nc);
+        let mut cp = FftPlanner::<T>::new();
+        let col_fwd = cp.plan_fft_forward(nr);
+        let col_inv = cp.plan_fft_inverse(nr);
+        let scratch_len = r2c
+            .get_scratch_len()
+            .max(c2r.get_scratch_len())
+            .max(col_fwd.get_inplace_scratch_len())
+            .max(col_inv.get_inplace_scratch_len());
+        Self {
+            nr,
+            nc,
+            nfc: nc / 2 + 1,
+            r2c,
+            c2r,
+            col_fwd,
+            col_inv,
+            scratch_len,
+        }
+    }
+
+    pub fn work(&self) -> Fft2Work<T> {
+        Fft2Work {
+            row_real: vec![T::zero(); self.nc],
+            row_cplx: vec![Complex::new(T::zero(), T::zero()); self.nfc],
+            col_cplx: vec![Complex::new(T::zero(), T::zero()); self.nr],
+            scratch: vec![Complex::new(T::zero(), T::zero()); self.scratch_len],
+        }
+    }
+
+    pub fn spec_len(&self) -> usize {
+        self.nfc * self.nr
+    }
+
+    fn check_work(&self, work: &Fft2Work<T>) -> Result<()> {
+        if work.row_real.len() != self.nc
+            || work.row_cplx.len() != self.nfc
+            || work.col_cplx.len() != self.nr
+            || work.scratch.len() < self.scratch_len
+        {
+            return Err(OpticsError::ShapeMismatch {
+                what: "FFT work buffers (made for another plan)",
+                expected: (self.nr, self.nc),
+                got: (work.col_cplx.len(), work.row_real.len()),
+            });
+        }
+        Ok(())
+    }
+
+    /// Forward transform. `fill(p, row)` writes padded row `p` into `row`
+    /// (length `nc`) and returns `false` if the row is all zero (then
+    /// `row` is ignored).
+    pub fn forward(
+        &self,
+        spec: &mut [Complex<T>],
+        work: &mut Fft2Work<T>,
+        mut fill: impl FnMut(usize, &mut [T]) -> bool,
+    ) -> Result<()> {
+        self.check_work(work)?;
+        if spec.len() != self.spec_len() {
+            return Err(OpticsError::ShapeMismatch {
+                what: "spectrum buffer",
+                expected: (self.nfc, self.nr),
+                got: (spec.len(), 1),
+            });
+        }
+        let nr = self.nr;
+        let zero = Complex::new(T::zero(), T::zero());
+        for p in 0..nr {
+            if fill(p, &mut work.row_real) {
+                self.r2c
+                    .process_with_scratch(&mut work.row_real, &mut work.row_cplx, &mut work.scratch)
+                    .map_err(|e| OpticsError::Fft(e.to_string()))?;
+                for (c, v) in work.row_cplx.iter().enumerate() {
+                    spec[c * nr + p] = *v;
+                }
+            } else {
+                for c in 0..self.nfc {
+                    spec[c * nr + p] = zero;
+                }
+            }
+        }
+        self.col_fwd.process_with_scratch(
+            spec,
+            &mut work.scratch[..self.col_fwd.get_inplace_scratch_len()],
+        );
+        Ok(())
+    }
+
+    /// Inverse transform (destroys `spec`), unnormalised; `emit(p, row)`
+    /// receives padded rows `p` in `rows`.
+    pub fn inverse(
+        &self,
+        spec: &mut [Complex<T>],
+        work: &mut Fft2Work<T>,
+        rows: std::ops::Range<usize>,
+        mut emit: impl FnMut(usize, &[T]),
+    ) -> Result<()> {
+        self.check_work(work)?;
+        if spec.len() != self.spec_len() {
+            return Err(OpticsError::ShapeMismatch {
+                what: "spectrum buffer",
+                expected: (self.nfc, self.nr),
+                got: (spec.len(), 1),
+            });
+        }
+        let nr = self.nr;
+        self.col_inv.process_with_scratch(
+            spec,
+            &mut work.scratch[..self.col_inv.get_inplace_scratch_len()],
+        );
+        for p in rows {
+            for (c, v) in work.row_cplx.iter_mut().enumerate() {
+                *v = spec[c * nr + p];
+            }
+            // The row spectrum of a real row has real DC and Nyquist terms.
+            work.row_cplx[0].im = T::zero();
+            if self.nc % 2 == 0 {
+                work.row_cplx[self.nfc - 1].im = T::zero();
+            }
+            self.c2r
+                .process_with_scratch(&mut work.row_cplx, &mut work.row_real, &mut work.scratch)
+                .map_err(|e| OpticsError::Fft(e.to_string()))?;
+            emit(p, &work.row_real);
+        }
+        Ok(())
+    }
+
+    /// Real DFT factors of a centred odd 1-D profile, wrap-placed: along
+    /// the columns (`nfc` values) and along the rows (`nr` values). The
+    /// profile must be symmetric for the factors to be real (they are
+    /// returned as the real parts).
+    pub fn profile_factors(
+        &self,
+        profile: &[f64],
+        work: &mut Fft2Work<T>,
+        col_out: &mut [T],
+        row_out: &mut [T],
+    ) -> Result<()> {
+        self.check_work(work)?;
+        let h = profile.len() / 2;
+        if profile.len() % 2 == 0 || h >= self.nr.min(self.nc) {
+            return Err(OpticsError::InvalidKernel(format!(
+                "profile of length {} does not fit the plan {}x{}",
+                profile.len(),
+                self.nr,
+                self.nc
+            )));
+        }
+        if col_out.len() != self.nfc || row_out.len() != self.nr {
+            return Err(OpticsError::ShapeMismatch {
+                what: "profile factor buffers",
+                expected: (self.nfc, self.nr),
+                got: (col_out.len(), row_out.len()),
+            });
+        }
+        let conv = |v: f64| T::from_f64(v).unwrap_or_else(T::zero);
+        work.row_real.iter_mut().for_each(|v| *v = T::zero());
+        for (k, &g) in profile.iter().enumerate() {
+            let off = k as isize - h as isize;
+            work.row_real[off.rem_euclid(self.nc as isize) as usize] = conv(g);
+        }
+        self.r2c
+            .process_with_scratch(&mut work.row_real, &mut work.row_cplx, &mut work.scratch)
+            .map_err(|e| OpticsError::Fft(e.to_string()))?;
+        for (o, v) in col_out.iter_mut().zip(&work.row_cplx) {
+            *o = v.re;
+        }
+        let zero = Complex::new(T::zero(), T::zero());
+        work.col_cplx.iter_mut().for_each(|v| *v = zero);
+        for (k, &g) in profile.iter().enumerate() {
+            let off = k as isize - h as isize;
+            work.col_cplx[off.rem_euclid(self.nr as isize) as usize] =
+                Complex::new(conv(g), T::zero());
+        }
+        self.col_fwd.process_with_scratch(
+            &mut work.col_cplx,
+            &mut work.scratch[..self.col_fwd.get_inplace_scratch_len()],
+        );
+        for (o, v) in row_out.iter_mut().zip(&work.col_cplx) {
+            *o = v.re;
+        }
+        Ok(())
+    }
+}
+
+/// A spectrum of the convolver's padded grid (opaque; made by
+/// [`FftConvolver::new_spectrum`]).
+#[derive(Clone)]
+pub struct Spectrum {
+    data: Vec<Complex<f32>>,
+    nr: usize,
+    nc: usize,
+}
+
+impl std::fmt::Debug for Spectrum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Spectrum({}x{} grid)", self.nr, self.nc)
+    }
+}
+
+impl Spectrum {
+    fn check_same(&self, other: &Spectrum) -> Result<()> {
+        if self.nr != other.nr || self.nc != other.nc {
+            return Err(OpticsError::ShapeMismatch {
+                what: "spectra of different plans",
+                expected: (self.nr, self.nc),
+                got: (other.nr, other.nc),
+            });
+        }
+        Ok(())
+    }
+
+    /// `self ← self · other` (composition of the two kernels / blur).
+    ///
+    /// # Errors
+    /// Spectra of different plans.
+    pub fn mul_assign(&mut self, other: &Spectrum) -> Result<()> {
+        self.check_same(other)?;
+        for (a, b) in self.data.iter_mut().zip(&other.data) {
+            *a *= *b;
+        }
+        Ok(())
+    }
+
+    /// `self ← a · b`.
+    ///
+    /// # Errors
+    /// Spectra of different plans.
+    pub fn assign_product(&mut self, a: &Spectrum, b: &Spectrum) -> Result<()> {
+        self.check_same(a)?;
+        self.check_same(b)?;
+        for ((o, x), y) in self.data.iter_mut().zip(&a.data).zip(&b.data) {
+            *o = *x * *y;
+        }
+        Ok(())
+    }
+
+    /// `self ← self · Σ_m w_m · row_m[r] · col_m[c]`: multiply by the
+    /// spectrum of a sum of separable symmetric kernels given by their
+    /// factors from [`FftConvolver::profile_factors`] (the Gaussian
+    /// mixture). `terms` are `(weight, col factors, row factors)`.
+    ///
+    /// # Errors
+    /// Factor lengths not matching the plan.
+    pub fn mul_separable_sum(&mut self, terms: &[(f32, &[f32], &[f32])]) -> Result<()> {
+        let nfc = self.nc / 2 + 1;
+        for (_, cf, rf) in terms {
+            if cf.len() != nfc || rf.len() != self.nr {
+                return Err(OpticsError::ShapeMismatch {
+                    what: "separable factors",
+                    expected: (nfc, self.nr),
+                    got: (cf.len(), rf.len()),
+                });
+            }
+        }
+        let nr = self.nr;
+        for c in 0..nfc {
+            let col = &mut self.data[c * nr..(c + 1) * nr];
+            match terms {
+                [(w, cf, rf)] => {
+                    let a = *w * cf[c];
+                    for (v, r) in col.iter_mut().zip(rf.iter()) {
+                        *v *= a * *r;
+                    }
+                }
+                _ => {
+                    for (r, v) in col.iter_mut().enumerate() {
+                        let mut g = 0.0f32;
+                        for (w, cf, rf) in terms {
+                            g += *w * cf[c] * rf[r];
+                        }
+                        *v *= g;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Work buffers of an [`FftConvolver`] (one per thread).
+pub struct ConvWork {
+    inner: Fft2Work<f32>,
+}
+
+impl std::fmt::Debug for ConvWork {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ConvWork({} cols)", self.inner.row_real.len())
+    }
+}
+
+/// FFT convolution planned for one image size and a maximum kernel size
+/// (see module docs). `Send + Sync`; per-thread state lives in
+/// [`ConvWork`] and [`Spectrum`].
+pub struct FftConvolver {
+    h: usize,
+    w: usize,
+    max_kr: usize,
+    max_kc: usize,
+    pad_r: usize,
+    pad_c: usize,
+    fft: Fft2<f32>,
+}
+
+impl std::fmt::Debug for FftConvolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FftConvolver")
+            .field("image", &(self.h, self.w))
+            .field("max_kernel", &(self.max_kr, self.max_kc))
+            .field("fft", &(self.fft.nr, self.fft.nc))
+            .finish()
+    }
+}
+
+impl FftConvolver {
+    /// Plan for `height × width` images and kernels up to
+    /// `max_kernel_rows × max_kernel_cols` (odd).
+    ///
+    /// # Errors
+    /// Empty image size, even or zero maximum kernel size.
+    pub fn new(
+        height: usize,
+        width: usize,
+        max_kernel_rows: usize,
+        max_kernel_cols: usize,
+    ) -> Result<Self> {
+        if height == 0 || width == 0 {
+            return Err(OpticsError::EmptyImage {
+                rows: height,
+                cols: width,
+            });
+        }
+        crate::error::check_odd("max kernel rows", max_kernel_rows)?;
+        crate::error::check_odd("max kernel cols", max_kernel_cols)?;
+        let pad_r = max_kernel_rows / 2;
+        let pad_c = max_kernel_cols / 2;
+        let nr = good_fft_size(height + 2 * pad_r);
+        let nc = good_fft_size(width + 2 * pad_c);
+        Ok(Self {
+            h: height,
+            w: width,
+            max_kr: max_kernel_rows,
+            max_kc: max_kernel_cols,
+            pad_r,
+            pad_c,
+            fft: Fft2::new(nr, nc),
+        })
+    }
+
+    /// `(height, width)` of the images.
+    pub fn image_dim(&self) -> (usize, usize) {
+        (self.h, self.w)
+    }
+
+    /// The maximum kernel `(rows, cols)`.
+    pub fn max_kernel_dim(&self) -> (usize, usize) {
+        (self.max_kr, self.max_kc)
+    }
+
+    /// The padded FFT grid `(N_r, N_c)`.
+    pub fn fft_dim(&self) -> (usize, usize) {
+        (self.fft.nr, self.fft.nc)
+    }
+
+    /// A zero spectrum of this plan.
+    pub fn new_spectrum(&self) -> Spectrum {
+        Spectrum {
+            data: vec![Complex::new(0.0, 0.0); self.fft.spec_len()],
+            nr: self.fft.nr,
+            nc: self.fft.nc,
+        }
+    }
+
+    /// Work buffers for this plan.
+    pub fn new_work(&self) -> ConvWork {
+        ConvWork {
+            inner: self.fft.work(),
+        }
+    }
+
+    fn check_spec(&self, s: &Spectrum) -> Result<()> {
+        if s.nr != self.fft.nr || s.nc != self.fft.nc {
+            return Err(OpticsError::ShapeMismatch {
+                what: "spectrum (made for another plan)",
+                expected: (self.fft.nr, self.fft.nc),
+                got: (s.nr, s.nc),
+            });
+        }
+        Ok(())
+    }
+
+    /// Spectrum of the edge-replicate padded image.
+    ///
+    /// # Errors
+    /// Wrong image shape, non-finite pixels, buffers of another plan.
+    pub fn image_spectrum(
+        &self,
+        image: ArrayView2<'_, f32>,
+        work: &mut ConvWork,
+        out: &mut Spectrum,
+    ) -> Result<()> {
+        if image.dim() != (self.h, self.w) {
+            return Err(OpticsError::ShapeMismatch {
+                what: "image",
+                expected: (self.h, self.w),
+                got: image.dim(),
+            });
+        }
+        if let Some(((row, col), _)) = image.indexed_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(OpticsError::NonFiniteImage { row, col });
+        }
+        self.check_spec(out)?;
+        let (h, w, pr, pc) = (
+            self.h as isize,
+            self.w as isize,
+            self.pad_r as isize,
+            self.pad_c as isize,
+        );
+        self.fft.forward(&mut out.data, &mut work.inner, |p, row| {
+            let src = (p as isize - pr).clamp(0, h - 1) as usize;
+            let img_row = image.row(src);
+            for (q, v) in row.iter_mut().enumerate() {
+                let sc = (q as isize - pc).clamp(0, w - 1) as usize;
+                *v = img_row[sc];
+            }
+            true
+        })
+    }
+
+    /// Spectrum of a kernel (any odd array up to the planned maximum,
+    /// wrap-around centred). The array need not sum to 1 (it is used as
+    /// given).
+    ///
+    /// # Errors
+    /// Even dimensions, larger than planned, buffers of another plan.
+    pub fn kernel_spectrum(
+        &self,
+        kernel: ArrayView2<'_, f64>,
+        work: &mut ConvWork,
+        out: &mut Spectrum,
+    ) -> Result<()> {
+        let (kr, kc) = kernel.dim();
+        if kr % 2 == 0 || kc % 2 == 0 {
+            return Err(OpticsError::InvalidKernel(format!(
+                "dimensions {kr}x{kc} must both be odd"
+            )));
+        }
+        if kr > self.max_kr || kc > self.max_kc {
+            return Err(OpticsError::KernelTooLarge {
+                rows: kr,
+                cols: kc,
+                max_rows: self.max_kr,
+                max_cols: self.max_kc,
+            });
+        }
+        self.check_spec(out)?;
+        let (nr, nc) = (self.fft.nr, self.fft.nc);
+        let (hr, hc) = (kr / 2, kc / 2);
+        self.fft.forward(&mut out.data, &mut work.inner, |p, row| {
+            let a = if p <= hr {
+                p + hr
+            } else if p >= nr - hr {
+                p + hr - nr
+            } else {
+                return false;
+            };
+            row.iter_mut().for_each(|v| *v = 0.0);
+            let krow = kernel.row(a);
+            for (b, &kv) in krow.iter().enumerate() {
+                let q = (b as isize - hc as isize).rem_euclid(nc as isize) as usize;
+                row[q] = kv as f32;
+            }
+            true
+        })
+    }
+
+    /// DFT factors of a symmetric odd 1-D profile (see
+    /// [`Spectrum::mul_separable_sum`]): `col_out` has `N_c/2 + 1` values,
+    /// `row_out` `N_r`.
+    ///
+    /// # Errors
+    /// Profile even or larger than the planned maximum kernel; wrong
+    /// buffer lengths.
+    pub fn profile_factors(
+        &self,
+        profile: &[f64],
+        work: &mut ConvWork,
+        col_out: &mut [f32],
+        row_out: &mut [f32],
+    ) -> Result<()> {
+        if profile.len() > self.max_kr.min(self.max_kc) {
+            return Err(OpticsError::KernelTooLarge {
+                rows: profile.len(),
+                cols: profile.len(),
+                max_rows: self.max_kr,
+                max_cols: self.max_kc,
+            });
+        }
+        self.fft
+            .profile_factors(profile, &mut work.inner, col_out, row_out)
+    }
+
+    /// Lengths `(cols, rows)` of the separable factor buffers.
+    pub fn factor_lens(&self) -> (usize, usize) {
+        (self.fft.nfc, self.fft.nr)
+    }
+
+    /// Inverse transform of `spec` (destroyed) into `out` (image size),
+    /// normalised: the convolution result.
+    ///
+    /// # Errors
+    /// Wrong output shape, buffers of another plan.
+    pub fn inverse(
+        &self,
+        spec: &mut Spectrum,
+        work: &mut ConvWork,
+        mut out: ArrayViewMut2<'_, f32>,
+    ) -> Result<()> {
+        if out.dim() != (self.h, self.w) {
+            return Err(OpticsError::ShapeMismatch {
+                what: "output image",
+                expected: (self.h, self.w),
+                got: out.dim(),
+            });
+        }
+        self.check_spec(spec)?;
+        let scale = 1.0 / (self.fft.nr as f32 * self.fft.nc as f32);
+        let (pr, pc, w) = (self.pad_r, self.pad_c, self.w);
+        self.fft.inverse(
+            &mut spec.data,
+            &mut work.inner,
+            pr..pr + self.h,
+            |p, row| {
+                let mut o = out.row_mut(p - pr);
+                for (dst, src) in o.iter_mut().zip(&row[pc..pc + w]) {
+                    *dst = *src * scale;
+                }
+            },
+        )
+    }
+
+    /// Convenience (allocating): `image * kernel` with edge replication.
+    ///
+    /// # Errors
+    /// As the steps it runs.
+    pub fn convolve(&self, image: ArrayView2<'_, f32>, kernel: &Kernel) -> Result<Array2<f32>> {
+        let mut work = self.new_work();
+        let mut a = self.new_spectrum();
+        let mut b = self.new_spectrum();
+        self.image_spectrum(image, &mut work, &mut a)?;
+        self.kernel_spectrum(kernel.view(), &mut work, &mut b)?;
+        a.mul_assign(&b)?;
+        let mut out = Array2::zeros((self.h, self.w));
+        self.inverse(&mut a, &mut work, out.view_mut())?;
+        Ok(out)
+    }
+}
+
+/// Direct (slow, reference) convolution with edge replication, output the
+/// size of the input: `out[i, j] = Σ k[a, b] · I[clamp(i − (a − R_r)),
+/// clamp(j − (b − R_c))]` — the same as `scipy.ndimage.convolve(I, k,
+/// mode="nearest")`.
+///
+/// # Errors
+/// Empty image; kernel with even dimensions.
+pub fn convolve_direct(
+    image: ArrayView2<'_, f32>,
+    kernel: ArrayView2<'_, f64>,
+) -> Result<Array2<f32>> {
+    let (h, w) = image.dim();
+    if h == 0 || w == 0 {
+        return Err(OpticsError::EmptyImage { rows: h, cols: w });
+    }
+    let (kr, kc) = kernel.dim();
+    if kr % 2 == 0 || kc % 2 == 0 {
+        return Err(OpticsError::InvalidKernel(format!(
+            "dimensions {kr}x{kc} must both be odd"
+        )));
+    }
+    let (hr, hc) = ((kr / 2) as isize, (kc / 2) as isize);
+    let mut out = Array2::zeros((h, w));
+    for i in 0..h as isize {
+        for j in 0..w as isize {
+            let mut acc = 0.0f64;
+            for a in 0..kr as isize {
+                let si = (i - (a - hr)).clamp(0, h as isize - 1) as usize;
+                for b in 0..kc as isize {
+                    let sj = (j - (b - hc)).clamp(0, w as isize - 1) as usize;
+                    acc += kernel[[a as usize, b as usize]] * image[[si, sj]] as f64;
+                }
+            }
+            out[[i as usize, j as usize]] = acc as f32;
+        }
+    }
+    Ok(out)
+}
+
+/// Full linear convolution of two arrays (`(r1 + r2 − 1) × (c1 + c2 − 1)`),
+/// by FFT in `f64` for large sizes and directly for small ones.
+pub fn convolve_full(a: ArrayView2<'_, f64>, b: ArrayView2<'_, f64>) -> Array2<f64> {
+    let (r1, c1) = a.dim();
+    let (r2, c2) = b.dim();
+    let (ro, co) = (r1 + r2 - 1, c1 + c2 - 1);
+    if a.len().saturating_mul(b.len()) <= 1 << 20 {
+        let mut out = Array2::zeros((ro, co));
+        for ((i, j), &x) in a.indexed_iter() {
+            if x == 0.0 {
+                continue;
+            }
+            for ((k, l), &y) in b.indexed_iter() {
+                out[[i + k, j + l]] += x * y;
+            }
+        }
+        return out;
+    }
+    let nr = good_fft_size(ro);
+    let nc = good_fft_size(co);
+    let fft = Fft2::<f64>::new(nr, nc);
+    let mut work = fft.work();
+    let mut sa = vec![Complex::new(0.0, 0.0); fft.spec_len()];
+    let mut sb = sa.clone();
+    fn fill_from(arr: ArrayView2<'_, f64>, p: usize, row: &mut [f64]) -> bool {
+        if p >= arr.nrows() {
+            return false;
+        }
+        row.iter_mut().for_each(|v| *v = 0.0);
+        for (d, s) in row.iter_mut().zip(arr.row(p)) {
+            *d = *s;
+        }
+        true
+    }
+    // Lengths are consistent by construction: these cannot fail.
+    let _ = fft.forward(&mut sa, &mut work, |p, row| fill_from(a, p, row));
+    let _ = fft.forward(&mut sb, &mut work, |p, row| fill_from(b, p, row));
+    for (x, y) in sa.iter_mut().zip(&sb) {
+        *x *= *y;
+    }
+    let mut out = Array2::zeros((ro, co));
+    let scale = 1.0 / (nr * nc) as f64;
+    let _ = fft.inverse(&mut sa, &mut work, 0..ro, |p, row| {
+        for (dst, src) in out.row_mut(p).iter_mut().zip(&row[..co]) {
+            *dst = *src * scale;
+        }
+    });
+    out
+}

@@ -36,7 +36,9 @@ use std::fmt;
 use std::str::FromStr;
 
 /// One of the eight functions of Table 1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum BenchFn {
     /// Sphere.
     F1,

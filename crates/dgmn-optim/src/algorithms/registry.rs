@@ -13,7 +13,9 @@ use std::str::FromStr;
 /// (= `sabo`), `v2`, `v3`, `v4` (= `misabo`), `sca`, `sfo`, `cmaes`
 /// (also `cma-es`), `lshade` (also `l-shade`). [`fmt::Display`] writes the
 /// canonical name, which parses back to the same value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum AlgoSpec {
     /// MISABO: SABO + Sobol + LensOBL + DLH (ablation V4).

@@ -23,9 +23,9 @@
 //! (per dimension for the paper's vector `v`), so one agent's step costs
 //! `N·D` additions and no multiplications inside the `j` loop. `I_ij` is
 //! drawn from three random bits (`000` → 1, `111` → 3, otherwise 2), which
-//! has exactly the distribution of `round(1 + U + U)`; pairs with
-//! `sign = 0` (the agent itself, ties) draw nothing because they
-//! contribute nothing.
+//! has exactly the distribution of `round(1 + U + U)`; the loop is
+//! branch-free (`sign` as a number, so pairs with `sign = 0`, the agent
+//! itself and ties, contribute exactly nothing).
 //!
 //! # MISABO (the DGMN-MISABO paper, Algorithm 1)
 //!
@@ -224,11 +224,7 @@ impl Bits {
         let b = self.word & 7;
         self.word >>= 3;
         self.left -= 3;
-        match b {
-            0 => 1.0,
-            7 => 3.0,
-            _ => 2.0,
-        }
+        2.0 + f64::from(u8::from(b == 7)) - f64::from(u8::from(b == 0))
     }
 
     /// One fair bit as 0.0 or 1.0.
@@ -243,6 +239,30 @@ impl Bits {
         self.left -= 1;
         b as f64
     }
+}
+
+/// Whether `‖a − b‖² ≤ r2`. The squared distance is accumulated in four
+/// independent lanes (so the loop pipelines) and the test exits early once a
+/// partial sum exceeds `r2` (partial sums of squares only grow).
+#[inline]
+fn within(a: &[f64], b: &[f64], r2: f64) -> bool {
+    let mut lanes = [0.0f64; 4];
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for l in 0..8 {
+            let t = x[l] - y[l];
+            lanes[l & 3] += t * t;
+        }
+        if (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) > r2 {
+            return false;
+        }
+    }
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        let t = x - y;
+        lanes[0] += t * t;
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) <= r2
 }
 
 /// Per-run work buffers (allocated once).
@@ -284,21 +304,16 @@ impl Sabo {
         w.acc.fill(0.0);
         match self.variant {
             SaboVariant::Released => {
-                // Σ_j sign(f_i − f_j)·X_j and Σ_j sign(f_i − f_j)·I_ij.
+                // Σ_j sign(f_i − f_j)·X_j and Σ_j sign(f_i − f_j)·I_ij,
+                // branch-free (the comparisons are unpredictable).
                 let mut c = 0.0;
                 for j in 0..n {
                     let fj = fit[j];
+                    let s = f64::from(u8::from(fj < fi)) - f64::from(u8::from(fj > fi));
+                    c += s * w.bits.draw_i(rng);
                     let row = &pop[j * d..(j + 1) * d];
-                    if fj < fi {
-                        c += w.bits.draw_i(rng);
-                        for (a, x) in w.acc.iter_mut().zip(row) {
-                            *a += *x;
-                        }
-                    } else if fj > fi {
-                        c -= w.bits.draw_i(rng);
-                        for (a, x) in w.acc.iter_mut().zip(row) {
-                            *a -= *x;
-                        }
+                    for (a, x) in w.acc.iter_mut().zip(row) {
+                        *a += s * *x;
                     }
                 }
                 for k in 0..d {
@@ -361,9 +376,7 @@ impl Sabo {
         let xi = &pop[i * d..(i + 1) * d];
         w.neighbours.clear();
         for j in 0..n {
-            let row = &pop[j * d..(j + 1) * d];
-            let dist2: f64 = xi.iter().zip(row).map(|(a, b)| (a - b) * (a - b)).sum();
-            if j == i || dist2 <= r2 {
+            if j == i || within(xi, &pop[j * d..(j + 1) * d], r2) {
                 w.neighbours.push(j);
             }
         }

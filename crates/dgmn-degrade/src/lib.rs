@@ -1,1 +1,44 @@
-//! dgmn-degrade (being built).
+//! The DGMN degradation pipeline of the paper (Section 3.1, eq. 1–2):
+//! an ideal (sharp) droplet image `I_s` is blurred by diffraction `D`, a
+//! Gaussian mixture `Σ α_m G_m` and motion `V`, then receives
+//! intensity-dependent noise (eq. 1).
+//!
+//! * [`Model`]: the ablation's M1 (BDDF), M2, M3 and DGMN (M4).
+//! * [`DgmnParams`]: Table 3's parameters in physical units (TOML).
+//! * [`ParamRanges`]: their ranges (Table 3 by default, overridable;
+//!   `configs/dgmn_ranges.toml`).
+//! * [`ParamSpace`]: the one mapping between the optimizer's box
+//!   `[0, 100]^d` and [`DgmnParams`].
+//! * [`NoiseModel`]: fixed or intensity-dependent Gaussian noise, seeded.
+//! * [`Renderer`]: plans and the ideal image's spectrum cached once;
+//!   renders without allocating; `Send + Sync`.
+//!
+//! Physics and unit choices are documented in `dgmn_optics` (k_s = µm per
+//! kernel pixel, λ = 0.55 µm, the Gaussian-mixture rule, line vs literal
+//! motion kernel) and in [`noise`] (the fixed σ of M1 and the flat-image
+//! rule of eq. 1).
+
+pub mod error;
+pub mod model;
+pub mod noise;
+pub mod params;
+pub mod render;
+pub mod space;
+
+pub use dgmn_optics::{DefocusMixture, Kernel, MotionModel, Supersample};
+pub use error::{DegradeError, Result};
+pub use model::Model;
+pub use noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
+pub use params::{DgmnParams, PARAM_NAMES, ParamRanges};
+pub use render::{PsfParts, RenderOptions, RenderScratch, Renderer, degrade, psf, psf_parts};
+pub use space::{BOX_HI, BOX_LO, ParamSpace};
+
+#[cfg(test)]
+mod send_sync {
+    fn assert_send_sync<T: Send + Sync>() {}
+    #[test]
+    fn renderer_is_send_sync() {
+        assert_send_sync::<super::Renderer>();
+        assert_send_sync::<super::RenderScratch>();
+    }
+}

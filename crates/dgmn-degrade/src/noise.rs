@@ -1,0 +1,157 @@
+//! Additive Gaussian noise: fixed σ (BDDF, M1/M2) or intensity dependent
+//! (eq. 1, M3/DGMN), seeded, clipped to `[0, 1]`.
+//!
+//! Eq. 1: `σ(I_m) = σ_min + (σ_max − σ_min) · (I_m − min I_m) / (max I_m −
+//! min I_m)`, with `I_m` the blurred (noise-free) image; the paper's values
+//! are `σ_min = 0.009`, `σ_max = 0.031`. When `max I_m == min I_m` (a flat
+//! image; eq. 1 divides by zero) every pixel gets the **midpoint**
+//! `(σ_min + σ_max)/2`: the image carries no contrast to rank it, so the
+//! neutral middle of the calibrated range is used (never NaN). "Flat"
+//! means `max − min <= 1e-7` (below `f32` resolution of `[0, 1]`).
+//!
+//! The fixed σ of M1/M2 defaults to the same midpoint, 0.02, so that the
+//! ablation M1 → M3 changes only the intensity dependence, not the mean
+//! noise level.
+//!
+//! Noise for seed `s` comes from `Pcg64Mcg::seed_from_u64(s)`, one standard
+//! normal (`rand_distr::StandardNormal`, ziggurat) per pixel in row-major
+//! order: the same (image, model, seed) always give the same result.
+
+use crate::error::{DegradeError, Result};
+use ndarray::ArrayViewMut2;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// The paper's σ_min.
+pub const PAPER_SIGMA_MIN: f64 = 0.009;
+/// The paper's σ_max.
+pub const PAPER_SIGMA_MAX: f64 = 0.031;
+/// Default fixed σ of M1/M2: `(σ_min + σ_max)/2`.
+pub const DEFAULT_FIXED_SIGMA: f64 = 0.5 * (PAPER_SIGMA_MIN + PAPER_SIGMA_MAX);
+/// Contrast below which an image counts as flat for eq. 1.
+pub const FLAT_CONTRAST: f32 = 1e-7;
+
+/// A noise model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum NoiseModel {
+    /// No noise (only clipping to `[0, 1]`).
+    None,
+    /// The same σ everywhere.
+    Fixed {
+        /// Standard deviation (intensity units, image in `[0, 1]`).
+        sigma: f64,
+    },
+    /// Eq. 1.
+    IntensityDependent {
+        /// σ at the darkest pixel.
+        sigma_min: f64,
+        /// σ at the brightest pixel.
+        sigma_max: f64,
+    },
+}
+
+impl NoiseModel {
+    /// `Fixed { sigma: 0.02 }`.
+    pub fn paper_fixed() -> Self {
+        NoiseModel::Fixed {
+            sigma: DEFAULT_FIXED_SIGMA,
+        }
+    }
+
+    /// `IntensityDependent { 0.009, 0.031 }`.
+    pub fn paper_adaptive() -> Self {
+        NoiseModel::IntensityDependent {
+            sigma_min: PAPER_SIGMA_MIN,
+            sigma_max: PAPER_SIGMA_MAX,
+        }
+    }
+
+    /// Check σ values: finite and `>= 0`, `σ_min <= σ_max`.
+    ///
+    /// # Errors
+    /// [`DegradeError::InvalidNoise`].
+    pub fn validate(&self) -> Result<()> {
+        let ok = |s: f64| s.is_finite() && s >= 0.0;
+        match *self {
+            NoiseModel::None => Ok(()),
+            NoiseModel::Fixed { sigma } if ok(sigma) => Ok(()),
+            NoiseModel::Fixed { sigma } => Err(DegradeError::InvalidNoise(format!(
+                "sigma = {sigma} must be finite and >= 0"
+            ))),
+            NoiseModel::IntensityDependent {
+                sigma_min,
+                sigma_max,
+            } if ok(sigma_min) && ok(sigma_max) && sigma_min <= sigma_max => Ok(()),
+            NoiseModel::IntensityDependent {
+                sigma_min,
+                sigma_max,
+            } => Err(DegradeError::InvalidNoise(format!(
+                "sigma_min = {sigma_min}, sigma_max = {sigma_max}: need finite 0 <= sigma_min <= sigma_max"
+            ))),
+        }
+    }
+
+    /// σ for a pixel of value `v` in an image with range `[min, max]`.
+    pub fn sigma_at(&self, v: f32, min: f32, max: f32) -> f64 {
+        match *self {
+            NoiseModel::None => 0.0,
+            NoiseModel::Fixed { sigma } => sigma,
+            NoiseModel::IntensityDependent {
+                sigma_min,
+                sigma_max,
+            } => {
+                if max - min <= FLAT_CONTRAST {
+                    0.5 * (sigma_min + sigma_max)
+                } else {
+                    sigma_min + (sigma_max - sigma_min) * f64::from(v - min) / f64::from(max - min)
+                }
+            }
+        }
+    }
+
+    /// Add the noise for `seed` to `img` in place and clip to `[0, 1]`.
+    /// With [`NoiseModel::None`] only clips.
+    ///
+    /// # Errors
+    /// Invalid σ values; an empty image.
+    pub fn apply(&self, mut img: ArrayViewMut2<'_, f32>, seed: u64) -> Result<()> {
+        self.validate()?;
+        if img.is_empty() {
+            let (rows, cols) = img.dim();
+            return Err(DegradeError::EmptyImage { rows, cols });
+        }
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for &v in img.iter() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        // σ = a + b · v, one multiply-add per pixel.
+        let (a, b) = match *self {
+            NoiseModel::None => {
+                img.mapv_inplace(|v| v.clamp(0.0, 1.0));
+                return Ok(());
+            }
+            NoiseModel::Fixed { sigma } => (sigma as f32, 0.0f32),
+            NoiseModel::IntensityDependent {
+                sigma_min,
+                sigma_max,
+            } => {
+                if hi - lo <= FLAT_CONTRAST {
+                    ((0.5 * (sigma_min + sigma_max)) as f32, 0.0)
+                } else {
+                    let b = ((sigma_max - sigma_min) / f64::from(hi - lo)) as f32;
+                    (sigma_min as f32 - b * lo, b)
+                }
+            }
+        };
+        for v in img.iter_mut() {
+            let z: f32 = rng.sample(StandardNormal);
+            *v = (*v + (a + b * *v) * z).clamp(0.0, 1.0);
+        }
+        Ok(())
+    }
+}

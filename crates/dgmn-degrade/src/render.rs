@@ -1,0 +1,457 @@
+//! The cached renderer: one ideal image, many parameter sets.
+//!
+//! `I_d = clip(V * (Σ α_m G_m) * D * pad(I_s) + N)` (eq. 2). The ideal image
+//! is padded once by edge replication (the backlit background continues
+//! past the crop) and its spectrum cached at construction; a render then
+//! builds `D` (and `V`), transforms them, multiplies their spectra with
+//! the separable Gaussian-mixture spectrum and the cached ideal spectrum,
+//! and inverts once: the kernels are composed in the frequency domain
+//! (see `dgmn_optics::fft`). No FFT is planned and nothing is allocated
+//! per render; all buffers live in [`RenderScratch`].
+
+use crate::error::{DegradeError, Result};
+use crate::model::Model;
+use crate::noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
+use crate::params::{DgmnParams, ParamRanges};
+use crate::space::ParamSpace;
+use dgmn_optics::{
+    AiryOptions, ConvWork, DefocusMixture, FftConvolver, Kernel, MotionModel, Spectrum,
+    Supersample, airy_kernel_with, compose, defocus_kernel, fill_airy, fill_motion,
+    gaussian_profile_into, max_motion_kernel_size, motion_kernel, motion_kernel_size,
+};
+use ndarray::{Array2, ArrayView2, Axis, Slice};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the pipeline that are not optimised.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RenderOptions {
+    /// Wavelength of the Airy pattern, µm (default 0.55).
+    pub wavelength_um: f64,
+    /// Pixel-area integration of the Airy kernel.
+    pub airy_supersample: Supersample,
+    /// The Gaussian-mixture rule.
+    pub mixture: DefocusMixture,
+    /// Line (default) or the literal eq. 4–5.
+    pub motion: MotionModel,
+    /// σ of the fixed noise of M1/M2 (default 0.02 = (σ_min + σ_max)/2).
+    pub fixed_sigma: f64,
+    /// σ_min of eq. 1 (default 0.009).
+    pub sigma_min: f64,
+    /// σ_max of eq. 1 (default 0.031).
+    pub sigma_max: f64,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            wavelength_um: dgmn_optics::DEFAULT_WAVELENGTH_UM,
+            airy_supersample: Supersample::Auto,
+            mixture: DefocusMixture::default(),
+            motion: MotionModel::Line,
+            fixed_sigma: DEFAULT_FIXED_SIGMA,
+            sigma_min: PAPER_SIGMA_MIN,
+            sigma_max: PAPER_SIGMA_MAX,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// The noise model `model` uses with these options.
+    pub fn noise_for(&self, model: Model) -> NoiseModel {
+        if model.has_adaptive_noise() {
+            NoiseModel::IntensityDependent {
+                sigma_min: self.sigma_min,
+                sigma_max: self.sigma_max,
+            }
+        } else {
+            NoiseModel::Fixed {
+                sigma: self.fixed_sigma,
+            }
+        }
+    }
+
+    fn airy(&self) -> AiryOptions {
+        AiryOptions {
+            wavelength_um: self.wavelength_um,
+            supersample: self.airy_supersample,
+        }
+    }
+
+    /// Check the options.
+    ///
+    /// # Errors
+    /// Non-positive wavelength; invalid noise σ values.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.wavelength_um.is_finite() && self.wavelength_um > 0.0) {
+            return Err(DegradeError::InvalidParam {
+                name: "wavelength_um",
+                value: self.wavelength_um,
+                reason: "must be finite and > 0".into(),
+            });
+        }
+        self.noise_for(Model::M1).validate()?;
+        self.noise_for(Model::M3).validate()
+    }
+}
+
+/// The diffraction, defocus and motion kernels of one parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PsfParts {
+    /// `D`.
+    pub diffraction: Kernel,
+    /// `Σ α_m G_m`.
+    pub defocus: Kernel,
+    /// `V` (models with motion blur).
+    pub motion: Option<Kernel>,
+}
+
+/// Per-thread buffers of a [`Renderer`] (from [`Renderer::scratch`]).
+pub struct RenderScratch {
+    work: ConvWork,
+    spec: Spectrum,
+    tmp: Spectrum,
+    airy: Array2<f64>,
+    motion: Array2<f64>,
+    profile: Vec<f64>,
+    col_f: Vec<Vec<f32>>,
+    row_f: Vec<Vec<f32>>,
+    fft_dim: (usize, usize),
+}
+
+impl std::fmt::Debug for RenderScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "RenderScratch(fft {:?})", self.fft_dim)
+    }
+}
+
+/// Renders degraded images of one ideal image for many parameter sets.
+/// `Send + Sync`: share one renderer between threads, give each thread its
+/// own [`RenderScratch`].
+#[derive(Debug)]
+pub struct Renderer {
+    h: usize,
+    w: usize,
+    ranges: ParamRanges,
+    options: RenderOptions,
+    conv: FftConvolver,
+    ideal_spec: Spectrum,
+    max_kd: usize,
+    max_gk: usize,
+    max_mv: usize,
+}
+
+impl Renderer {
+    /// Plan for `ideal` and kernels up to the largest of `ranges` (motion
+    /// capacity is always included, so one renderer serves all models).
+    ///
+    /// # Errors
+    /// Empty or non-finite image; invalid ranges or options.
+    pub fn new(
+        ideal: ArrayView2<'_, f32>,
+        ranges: &ParamRanges,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        let (h, w) = ideal.dim();
+        if h == 0 || w == 0 {
+            return Err(DegradeError::EmptyImage { rows: h, cols: w });
+        }
+        ranges.validate()?;
+        options.validate()?;
+        let max_kd = ranges.kd[1];
+        let max_gk = ranges.gk[1];
+        let max_mv = max_motion_kernel_size(ranges.kv[1], options.motion)?;
+        let cmax = max_kd + max_gk + max_mv - 2;
+        let conv = FftConvolver::new(h, w, cmax, cmax)?;
+        let mut work = conv.new_work();
+        let mut ideal_spec = conv.new_spectrum();
+        conv.image_spectrum(ideal, &mut work, &mut ideal_spec)?;
+        Ok(Self {
+            h,
+            w,
+            ranges: *ranges,
+            options,
+            conv,
+            ideal_spec,
+            max_kd,
+            max_gk,
+            max_mv,
+        })
+    }
+
+    /// [`Renderer::new`] over a space's ranges.
+    ///
+    /// # Errors
+    /// As [`Renderer::new`].
+    pub fn from_space(
+        ideal: ArrayView2<'_, f32>,
+        space: &ParamSpace,
+        options: RenderOptions,
+    ) -> Result<Self> {
+        Self::new(ideal, space.ranges(), options)
+    }
+
+    /// `(height, width)` of the images.
+    pub fn dim(&self) -> (usize, usize) {
+        (self.h, self.w)
+    }
+
+    /// The ranges the renderer was planned for.
+    pub fn ranges(&self) -> &ParamRanges {
+        &self.ranges
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// The padded FFT grid.
+    pub fn fft_dim(&self) -> (usize, usize) {
+        self.conv.fft_dim()
+    }
+
+    /// Fresh buffers for one thread.
+    pub fn scratch(&self) -> RenderScratch {
+        let (nfc, nr) = self.conv.factor_lens();
+        let m = self.options.mixture.len();
+        RenderScratch {
+            work: self.conv.new_work(),
+            spec: self.conv.new_spectrum(),
+            tmp: self.conv.new_spectrum(),
+            airy: Array2::zeros((self.max_kd, self.max_kd)),
+            motion: Array2::zeros((self.max_mv, self.max_mv)),
+            profile: vec![0.0; self.max_gk],
+            col_f: vec![vec![0.0; nfc]; m],
+            row_f: vec![vec![0.0; nr]; m],
+            fft_dim: self.conv.fft_dim(),
+        }
+    }
+
+    fn check(&self, p: &DgmnParams, model: Model) -> Result<Option<usize>> {
+        p.validate()?;
+        if p.kd > self.max_kd {
+            return Err(DegradeError::KernelTooLarge {
+                name: "kd",
+                size: p.kd,
+                max: self.max_kd,
+            });
+        }
+        if p.gk > self.max_gk {
+            return Err(DegradeError::KernelTooLarge {
+                name: "gk",
+                size: p.gk,
+                max: self.max_gk,
+            });
+        }
+        if model.has_motion() {
+            let n = motion_kernel_size(p.kv, p.theta, self.options.motion)?;
+            if n > self.max_mv {
+                return Err(DegradeError::KernelTooLarge {
+                    name: "kv",
+                    size: n,
+                    max: self.max_mv,
+                });
+            }
+            Ok(Some(n))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// Render `params` under `model` into `out` (image size): the blur of
+    /// eq. 2, then the model's noise for `noise_seed` (`None` = noise-free,
+    /// only clipped to `[0, 1]`).
+    ///
+    /// # Errors
+    /// Invalid parameters (by name), kernels beyond the planned ranges,
+    /// scratch of another renderer, wrong output shape.
+    pub fn render(
+        &self,
+        params: &DgmnParams,
+        model: Model,
+        noise_seed: Option<u64>,
+        scratch: &mut RenderScratch,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
+        let noise = self.options.noise_for(model);
+        self.render_with_noise(params, model, noise_seed.map(|s| (noise, s)), scratch, out)
+    }
+
+    /// [`Renderer::render`] with an explicit noise model (or none).
+    ///
+    /// # Errors
+    /// As [`Renderer::render`]; invalid noise σ.
+    pub fn render_with_noise(
+        &self,
+        params: &DgmnParams,
+        model: Model,
+        noise: Option<(NoiseModel, u64)>,
+        scratch: &mut RenderScratch,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
+        self.blur_into(params, model, scratch, out)?;
+        match noise {
+            Some((n, seed)) => n.apply(out.view_mut(), seed),
+            None => {
+                out.mapv_inplace(|v| v.clamp(0.0, 1.0));
+                Ok(())
+            }
+        }
+    }
+
+    /// The noise-free blurred image `I_m` (not clipped).
+    ///
+    /// # Errors
+    /// As [`Renderer::render`].
+    pub fn blur_into(
+        &self,
+        p: &DgmnParams,
+        model: Model,
+        s: &mut RenderScratch,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
+        let mv = self.check(p, model)?;
+        if out.dim() != (self.h, self.w) {
+            return Err(DegradeError::ShapeMismatch {
+                what: "output image",
+                expected: (self.h, self.w),
+                got: out.dim(),
+            });
+        }
+        if s.fft_dim != self.conv.fft_dim()
+            || s.airy.nrows() < self.max_kd
+            || s.motion.nrows() < self.max_mv
+            || s.profile.len() < self.max_gk
+            || s.col_f.len() != self.options.mixture.len()
+        {
+            return Err(DegradeError::ShapeMismatch {
+                what: "render scratch (made by another renderer)",
+                expected: self.conv.fft_dim(),
+                got: s.fft_dim,
+            });
+        }
+        // Diffraction.
+        let airy = s
+            .airy
+            .slice_axis_mut(Axis(0), Slice::from(0..p.kd))
+            .slice_axis_move(Axis(1), Slice::from(0..p.kd));
+        fill_airy(airy, p.na, p.ks, &self.options.airy())?;
+        let airy = s
+            .airy
+            .slice_axis(Axis(0), Slice::from(0..p.kd))
+            .slice_axis_move(Axis(1), Slice::from(0..p.kd));
+        self.conv.kernel_spectrum(airy, &mut s.work, &mut s.spec)?;
+        // Motion.
+        if let Some(n) = mv {
+            let mot = s
+                .motion
+                .slice_axis_mut(Axis(0), Slice::from(0..n))
+                .slice_axis_move(Axis(1), Slice::from(0..n));
+            fill_motion(mot, p.kv, p.theta, self.options.motion)?;
+            let mot = s
+                .motion
+                .slice_axis(Axis(0), Slice::from(0..n))
+                .slice_axis_move(Axis(1), Slice::from(0..n));
+            self.conv.kernel_spectrum(mot, &mut s.work, &mut s.tmp)?;
+            s.spec.mul_assign(&s.tmp)?;
+        }
+        s.spec.mul_assign(&self.ideal_spec)?;
+        // Gaussian mixture: separable, spectrum from 1-D factors.
+        let mix = &self.options.mixture;
+        let prof = &mut s.profile[..p.gk];
+        for (m, &scale) in mix.scales().iter().enumerate() {
+            gaussian_profile_into(prof, p.gs * scale)?;
+            self.conv
+                .profile_factors(prof, &mut s.work, &mut s.col_f[m], &mut s.row_f[m])?;
+        }
+        let empty: &[f32] = &[];
+        let mut terms: [(f32, &[f32], &[f32]); 16] = [(0.0, empty, empty); 16];
+        for (m, &wt) in mix.weights().iter().enumerate() {
+            terms[m] = (wt as f32, &s.col_f[m], &s.row_f[m]);
+        }
+        s.spec.mul_separable_sum(&terms[..mix.len()])?;
+        self.conv
+            .inverse(&mut s.spec, &mut s.work, out.view_mut())?;
+        Ok(())
+    }
+
+    /// The diffraction, defocus and (if the model has it) motion kernels.
+    ///
+    /// # Errors
+    /// Invalid parameters.
+    pub fn psf_parts(&self, p: &DgmnParams, model: Model) -> Result<PsfParts> {
+        psf_parts(p, model, &self.options)
+    }
+
+    /// The composite PSF `V * (Σ α_m G_m) * D` (full size), for comparing
+    /// fitted and true blurs.
+    ///
+    /// # Errors
+    /// Invalid parameters.
+    pub fn psf(&self, p: &DgmnParams, model: Model) -> Result<Kernel> {
+        psf(p, model, &self.options)
+    }
+}
+
+/// The kernels of `p` under `model` with `options` (allocating).
+///
+/// # Errors
+/// Invalid parameters.
+pub fn psf_parts(p: &DgmnParams, model: Model, options: &RenderOptions) -> Result<PsfParts> {
+    p.validate()?;
+    Ok(PsfParts {
+        diffraction: airy_kernel_with(p.na, p.kd, p.ks, &options.airy())?,
+        defocus: defocus_kernel(p.gk, p.gs, &options.mixture)?,
+        motion: if model.has_motion() {
+            Some(motion_kernel(p.kv, p.theta, options.motion)?)
+        } else {
+            None
+        },
+    })
+}
+
+/// The composite PSF of `p` under `model` (full linear convolution of the
+/// parts).
+///
+/// # Errors
+/// Invalid parameters.
+pub fn psf(p: &DgmnParams, model: Model, options: &RenderOptions) -> Result<Kernel> {
+    let parts = psf_parts(p, model, options)?;
+    Ok(match &parts.motion {
+        Some(v) => compose(&[&parts.diffraction, &parts.defocus, v]),
+        None => compose(&[&parts.diffraction, &parts.defocus]),
+    })
+}
+
+/// One-off convenience (allocating, plans a renderer for exactly these
+/// parameters): degrade `ideal` with `p` under `model`; `seed = None` for
+/// noise-free.
+///
+/// # Errors
+/// As [`Renderer::new`] and [`Renderer::render`].
+pub fn degrade(
+    ideal: ArrayView2<'_, f32>,
+    p: &DgmnParams,
+    model: Model,
+    options: &RenderOptions,
+    seed: Option<u64>,
+) -> Result<Array2<f32>> {
+    p.validate()?;
+    let mut ranges = ParamRanges::table3().including(p);
+    // Plan only as large as needed.
+    ranges.kd[1] = p.kd;
+    ranges.gk[1] = p.gk;
+    ranges.kd[0] = ranges.kd[0].min(p.kd);
+    ranges.gk[0] = ranges.gk[0].min(p.gk);
+    ranges.kv = if model.has_motion() {
+        [p.kv.min(ranges.kv[0]), p.kv]
+    } else {
+        [0.0, 0.0]
+    };
+    let r = Renderer::new(ideal, &ranges, options.clone())?;
+    let mut s = r.scratch();
+    let mut out = Array2::zeros(r.dim());
+    r.render(p, model, seed, &mut s, &mut out)?;
+    Ok(out)
+}

@@ -122,13 +122,24 @@ fn channel_row(g: &[f32], cols: usize, r: usize, ch: &mut [f32]) {
     let (p45, rest) = rest.split_at_mut(w);
     let (n45, rest) = rest.split_at_mut(w);
     let (p135, n135) = rest.split_at_mut(w);
+    // Equal-length slices so that the loop has no bounds checks and vectorises.
+    let (ml, mc, mr) = (&mid[..w], &mid[1..w + 1], &mid[2..w + 2]);
+    let (ul, uc, ur) = (&up[..w], &up[1..w + 1], &up[2..w + 2]);
+    let (dl, dc, dr) = (&dn[..w], &dn[1..w + 1], &dn[2..w + 2]);
+    let (c0, p0, n0, p90, n90) = (
+        &mut c0[..w],
+        &mut p0[..w],
+        &mut n0[..w],
+        &mut p90[..w],
+        &mut n90[..w],
+    );
+    let (p45, n45, p135, n135) = (&mut p45[..w], &mut n45[..w], &mut p135[..w], &mut n135[..w]);
     for i in 0..w {
-        let c = i + 1;
-        c0[i] = mid[c];
-        let d0 = 0.5 * (mid[c + 1] - mid[c - 1]);
-        let d90 = 0.5 * (dn[c] - up[c]);
-        let d45 = inv_diag * (up[c + 1] - dn[c - 1]);
-        let d135 = inv_diag * (dn[c + 1] - up[c - 1]);
+        c0[i] = mc[i];
+        let d0 = 0.5 * (mr[i] - ml[i]);
+        let d90 = 0.5 * (dc[i] - uc[i]);
+        let d45 = inv_diag * (ur[i] - dl[i]);
+        let d135 = inv_diag * (dr[i] - ul[i]);
         p0[i] = d0.max(0.0);
         n0[i] = (-d0).max(0.0);
         p90[i] = d90.max(0.0);

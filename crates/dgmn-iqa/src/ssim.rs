@@ -145,45 +145,70 @@ impl SsimScale {
 
     /// Mean SSIM and mean contrast-structure term `cs` over the valid region, for a candidate of
     /// the same size (row-major).
+    ///
+    /// Each input row is filtered horizontally once (for `y`, `y²` and `x·y`) into a ring of the
+    /// last 11 rows; each output row is then the vertical combination of the ring. Both passes use
+    /// the window's symmetry (6 multiplications per tap pair instead of 11).
     pub(crate) fn eval<T: Copy + Into<f64>>(&self, y: &[T]) -> (f64, f64) {
         let (rows, cols) = (self.rows, self.cols);
         debug_assert_eq!(y.len(), rows * cols);
         let (oh, ow) = (rows - WINDOW + 1, cols - WINDOW + 1);
         let win = &self.win;
-        with_scratch_f64(3 * cols + 3 * ow, |buf| {
-            let (vy, rest) = buf.split_at_mut(cols);
-            let (vyy, rest) = rest.split_at_mut(cols);
-            let (vxy, rest) = rest.split_at_mut(cols);
-            let (hy, rest) = rest.split_at_mut(ow);
-            let (hyy, hxy) = rest.split_at_mut(ow);
+        let ring_len = 3 * WINDOW * ow;
+        with_scratch_f64(ring_len + 3 * cols + 3 * ow, |buf| {
+            let (ring, rest) = buf.split_at_mut(ring_len);
+            let (tmp, rest) = rest.split_at_mut(3 * cols);
+            let (out, _) = rest.split_at_mut(3 * ow);
             let mut sum_ssim = 0.0f64;
             let mut sum_cs = 0.0f64;
-            for r in 0..oh {
-                vy.fill(0.0);
-                vyy.fill(0.0);
-                vxy.fill(0.0);
-                for (k, &g) in win.iter().enumerate() {
-                    let off = (r + k) * cols;
-                    let yr = &y[off..off + cols];
-                    let xr = &self.x[off..off + cols];
-                    for c in 0..cols {
-                        let yv: f64 = yr[c].into();
-                        vy[c] += g * yv;
-                        vyy[c] += g * (yv * yv);
-                        vxy[c] += g * (xr[c] * yv);
+            for i in 0..rows {
+                // Row products.
+                let off = i * cols;
+                let (ty, rest) = tmp.split_at_mut(cols);
+                let (tyy, txy) = rest.split_at_mut(cols);
+                for (((a, b), d), (&yv, &xv)) in ty
+                    .iter_mut()
+                    .zip(tyy.iter_mut())
+                    .zip(txy.iter_mut())
+                    .zip(y[off..off + cols].iter().zip(&self.x[off..off + cols]))
+                {
+                    let yv: f64 = yv.into();
+                    *a = yv;
+                    *b = yv * yv;
+                    *d = xv * yv;
+                }
+                // Horizontal pass into ring slot i % 11.
+                let slot = i % WINDOW;
+                for (p, src) in [&*ty, &*tyy, &*txy].into_iter().enumerate() {
+                    let dst = &mut ring[(p * WINDOW + slot) * ow..(p * WINDOW + slot + 1) * ow];
+                    sym_filter(src, win, dst);
+                }
+                if i + 1 < WINDOW {
+                    continue;
+                }
+                // Vertical pass for output row r = i − 10.
+                let r = i + 1 - WINDOW;
+                for p in 0..3 {
+                    let o = &mut out[p * ow..(p + 1) * ow];
+                    let plane = &ring[p * WINDOW * ow..(p + 1) * WINDOW * ow];
+                    let row = |k: usize| {
+                        let s = (r + k) % WINDOW;
+                        &plane[s * ow..(s + 1) * ow]
+                    };
+                    let h = WINDOW / 2;
+                    let (gc, mid) = (win[h], row(h));
+                    for (o, &m) in o.iter_mut().zip(mid) {
+                        *o = gc * m;
+                    }
+                    for k in 0..h {
+                        let (g, a, b) = (win[k], row(k), row(WINDOW - 1 - k));
+                        for ((o, &a), &b) in o.iter_mut().zip(a).zip(b) {
+                            *o += g * (a + b);
+                        }
                     }
                 }
-                hy.fill(0.0);
-                hyy.fill(0.0);
-                hxy.fill(0.0);
-                for (k, &g) in win.iter().enumerate() {
-                    let (a, b, d) = (&vy[k..k + ow], &vyy[k..k + ow], &vxy[k..k + ow]);
-                    for c in 0..ow {
-                        hy[c] += g * a[c];
-                        hyy[c] += g * b[c];
-                        hxy[c] += g * d[c];
-                    }
-                }
+                let (hy, rest) = out.split_at(ow);
+                let (hyy, hxy) = rest.split_at(ow);
                 let ux = &self.ux[r * ow..(r + 1) * ow];
                 let uxx = &self.uxx[r * ow..(r + 1) * ow];
                 let mut row_ssim = 0.0;
@@ -204,6 +229,24 @@ impl SsimScale {
             let n = (oh * ow) as f64;
             (sum_ssim / n, sum_cs / n)
         })
+    }
+}
+
+/// Valid correlation of `src` with the symmetric 11-tap window into `dst` (`src.len() − 10`).
+fn sym_filter(src: &[f64], win: &[f64; WINDOW], dst: &mut [f64]) {
+    let n = dst.len();
+    let h = WINDOW / 2;
+    let gc = win[h];
+    for (d, &m) in dst.iter_mut().zip(&src[h..h + n]) {
+        *d = gc * m;
+    }
+    for k in 0..h {
+        let g = win[k];
+        let a = &src[k..k + n];
+        let b = &src[WINDOW - 1 - k..WINDOW - 1 - k + n];
+        for ((d, &a), &b) in dst.iter_mut().zip(a).zip(b) {
+            *d += g * (a + b);
+        }
     }
 }
 

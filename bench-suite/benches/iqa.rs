@@ -1,0 +1,36 @@
+//! Image-quality metrics per 230×230 pair with a prepared reference (the fitting hot path):
+//! the weight-free default `sdists`, SSIM, MS-SSIM, and DISTS with random weights of the right
+//! shapes (full VGG16 forward of the candidate; the reference's features are cached).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dgmn_iqa::{Metric, MsSsim, Sdists, Ssim};
+use ndarray::Array2;
+use std::hint::black_box;
+
+fn droplet(edge: f64, shift: f64) -> Array2<f32> {
+    Array2::from_shape_fn((230, 230), |(r, c)| {
+        let d = ((r as f64 - 115.0).powi(2) + (c as f64 - 115.0 - shift).powi(2)).sqrt();
+        let v = 0.15 + 0.7 * 0.5 * (1.0 + ((d - 40.0) / edge).tanh());
+        // A deterministic texture so the images are not piecewise smooth.
+        (v + 0.01 * ((r * 31 + c * 17) % 13) as f64 / 13.0) as f32
+    })
+}
+
+fn bench_metrics(c: &mut Criterion) {
+    let reference = droplet(1.5, 0.0);
+    let candidate = droplet(3.0, 1.0);
+    let mut g = c.benchmark_group("iqa_230x230_prepared");
+    g.sample_size(20);
+    g.measurement_time(std::time::Duration::from_secs(2));
+    let metrics: Vec<Box<dyn Metric>> = vec![Box::new(Sdists), Box::new(Ssim), Box::new(MsSsim)];
+    for m in &metrics {
+        let p = m.prepare(&reference).unwrap();
+        g.bench_function(m.name(), |b| {
+            b.iter(|| black_box(p.distance(black_box(&candidate)).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_metrics);
+criterion_main!(benches);

@@ -14,10 +14,20 @@
 //! directories, atomic writes, resume and merging of manifests
 //! ([`manifest`]).
 
+pub mod config;
+pub mod generate;
 pub mod jitter;
 pub mod manifest;
+pub mod plan;
+pub mod render;
 pub mod seed;
 pub mod shard;
+
+pub use config::{Centre, DatasetInfo, SynthConfig, parse_params, parse_ranges, parse_shapes};
+pub use generate::Generator;
+pub use plan::{Planner, SamplePlan, file_name};
+pub use render::SampleRenderer;
+pub use shard::Shard;
 
 /// Errors of dataset planning and generation.
 #[derive(Debug, thiserror::Error)]
@@ -28,6 +38,9 @@ pub enum SynthError {
     /// A bad generator setting (count 0, unknown shape, jitter outside [0, 1], …).
     #[error("{0}")]
     Settings(String),
+    /// A sample that cannot be generated.
+    #[error("{0}")]
+    Generate(String),
     /// Manifest parts that cannot be joined.
     #[error("cannot merge manifests: {0}")]
     Merge(String),

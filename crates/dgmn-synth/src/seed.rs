@@ -8,8 +8,8 @@
 //! stream(sample_seed, k) = splitmix64(sample_seed + k * 0x9E3779B97F4A7C15)   (wrapping)
 //! ```
 //!
-//! Each random choice of a sample (its shape, which fit it is drawn around,
-//! the parameter jitter, the droplet geometry, the noise) has its own stream
+//! Each random choice of a sample (which fit it is drawn around, the
+//! parameter jitter, the droplet (shape and geometry), the noise) has its own stream
 //! `k` (see [`Stream`]) and its own `Pcg64Mcg` generator seeded from it, so a
 //! change to how one choice consumes random numbers never shifts the others.
 //! Nothing depends on thread ids, shard layout, wall-clock time or the order
@@ -37,8 +37,6 @@ pub fn sample_seed(seed: u64, index: u64) -> u64 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u64)]
 pub enum Stream {
-    /// Which droplet shape the sample shows.
-    Shape = 1,
     /// Which fit (centre of the parameter cloud) the sample is drawn around.
     Fit = 2,
     /// The jitter of the parameters in the normalised box.
@@ -79,13 +77,7 @@ mod tests {
             for i in 0..256u64 {
                 let s = sample_seed(seed, i);
                 assert!(seen.insert(s), "collision at seed {seed} index {i}");
-                let streams = [
-                    Stream::Shape,
-                    Stream::Fit,
-                    Stream::Jitter,
-                    Stream::Droplet,
-                    Stream::Noise,
-                ];
+                let streams = [Stream::Fit, Stream::Jitter, Stream::Droplet, Stream::Noise];
                 let subs: std::collections::HashSet<u64> =
                     streams.iter().map(|&k| stream_seed(s, k)).collect();
                 assert_eq!(subs.len(), streams.len());

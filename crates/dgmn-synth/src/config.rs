@@ -1,0 +1,316 @@
+//! Generator settings and `dataset.toml`.
+
+use dgmn_degrade::{DgmnParams, Model, ParamRanges, RenderOptions};
+use dgmn_droplet::{RandomDropletConfig, Shape};
+use serde::{Deserialize, Serialize};
+
+use crate::SynthError;
+
+/// Largest accepted image side (pixels).
+pub const MAX_SIZE: usize = 4096;
+/// Smallest accepted image side (pixels).
+pub const MIN_SIZE: usize = 16;
+
+/// One centre of the parameter cloud: a fit (or a hand-written parameter file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Centre {
+    /// Where it came from (the fit directory or the parameter file), for
+    /// the record; not part of the sample identity.
+    pub name: String,
+    /// The parameters, physical units.
+    pub params: DgmnParams,
+}
+
+/// Everything that determines the samples of a dataset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthConfig {
+    /// Dataset seed (stored as a string in TOML, which has no unsigned 64-bit integers).
+    #[serde(with = "u64_string")]
+    pub seed: u64,
+    /// Number of samples, indices `0..count`.
+    pub count: u64,
+    /// Image side in pixels (square images).
+    pub size: usize,
+    /// Degradation model.
+    pub model: Model,
+    /// Jitter in the normalised box, as a fraction of the box width (see [`crate::jitter`]).
+    pub jitter: f64,
+    /// Shapes drawn uniformly.
+    pub shapes: Vec<Shape>,
+    /// Ranges defining the normalised box (Table 3 unless overridden).
+    pub ranges: ParamRanges,
+    /// The fits the samples are drawn around (each sample picks one uniformly).
+    pub centres: Vec<Centre>,
+    /// The droplet generator's ranges (its `height`, `width` and `shapes`
+    /// are replaced by `size` and `shapes`; with motion blur its angle
+    /// range is replaced per sample by the sample's θ, see [`crate::plan`]).
+    pub droplet: RandomDropletConfig,
+    /// Fixed settings of the degradation pipeline.
+    pub render: RenderOptions,
+}
+
+impl SynthConfig {
+    /// A configuration with the defaults of `dgmn synth` around `centres`.
+    pub fn new(centres: Vec<Centre>) -> Self {
+        SynthConfig {
+            seed: 0,
+            count: 1000,
+            size: 230,
+            model: Model::Dgmn,
+            jitter: 0.1,
+            shapes: Shape::ALL.to_vec(),
+            ranges: ParamRanges::table3(),
+            centres,
+            droplet: RandomDropletConfig::default(),
+            render: RenderOptions::default(),
+        }
+    }
+
+    /// Check the settings (not the centres against the ranges: see
+    /// [`crate::Planner::new`]).
+    ///
+    /// # Errors
+    /// [`SynthError::Settings`] naming the setting.
+    pub fn validate(&self) -> Result<(), SynthError> {
+        let bad = |s: String| Err(SynthError::Settings(s));
+        if self.count == 0 {
+            return bad("--count must be at least 1 (got 0)".into());
+        }
+        if !(MIN_SIZE..=MAX_SIZE).contains(&self.size) {
+            return bad(format!(
+                "--size {} must be between {MIN_SIZE} and {MAX_SIZE} pixels",
+                self.size
+            ));
+        }
+        if !(self.jitter.is_finite() && (0.0..=crate::jitter::MAX_JITTER).contains(&self.jitter)) {
+            return bad(format!(
+                "--jitter {} must be between 0 and {} (a fraction of each parameter's range)",
+                self.jitter,
+                crate::jitter::MAX_JITTER
+            ));
+        }
+        if self.shapes.is_empty() {
+            return bad("--shapes is empty (choose from round, tail, satellites)".into());
+        }
+        if self.centres.is_empty() {
+            return bad("no fits given (use --fits DIR... or --params FILE)".into());
+        }
+        self.ranges
+            .validate()
+            .map_err(|e| SynthError::Settings(format!("parameter ranges: {e}")))?;
+        self.render
+            .validate()
+            .map_err(|e| SynthError::Settings(format!("render options: {e}")))?;
+        Ok(())
+    }
+}
+
+/// Parse a comma-separated list of shape names (`round,tail,satellites`).
+///
+/// # Errors
+/// An unknown name (quoted in the message) or an empty list.
+pub fn parse_shapes<S: AsRef<str>>(names: &[S]) -> Result<Vec<Shape>, SynthError> {
+    let mut out: Vec<Shape> = Vec::new();
+    for n in names {
+        let n = n.as_ref().trim();
+        if n.is_empty() {
+            continue;
+        }
+        let s: Shape = n.parse().map_err(|_| {
+            SynthError::Settings(format!(
+                "unknown shape {n:?} in --shapes (expected round, tail or satellites)"
+            ))
+        })?;
+        if !out.contains(&s) {
+            out.push(s);
+        }
+    }
+    if out.is_empty() {
+        return Err(SynthError::Settings(
+            "--shapes is empty (choose from round, tail, satellites)".into(),
+        ));
+    }
+    Ok(out)
+}
+
+/// Parse a parameter file (physical units, the TOML of `dgmn degrade --params`).
+///
+/// # Errors
+/// What [`DgmnParams::from_toml_str`] rejects.
+pub fn parse_params(text: &str) -> Result<DgmnParams, SynthError> {
+    DgmnParams::from_toml_str(text).map_err(|e| SynthError::Settings(e.to_string()))
+}
+
+/// Parse a ranges file (the TOML of [`ParamRanges`]).
+///
+/// # Errors
+/// What [`ParamRanges::from_toml_str`] rejects.
+pub fn parse_ranges(text: &str) -> Result<ParamRanges, SynthError> {
+    ParamRanges::from_toml_str(text).map_err(|e| SynthError::Settings(e.to_string()))
+}
+
+/// The contents of `DATASET/dataset.toml`: the generator, its version,
+/// the file format and the settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetInfo {
+    /// `"dgmn-synth"`.
+    pub generator: String,
+    /// The crate version that generated the samples.
+    pub version: String,
+    /// PNG bit depth (8 or 16) of both images.
+    pub bit_depth: u8,
+    /// The settings.
+    pub config: SynthConfig,
+}
+
+impl DatasetInfo {
+    /// The record of a dataset generated now with `config`.
+    pub fn new(config: SynthConfig, bit_depth: u8) -> Self {
+        DatasetInfo {
+            generator: "dgmn-synth".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            bit_depth,
+            config,
+        }
+    }
+
+    /// TOML text.
+    ///
+    /// # Errors
+    /// Serialisation failures (not expected for valid settings).
+    pub fn to_toml(&self) -> Result<String, SynthError> {
+        toml::to_string(self).map_err(|e| SynthError::Settings(format!("dataset.toml: {e}")))
+    }
+
+    /// Parse TOML text.
+    ///
+    /// # Errors
+    /// Syntax errors, unknown or missing keys.
+    pub fn from_toml(text: &str) -> Result<Self, SynthError> {
+        toml::from_str(text).map_err(|e| SynthError::Settings(format!("dataset.toml: {e}")))
+    }
+
+    /// The settings in which `self` and `other` differ (dotted keys), or
+    /// `None` when they would generate the same samples. The centres'
+    /// names are not compared (a fit directory may be given by another
+    /// path), their parameters are.
+    pub fn differences(&self, other: &DatasetInfo) -> Option<String> {
+        let norm = |i: &DatasetInfo| -> Option<toml::Value> {
+            let mut v = toml::Value::try_from(i).ok()?;
+            if let Some(cs) = v
+                .get_mut("config")
+                .and_then(|c| c.get_mut("centres"))
+                .and_then(|c| c.as_array_mut())
+            {
+                for c in cs {
+                    if let Some(t) = c.as_table_mut() {
+                        t.remove("name");
+                    }
+                }
+            }
+            Some(v)
+        };
+        let (Some(a), Some(b)) = (norm(self), norm(other)) else {
+            return Some("unreadable settings".into());
+        };
+        let mut diffs = Vec::new();
+        diff_values("", &a, &b, &mut diffs);
+        (!diffs.is_empty()).then(|| diffs.join(", "))
+    }
+}
+
+fn diff_values(prefix: &str, a: &toml::Value, b: &toml::Value, out: &mut Vec<String>) {
+    match (a.as_table(), b.as_table()) {
+        (Some(ta), Some(tb)) => {
+            let mut keys: Vec<&String> = ta.keys().chain(tb.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                let name = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                match (ta.get(k), tb.get(k)) {
+                    (Some(x), Some(y)) => diff_values(&name, x, y, out),
+                    _ => out.push(name),
+                }
+            }
+        }
+        _ => {
+            if a != b {
+                out.push(format!("{prefix}: {a} here, {b} in the dataset"));
+            }
+        }
+    }
+}
+
+mod u64_string {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&v.to_string())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> SynthConfig {
+        SynthConfig::new(vec![Centre {
+            name: "a".into(),
+            params: DgmnParams::default(),
+        }])
+    }
+
+    #[test]
+    fn dataset_toml_round_trips_and_diffs() {
+        let mut c = cfg();
+        c.seed = u64::MAX;
+        let info = DatasetInfo::new(c, 16);
+        let text = info.to_toml().unwrap();
+        let back = DatasetInfo::from_toml(&text).unwrap();
+        assert_eq!(back, info);
+        assert_eq!(info.differences(&back), None);
+        let mut other = back.clone();
+        other.config.centres[0].name = "elsewhere/a".into();
+        assert_eq!(info.differences(&other), None);
+        other.config.jitter = 0.2;
+        other.bit_depth = 8;
+        let d = info.differences(&other).unwrap();
+        assert!(
+            d.contains("config.jitter") && d.contains("bit_depth"),
+            "{d}"
+        );
+    }
+
+    #[test]
+    fn validation_messages() {
+        let mut c = cfg();
+        c.count = 0;
+        assert!(c.validate().unwrap_err().to_string().contains("count"));
+        let mut c = cfg();
+        c.jitter = f64::NAN;
+        assert!(c.validate().unwrap_err().to_string().contains("jitter"));
+        let mut c = cfg();
+        c.size = 3;
+        assert!(c.validate().unwrap_err().to_string().contains("size"));
+        assert!(cfg().validate().is_ok());
+        let e = parse_shapes(&["round", "blob"]).unwrap_err().to_string();
+        assert!(e.contains("blob"), "{e}");
+        assert_eq!(
+            parse_shapes(&["Tail", "round", "tail"]).unwrap(),
+            vec![Shape::Tail, Shape::Round]
+        );
+        assert!(parse_shapes::<&str>(&[]).is_err());
+        assert!(parse_params("na = \"x\"").is_err());
+    }
+}

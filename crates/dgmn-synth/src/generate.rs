@@ -1,0 +1,87 @@
+//! Generation of one sample's images in memory (per-thread state).
+
+use dgmn_droplet::render_ideal_into;
+use ndarray::Array2;
+
+use crate::SynthError;
+use crate::plan::{Planner, SamplePlan};
+use crate::render::SampleRenderer;
+
+/// One worker's renderer and image buffers: make one per thread (e.g. with
+/// rayon's `map_init`), then [`Generator::generate`] allocates nothing.
+#[derive(Debug)]
+pub struct Generator {
+    renderer: SampleRenderer,
+    model: dgmn_degrade::Model,
+    sharp: Array2<f32>,
+    degraded: Array2<f32>,
+}
+
+impl Generator {
+    /// Plans for `planner`'s image size and largest kernels.
+    ///
+    /// # Errors
+    /// Invalid render options or kernel sizes.
+    pub fn new(planner: &Planner) -> Result<Self, SynthError> {
+        let c = planner.config();
+        let (kd, gk, kv) = planner.max_kernels();
+        let renderer = SampleRenderer::new(c.size, c.size, kd, gk, kv, c.render.clone())?;
+        Ok(Generator {
+            renderer,
+            model: c.model,
+            sharp: Array2::zeros((c.size, c.size)),
+            degraded: Array2::zeros((c.size, c.size)),
+        })
+    }
+
+    /// The padded FFT grid of the renderer.
+    pub fn fft_dim(&self) -> (usize, usize) {
+        self.renderer.fft_dim()
+    }
+
+    /// Render the ideal (sharp) image of `plan`, then its degradation;
+    /// returns `(sharp, degraded)`, valid until the next call.
+    ///
+    /// # Errors
+    /// A droplet or parameter set the renderers reject.
+    pub fn generate(
+        &mut self,
+        plan: &SamplePlan,
+    ) -> Result<(&Array2<f32>, &Array2<f32>), SynthError> {
+        self.render_sharp(plan)?;
+        self.render_degraded(plan)?;
+        Ok((&self.sharp, &self.degraded))
+    }
+
+    /// Only the sharp image (for timing the stages).
+    ///
+    /// # Errors
+    /// As [`Generator::generate`].
+    pub fn render_sharp(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
+        render_ideal_into(&plan.droplet, &mut self.sharp)
+            .map_err(|e| SynthError::Generate(format!("sample {}: ideal: {e}", plan.index)))?;
+        Ok(&self.sharp)
+    }
+
+    /// Only the degradation of the current sharp image (for timing the stages).
+    ///
+    /// # Errors
+    /// As [`Generator::generate`].
+    pub fn render_degraded(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
+        self.renderer
+            .render(
+                self.sharp.view(),
+                &plan.params,
+                self.model,
+                plan.noise_seed,
+                &mut self.degraded,
+            )
+            .map_err(|e| match e {
+                SynthError::Generate(m) => {
+                    SynthError::Generate(format!("sample {}: {m}", plan.index))
+                }
+                other => other,
+            })?;
+        Ok(&self.degraded)
+    }
+}

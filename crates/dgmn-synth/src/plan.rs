@@ -1,0 +1,262 @@
+//! Sample planning: what sample `i` is, from `(seed, i)` alone.
+//!
+//! For sample `i` with `s = sample_seed(seed, i)` ([`crate::seed`]):
+//!
+//! 1. **fit**: one of the centres, uniformly (stream `Fit`; always 0 with one fit);
+//! 2. **parameters**: the fit's point in the normalised box, jittered
+//!    ([`crate::jitter`], stream `Jitter`) and decoded by
+//!    [`dgmn_degrade::ParamSpace`] (odd kernel sizes by its bins);
+//! 3. **droplet**: [`DropletSpec::random`] with seed `stream_seed(s, Droplet)`
+//!    over the configured shapes and ranges. With a motion-blur model the
+//!    droplet flies along the sample's θ (the blur direction), so its tail
+//!    and satellites trail behind it consistently; without motion blur the
+//!    flight angle is drawn from the droplet configuration's range;
+//! 4. **noise**: seed `stream_seed(s, Noise)` for the degradation's noise.
+//!
+//! Planning renders nothing; it costs microseconds, so the manifest of a
+//! whole dataset is rebuilt from the plan rather than stored during a run.
+
+use std::fmt::Write as _;
+
+use dgmn_degrade::{BOX_HI, BOX_LO, DgmnParams, ParamSpace};
+use dgmn_droplet::{DropletSpec, RandomDropletConfig, Shape};
+use rand::Rng;
+
+use crate::SynthError;
+use crate::config::SynthConfig;
+use crate::jitter::jitter_into;
+use crate::manifest::csv_field;
+use crate::seed::{Stream, sample_seed, stream_rng, stream_seed};
+
+/// Everything about one sample, before rendering.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SamplePlan {
+    /// The sample's index.
+    pub index: u64,
+    /// `sample_seed(seed, index)`.
+    pub sample_seed: u64,
+    /// Which centre (fit) it was drawn around (index into the config's centres).
+    pub fit: usize,
+    /// Its point in the normalised box.
+    pub x: Vec<f64>,
+    /// Its parameters, physical units.
+    pub params: DgmnParams,
+    /// The ideal droplet.
+    pub droplet: DropletSpec,
+    /// The seed of the degradation's noise.
+    pub noise_seed: u64,
+}
+
+impl SamplePlan {
+    /// The droplet's shape.
+    pub fn shape(&self) -> Shape {
+        self.droplet.shape
+    }
+}
+
+/// Plans samples for one configuration (cheap to share between threads).
+#[derive(Debug, Clone)]
+pub struct Planner {
+    config: SynthConfig,
+    space: ParamSpace,
+    centres_x: Vec<Vec<f64>>,
+    droplet: RandomDropletConfig,
+    max_kernels: (usize, usize, f64),
+}
+
+impl Planner {
+    /// Validate `config` and encode its centres into the normalised box.
+    ///
+    /// # Errors
+    /// Invalid settings; a centre outside the ranges (names the fit and the
+    /// parameter: pass the ranges the fit was made with).
+    pub fn new(config: SynthConfig) -> Result<Self, SynthError> {
+        config.validate()?;
+        let space = ParamSpace::new(config.model, config.ranges)
+            .map_err(|e| SynthError::Settings(format!("parameter ranges: {e}")))?;
+        let mut centres_x = Vec::with_capacity(config.centres.len());
+        for c in &config.centres {
+            let x = space.try_encode(&c.params).map_err(|e| {
+                SynthError::Settings(format!(
+                    "fit {}: {e}; pass the parameter ranges the fit was made with (--ranges)",
+                    c.name
+                ))
+            })?;
+            centres_x.push(x);
+        }
+        let mut droplet = config.droplet.clone();
+        droplet.height = config.size;
+        droplet.width = config.size;
+        droplet.shapes = config.shapes.clone();
+        droplet
+            .validate()
+            .map_err(|e| SynthError::Settings(format!("droplet generator: {e}")))?;
+        // The largest kernels any sample can have: decoding is monotone in
+        // every coordinate, so the upper corner of the jitter envelope.
+        let half = config.jitter * (BOX_HI - BOX_LO);
+        let mut corner = vec![BOX_LO; space.dim()];
+        for x in &centres_x {
+            for (c, &v) in corner.iter_mut().zip(x) {
+                *c = c.max((v + half).min(BOX_HI));
+            }
+        }
+        let top = space
+            .decode(&corner)
+            .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))?;
+        let max_kernels = (top.kd, top.gk, top.kv);
+        Ok(Planner {
+            config,
+            space,
+            centres_x,
+            droplet,
+            max_kernels,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &SynthConfig {
+        &self.config
+    }
+
+    /// The parameter space (model and ranges).
+    pub fn space(&self) -> &ParamSpace {
+        &self.space
+    }
+
+    /// The largest `(kd, gk, kv)` any sample of this dataset can have (the
+    /// renderers are planned for these, not for the whole ranges, which
+    /// keeps the FFT grid as small as the dataset allows).
+    pub fn max_kernels(&self) -> (usize, usize, f64) {
+        self.max_kernels
+    }
+
+    /// The plan of sample `index`.
+    ///
+    /// # Errors
+    /// An index outside `0..count`; a droplet or parameter the generators reject.
+    pub fn plan(&self, index: u64) -> Result<SamplePlan, SynthError> {
+        if index >= self.config.count {
+            return Err(SynthError::Settings(format!(
+                "index {index} is outside the dataset (count {})",
+                self.config.count
+            )));
+        }
+        let s = sample_seed(self.config.seed, index);
+        let fit = if self.centres_x.len() == 1 {
+            0
+        } else {
+            stream_rng(s, Stream::Fit).random_range(0..self.centres_x.len())
+        };
+        let mut x = vec![0.0; self.space.dim()];
+        jitter_into(
+            &self.centres_x[fit],
+            self.config.jitter,
+            BOX_LO,
+            BOX_HI,
+            &mut stream_rng(s, Stream::Jitter),
+            &mut x,
+        );
+        let params = self
+            .space
+            .decode(&x)
+            .map_err(|e| SynthError::Generate(format!("sample {index}: {e}")))?;
+        let droplet = if self.config.model.has_motion() {
+            let mut cfg = self.droplet.clone();
+            cfg.angle_deg = (params.theta, params.theta);
+            DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &cfg)
+        } else {
+            DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &self.droplet)
+        }
+        .map_err(|e| SynthError::Generate(format!("sample {index}: droplet: {e}")))?;
+        Ok(SamplePlan {
+            index,
+            sample_seed: s,
+            fit,
+            x,
+            params,
+            droplet,
+            noise_seed: stream_seed(s, Stream::Noise),
+        })
+    }
+
+    /// The manifest's header line (no newline). Columns:
+    ///
+    /// `index, seed` (the sample seed), `shape, fit` (index of the centre in
+    /// `dataset.toml`), `na, kd, ks, gk, gs, kv, theta` (physical units;
+    /// `kv`, `theta` empty for models without motion blur), `noise_seed`,
+    /// the droplet geometry `diameter_px, cx, cy, angle_deg` (centre in
+    /// pixels, x = column, y = row), `satellites` (count), `tail_length`
+    /// (in droplet diameters, empty unless the shape is a tail),
+    /// `background, droplet_level` (the ideal's gray levels), and the
+    /// relative paths `sharp, degraded`.
+    pub fn manifest_header(&self) -> String {
+        [
+            "index",
+            "seed",
+            "shape",
+            "fit",
+            "na",
+            "kd",
+            "ks",
+            "gk",
+            "gs",
+            "kv",
+            "theta",
+            "noise_seed",
+            "diameter_px",
+            "cx",
+            "cy",
+            "angle_deg",
+            "satellites",
+            "tail_length",
+            "background",
+            "droplet_level",
+            "sharp",
+            "degraded",
+        ]
+        .join(",")
+    }
+
+    /// The manifest row of a sample (no newline), matching [`Planner::manifest_header`].
+    pub fn manifest_row(&self, p: &SamplePlan) -> String {
+        let q = &p.params;
+        let d = &p.droplet;
+        let motion = self.config.model.has_motion();
+        let opt = |v: f64, on: bool| if on { v.to_string() } else { String::new() };
+        let name = file_name(p.index);
+        let mut row = String::with_capacity(256);
+        let _ = write!(
+            row,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            p.index,
+            p.sample_seed,
+            csv_field(d.shape.name()),
+            p.fit,
+            q.na,
+            q.kd,
+            q.ks,
+            q.gk,
+            q.gs,
+            opt(q.kv, motion),
+            opt(q.theta, motion),
+            p.noise_seed,
+            d.diameter,
+            d.cx,
+            d.cy,
+            d.angle_deg,
+            d.satellites.len(),
+            opt(d.tail_length, d.shape == Shape::Tail),
+            d.background,
+            d.droplet,
+            format_args!("sharp/{name}"),
+            format_args!("degraded/{name}"),
+        );
+        row
+    }
+}
+
+/// The file name of sample `index` in `sharp/` and `degraded/`: six digits
+/// at least (`000123.png`), more when the index needs them.
+pub fn file_name(index: u64) -> String {
+    format!("{index:06}.png")
+}

@@ -1,0 +1,211 @@
+//! Rendering of generated droplet silhouettes.
+//!
+//! Anti-aliasing: each pixel's dark coverage is `clamp(0.5 − d, 0, 1)`, where `d` is the signed
+//! distance (px, negative inside) from the pixel centre to the silhouette's outline. This is the
+//! exact area coverage of a pixel by a straight edge parallel to a pixel side and a close
+//! approximation otherwise (error below 0.07 at 45°); the edge ramp spans exactly one pixel, so
+//! the ideal is sharp but not jagged, and the summed coverage of a disc equals its geometric area
+//! to within half a pixel (tested).
+
+use ndarray::Array2;
+
+use crate::spec::{DropletSpec, Shape, satellite_offset};
+use crate::{DropletError, Result};
+
+/// A primitive of the silhouette, in image coordinates.
+#[derive(Debug, Clone, Copy)]
+enum Prim {
+    Disc {
+        x: f64,
+        y: f64,
+        r: f64,
+    },
+    /// Tapered capsule from `(x, y)` (radius `r1`) along unit `(ax, ay)` for length `h` (radius `r2`).
+    RoundCone {
+        x: f64,
+        y: f64,
+        ax: f64,
+        ay: f64,
+        r1: f64,
+        r2: f64,
+        h: f64,
+        a: f64,
+        b: f64,
+    },
+}
+
+impl Prim {
+    #[inline]
+    fn sdf(&self, px: f64, py: f64) -> f64 {
+        match *self {
+            Prim::Disc { x, y, r } => ((px - x).powi(2) + (py - y).powi(2)).sqrt() - r,
+            Prim::RoundCone {
+                x,
+                y,
+                ax,
+                ay,
+                r1,
+                r2,
+                h,
+                a,
+                b,
+            } => {
+                // Exact SDF of the 2-D "uneven capsule" (I. Quilez), in the cone's frame:
+                // q.0 lateral distance (≥ 0), q.1 distance along the axis.
+                let dx = px - x;
+                let dy = py - y;
+                let along = dx * ax + dy * ay;
+                let lat = (-dx * ay + dy * ax).abs();
+                let k = -b * lat + a * along;
+                if k < 0.0 {
+                    (lat * lat + along * along).sqrt() - r1
+                } else if k > a * h {
+                    (lat * lat + (along - h).powi(2)).sqrt() - r2
+                } else {
+                    lat * a + along * b - r1
+                }
+            }
+        }
+    }
+
+    /// Bounding box (xmin, ymin, xmax, ymax).
+    fn bbox(&self) -> (f64, f64, f64, f64) {
+        match *self {
+            Prim::Disc { x, y, r } => (x - r, y - r, x + r, y + r),
+            Prim::RoundCone {
+                x,
+                y,
+                ax,
+                ay,
+                r1,
+                r2,
+                h,
+                ..
+            } => {
+                let (ex, ey) = (x + ax * h, y + ay * h);
+                (
+                    (x - r1).min(ex - r2),
+                    (y - r1).min(ey - r2),
+                    (x + r1).max(ex + r2),
+                    (y + r1).max(ey + r2),
+                )
+            }
+        }
+    }
+}
+
+fn primitives(spec: &DropletSpec) -> Vec<Prim> {
+    let r = 0.5 * spec.diameter;
+    let (ux, uy) = spec.direction();
+    let mut prims = vec![Prim::Disc {
+        x: spec.cx,
+        y: spec.cy,
+        r,
+    }];
+    if spec.shape == Shape::Tail {
+        let r1 = 0.5 * spec.tail_width * spec.diameter;
+        let r2 = r1 * spec.tail_tip_ratio;
+        let h = r + spec.tail_length * spec.diameter;
+        let b = (r1 - r2) / h;
+        if b.abs() < 1.0 {
+            prims.push(Prim::RoundCone {
+                x: spec.cx,
+                y: spec.cy,
+                ax: -ux,
+                ay: -uy,
+                r1,
+                r2,
+                h,
+                a: (1.0 - b * b).sqrt(),
+                b,
+            });
+        }
+    }
+    for s in &spec.satellites {
+        let (dx, dy) = satellite_offset(ux, uy, s);
+        prims.push(Prim::Disc {
+            x: spec.cx + dx,
+            y: spec.cy + dy,
+            r: 0.5 * s.diameter,
+        });
+    }
+    prims
+}
+
+#[inline]
+fn coverage(d: f64) -> f32 {
+    (0.5 - d).clamp(0.0, 1.0) as f32
+}
+
+/// Render the ideal image of `spec` (validated first).
+///
+/// # Errors
+/// [`DropletError::InvalidParameter`] for an invalid specification (size 0, NaN, non-positive
+/// diameter, levels outside `[0, 1]`, …).
+pub fn render_ideal(spec: &DropletSpec) -> Result<Array2<f32>> {
+    spec.validate()?;
+    let mut out = Array2::<f32>::zeros((spec.height, spec.width));
+    render_ideal_into(spec, &mut out)?;
+    Ok(out)
+}
+
+/// Render into an existing buffer of shape `(height, width)` (no allocation of the image).
+pub fn render_ideal_into(spec: &DropletSpec, out: &mut Array2<f32>) -> Result<()> {
+    spec.validate()?;
+    if out.dim() != (spec.height, spec.width) {
+        return Err(DropletError::ShapeMismatch {
+            got: out.dim(),
+            expected: (spec.height, spec.width),
+        });
+    }
+    out.fill(spec.background);
+    let prims = primitives(spec);
+    let spot = spec.spot.map(|s| {
+        (
+            Prim::Disc {
+                x: spec.cx,
+                y: spec.cy,
+                r: 0.5 * s.diameter_ratio * spec.diameter,
+            },
+            s.level,
+        )
+    });
+    // Only pixels within one pixel of the silhouette's bounding box can be covered.
+    let mut bb = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for p in &prims {
+        let b = p.bbox();
+        bb = (bb.0.min(b.0), bb.1.min(b.1), bb.2.max(b.2), bb.3.max(b.3));
+    }
+    let clampi = |v: f64, n: usize| -> usize { v.max(0.0).min(n as f64) as usize };
+    let c0 = clampi((bb.0 - 1.0).floor(), spec.width);
+    let c1 = clampi((bb.2 + 2.0).ceil(), spec.width);
+    let r0 = clampi((bb.1 - 1.0).floor(), spec.height);
+    let r1 = clampi((bb.3 + 2.0).ceil(), spec.height);
+    let (bg, dk) = (spec.background, spec.droplet);
+    for row in r0..r1 {
+        let y = row as f64;
+        for col in c0..c1 {
+            let x = col as f64;
+            let mut d = f64::INFINITY;
+            for p in &prims {
+                d = d.min(p.sdf(x, y));
+            }
+            let cov = coverage(d);
+            if cov <= 0.0 {
+                continue;
+            }
+            let mut v = bg + (dk - bg) * cov;
+            if let Some((sp, level)) = &spot {
+                let cs = coverage(sp.sdf(x, y));
+                v += (level - dk) * cs;
+            }
+            out[[row, col]] = v;
+        }
+    }
+    Ok(())
+}

@@ -275,7 +275,8 @@ def dists_goldens():
             continue  # fine for DISTS too, but keep the file small
         x = torch.from_numpy(to_float(a))[None, None].repeat(1, 3, 1, 1)
         y = torch.from_numpy(to_float(b))[None, None].repeat(1, 3, 1, 1)
-        d = float(model(x, y))
+        with torch.no_grad():
+            d = float(model(x, y))
         cases.append({"name": name, "dists_pytorch_f64": d})
         print(f"{name:28s} dists={d:.10f}")
     import torchvision

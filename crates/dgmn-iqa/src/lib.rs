@@ -20,6 +20,7 @@
 //! a pair must have the same size (never cropped to fit), must not be empty and must be finite.
 //! Grayscale images are repeated over three channels for DISTS, as its reference does.
 
+pub mod dists;
 mod filters;
 pub mod ms_ssim;
 pub mod sdists;
@@ -29,6 +30,7 @@ use std::path::Path;
 
 use ndarray::Array2;
 
+pub use dists::{Dists, DistsWeights, PreparedDists};
 pub use ms_ssim::{MsSsim, ms_ssim};
 pub use sdists::{Sdists, sdists};
 pub use ssim::{Ssim, ssim};
@@ -137,10 +139,7 @@ pub fn metric_by_name(
         "ssim" => Ok(Box::new(Ssim)),
         "ms-ssim" | "msssim" | "ms_ssim" => Ok(Box::new(MsSsim)),
         "dists" => match dists_weights {
-            Some(p) => Err(IqaError::Weights {
-                source_name: p.display().to_string(),
-                reason: "the Rust DISTS network is not in this build yet".into(),
-            }),
+            Some(p) => Ok(Box::new(Dists::load(p)?)),
             None => Err(IqaError::DistsWeightsRequired),
         },
         _ => Err(IqaError::UnknownMetric(name.to_string())),

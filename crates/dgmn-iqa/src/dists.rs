@@ -1,0 +1,665 @@
+//! DISTS (Ding, Ma, Wang, Simoncelli 2020) in Rust, mirroring the `DISTS_pytorch` reference.
+//!
+//! **Network** (`DISTS_pytorch/DISTS_pt.py`, default `forward(x, y)` path: no gradients, no batch
+//! averaging, and no resizing — the reference's `prepare_image(resize=False)` default leaves the
+//! image as it is): the input is normalised with the ImageNet mean `[0.485, 0.456, 0.406]` and
+//! std `[0.229, 0.224, 0.225]` and run through torchvision's VGG16 `features` up to `relu5_3`
+//! (3×3 convolutions, padding 1, each followed by ReLU), with every max-pooling replaced by
+//! L2-pooling: the squared input filtered with the normalised 3×3 Hann window
+//! `[0.5, 1, 0.5]ᵀ[0.5, 1, 0.5]/4`, stride 2, zero padding 1, then `sqrt(· + 1e-12)`. The six
+//! stages compared are the **un-normalised** input (3 channels) and relu1_2 (64), relu2_2 (128),
+//! relu3_3 (256), relu4_3 (512), relu5_3 (512): 1475 channels. Grayscale images are repeated over
+//! the three input channels.
+//!
+//! **Score.** Per channel, with global spatial means μ, variances σ² and covariance σxy of the two
+//! feature maps, the structure term `S1 = (2μxμy + c1)/(μx² + μy² + c1)` and texture term
+//! `S2 = (2σxy + c2)/(σx² + σy² + c2)`, c1 = c2 = 1e-6; `DISTS = 1 − Σ (α·S1 + β·S2)` with α and β
+//! divided by their joint sum `Σα + Σβ`. Lower is better; 0 for identical images.
+//!
+//! **Weights file** (safetensors, all `F32`), written by `tools/export_dists_weights.py` from
+//! torchvision's VGG16 `IMAGENET1K_V1` and `DISTS_pytorch`'s `weights.pt`:
+//!
+//! | tensor | shape |
+//! | --- | --- |
+//! | `features.{i}.weight`, i ∈ {0, 2, 5, 7, 10, 12, 14, 17, 19, 21, 24, 26, 28} | `[out, in, 3, 3]` |
+//! | `features.{i}.bias` | `[out]` |
+//! | `alpha`, `beta` | `[1475]` (or `[1, 1475, 1, 1]` as in `weights.pt`) |
+//!
+//! (`features.{i}` are torchvision's module indices in `vgg16().features`.)
+//!
+//! **Speed.** Convolutions are im2col over bands of output rows followed by a single-precision
+//! GEMM (`ndarray`'s `general_mat_mul`, i.e. `matrixmultiply`, which uses both cores for large
+//! products); im2col, bias/ReLU, pooling and the statistics run on rayon. The prepared form caches
+//! the reference's features and statistics, so a candidate costs one forward pass. Feature
+//! statistics are accumulated in `f64`.
+
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use ndarray::linalg::general_mat_mul;
+use ndarray::{Array2, ArrayView2, ArrayViewMut2, Axis, Slice};
+use rayon::prelude::*;
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+
+use crate::{IqaError, Metric, PreparedMetric, check_candidate, check_image, check_pair};
+
+/// torchvision `vgg16().features` indices of the 13 convolutions, with (in, out) channels.
+pub const VGG16_CONVS: [(usize, usize, usize); 13] = [
+    (0, 3, 64),
+    (2, 64, 64),
+    (5, 64, 128),
+    (7, 128, 128),
+    (10, 128, 256),
+    (12, 256, 256),
+    (14, 256, 256),
+    (17, 256, 512),
+    (19, 512, 512),
+    (21, 512, 512),
+    (24, 512, 512),
+    (26, 512, 512),
+    (28, 512, 512),
+];
+/// Convolutions per stage (stages 1..5).
+const STAGE_CONVS: [usize; 5] = [2, 2, 3, 3, 3];
+/// Channels of the six compared stages.
+pub const STAGE_CHANNELS: [usize; 6] = [3, 64, 128, 256, 512, 512];
+/// Total channels (length of alpha and beta).
+pub const N_CHANNELS: usize = 1475;
+/// ImageNet mean used by DISTS.
+pub const MEAN: [f32; 3] = [0.485, 0.456, 0.406];
+/// ImageNet std used by DISTS.
+pub const STD: [f32; 3] = [0.229, 0.224, 0.225];
+/// Structure-term constant.
+pub const C1: f64 = 1e-6;
+/// Texture-term constant.
+pub const C2: f64 = 1e-6;
+/// Elements of an im2col band (bands of output rows are sized to stay near this).
+const BAND_ELEMS: usize = 1 << 21;
+
+/// One 3×3 convolution: weights `[out, in·9]` (row-major `[out][in][ky][kx]`) and biases.
+#[derive(Debug, Clone)]
+struct Conv {
+    cin: usize,
+    cout: usize,
+    w: Array2<f32>,
+    b: Vec<f32>,
+}
+
+/// The DISTS parameters: 13 VGG16 convolutions and the 1475 alpha and beta weights.
+#[derive(Debug, Clone)]
+pub struct DistsWeights {
+    convs: Vec<Conv>,
+    alpha: Vec<f32>,
+    beta: Vec<f32>,
+}
+
+fn weights_err(source: &str, reason: impl Into<String>) -> IqaError {
+    IqaError::Weights {
+        source_name: source.to_string(),
+        reason: reason.into(),
+    }
+}
+
+fn read_f32(
+    st: &SafeTensors<'_>,
+    name: &str,
+    shapes: &[&[usize]],
+    source: &str,
+) -> Result<Vec<f32>, IqaError> {
+    let t = st
+        .tensor(name)
+        .map_err(|_| weights_err(source, format!("tensor {name:?} is missing")))?;
+    if t.dtype() != Dtype::F32 {
+        return Err(weights_err(
+            source,
+            format!("tensor {name:?} has dtype {:?}, expected F32", t.dtype()),
+        ));
+    }
+    if !shapes.contains(&t.shape()) {
+        return Err(weights_err(
+            source,
+            format!(
+                "tensor {name:?} has shape {:?}, expected {:?}",
+                t.shape(),
+                shapes[0]
+            ),
+        ));
+    }
+    Ok(t.data()
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect())
+}
+
+impl DistsWeights {
+    /// Builds the weights from raw tensors: `convs[k] = (weight [out·in·9], bias [out])` in the order
+    /// of [`VGG16_CONVS`], and alpha, beta of length 1475. Errors name the wrong tensor.
+    pub fn new(
+        convs: Vec<(Vec<f32>, Vec<f32>)>,
+        alpha: Vec<f32>,
+        beta: Vec<f32>,
+    ) -> Result<Self, IqaError> {
+        let src = "<tensors>";
+        if convs.len() != VGG16_CONVS.len() {
+            return Err(weights_err(
+                src,
+                format!("{} convolutions given, expected 13", convs.len()),
+            ));
+        }
+        let mut out = Vec::with_capacity(13);
+        for ((w, b), &(idx, cin, cout)) in convs.into_iter().zip(&VGG16_CONVS) {
+            if w.len() != cout * cin * 9 || b.len() != cout {
+                return Err(weights_err(
+                    src,
+                    format!(
+                        "features.{idx}: weight {} / bias {} values, expected {} / {cout}",
+                        w.len(),
+                        b.len(),
+                        cout * cin * 9
+                    ),
+                ));
+            }
+            out.push(Conv {
+                cin,
+                cout,
+                w: Array2::from_shape_vec((cout, cin * 9), w).expect("checked length"),
+                b,
+            });
+        }
+        if alpha.len() != N_CHANNELS || beta.len() != N_CHANNELS {
+            return Err(weights_err(src, "alpha and beta need 1475 values each"));
+        }
+        let all = out
+            .iter()
+            .flat_map(|c| c.w.iter().chain(&c.b))
+            .chain(&alpha)
+            .chain(&beta);
+        if let Some(v) = all.into_iter().find(|v| !v.is_finite()) {
+            return Err(weights_err(src, format!("non-finite weight {v}")));
+        }
+        let sum: f64 = alpha.iter().chain(&beta).map(|&v| v as f64).sum();
+        if sum == 0.0 {
+            return Err(weights_err(src, "alpha and beta sum to zero"));
+        }
+        Ok(Self {
+            convs: out,
+            alpha,
+            beta,
+        })
+    }
+
+    /// Reads the safetensors layout documented in the module docs.
+    pub fn from_safetensors(bytes: &[u8]) -> Result<Self, IqaError> {
+        Self::from_safetensors_named(bytes, "<bytes>")
+    }
+
+    fn from_safetensors_named(bytes: &[u8], source: &str) -> Result<Self, IqaError> {
+        let st = SafeTensors::deserialize(bytes)
+            .map_err(|e| weights_err(source, format!("not a valid safetensors file ({e})")))?;
+        let mut convs = Vec::with_capacity(13);
+        for &(idx, cin, cout) in &VGG16_CONVS {
+            let w = read_f32(
+                &st,
+                &format!("features.{idx}.weight"),
+                &[&[cout, cin, 3, 3]],
+                source,
+            )?;
+            let b = read_f32(&st, &format!("features.{idx}.bias"), &[&[cout]], source)?;
+            convs.push((w, b));
+        }
+        let ab_shapes: [&[usize]; 2] = [&[N_CHANNELS], &[1, N_CHANNELS, 1, 1]];
+        let alpha = read_f32(&st, "alpha", &ab_shapes, source)?;
+        let beta = read_f32(&st, "beta", &ab_shapes, source)?;
+        Self::new(convs, alpha, beta).map_err(|e| match e {
+            IqaError::Weights { reason, .. } => weights_err(source, reason),
+            other => other,
+        })
+    }
+
+    /// Serialises to the safetensors layout that [`DistsWeights::from_safetensors`] reads.
+    pub fn to_safetensors(&self) -> Vec<u8> {
+        let mut named: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
+        let bytes =
+            |v: &mut dyn Iterator<Item = f32>| v.flat_map(f32::to_le_bytes).collect::<Vec<u8>>();
+        for (c, &(idx, cin, cout)) in self.convs.iter().zip(&VGG16_CONVS) {
+            named.push((
+                format!("features.{idx}.weight"),
+                vec![cout, cin, 3, 3],
+                bytes(&mut c.w.iter().copied()),
+            ));
+            named.push((
+                format!("features.{idx}.bias"),
+                vec![cout],
+                bytes(&mut c.b.iter().copied()),
+            ));
+        }
+        named.push((
+            "alpha".into(),
+            vec![N_CHANNELS],
+            bytes(&mut self.alpha.iter().copied()),
+        ));
+        named.push((
+            "beta".into(),
+            vec![N_CHANNELS],
+            bytes(&mut self.beta.iter().copied()),
+        ));
+        let views: Vec<(String, TensorView<'_>)> = named
+            .iter()
+            .map(|(n, s, d)| {
+                (
+                    n.clone(),
+                    TensorView::new(Dtype::F32, s.clone(), d).expect("consistent sizes"),
+                )
+            })
+            .collect();
+        safetensors::serialize(views, None).expect("serialising in-memory tensors")
+    }
+
+    /// Deterministic, **non-pretrained** weights of the right shapes, given by a closed-form formula
+    /// (the one of `tools/iqa_goldens.py`, reproduced bit for bit): with
+    /// `u(i, salt) = h/2³² − 0.5`, `h = mix((i + salt)·2654435761 mod 2³²)`,
+    /// `mix(h) = ((h ⊕ (h ≫ 15))·2246822519) mod 2³²`, conv `k` has weights
+    /// `f32(u(i, 1000003·(2k+1))·√(24/fan_in))` and biases `f32(0.02·u(i, 1000003·(2k+2)))`;
+    /// alpha = `f32(0.1 + 0.05·u(i, 77777))`, beta = `f32(0.1 + 0.05·u(i, 88888))`.
+    /// For goldens and benchmarks only: this is not a perceptual metric.
+    pub fn closed_form() -> Self {
+        let u = |i: u64, salt: u64| {
+            let h = ((i + salt) * 2_654_435_761) % (1 << 32);
+            let h = ((h ^ (h >> 15)) * 2_246_822_519) % (1 << 32);
+            h as f64 / 4_294_967_296.0 - 0.5
+        };
+        let convs = VGG16_CONVS
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, cin, cout))| {
+                let k = k as u64;
+                let scale = (24.0 / (cin * 9) as f64).sqrt();
+                let w = (0..(cout * cin * 9) as u64)
+                    .map(|i| (u(i, 1_000_003 * (2 * k + 1)) * scale) as f32)
+                    .collect();
+                let b = (0..cout as u64)
+                    .map(|i| (0.02 * u(i, 1_000_003 * (2 * k + 2))) as f32)
+                    .collect();
+                (w, b)
+            })
+            .collect();
+        let ab = |salt| {
+            (0..N_CHANNELS as u64)
+                .map(|i| (0.1 + 0.05 * u(i, salt)) as f32)
+                .collect()
+        };
+        Self::new(convs, ab(77_777), ab(88_888)).expect("closed-form weights have the right shapes")
+    }
+}
+
+/// The DISTS metric ([`Metric`] name `dists`).
+#[derive(Debug, Clone)]
+pub struct Dists {
+    weights: Arc<DistsWeights>,
+}
+
+impl Dists {
+    /// DISTS with the given weights.
+    pub fn new(weights: DistsWeights) -> Self {
+        Self {
+            weights: Arc::new(weights),
+        }
+    }
+
+    /// DISTS from the bytes of a safetensors weights file (layout in the module docs).
+    pub fn from_safetensors(bytes: &[u8]) -> Result<Self, IqaError> {
+        Ok(Self::new(DistsWeights::from_safetensors(bytes)?))
+    }
+
+    /// DISTS from a safetensors weights file written by `tools/export_dists_weights.py`.
+    pub fn load(path: &Path) -> Result<Self, IqaError> {
+        let name = path.display().to_string();
+        let bytes = std::fs::read(path)
+            .map_err(|e| weights_err(&name, format!("cannot read the file ({e})")))?;
+        Ok(Self::new(DistsWeights::from_safetensors_named(
+            &bytes, &name,
+        )?))
+    }
+
+    /// DISTS distance of two images (0 = identical, lower is better).
+    pub fn distance(&self, a: &Array2<f32>, b: &Array2<f32>) -> Result<f64, IqaError> {
+        check_pair(a, b)?;
+        self.prepare_dists(a)?.distance(b)
+    }
+
+    /// Prepares a reference (its features and their statistics are cached).
+    pub fn prepare_dists(&self, reference: &Array2<f32>) -> Result<PreparedDists, IqaError> {
+        check_image(reference, "reference")?;
+        let (rows, cols) = reference.dim();
+        let net = Net { w: &self.weights };
+        let mut ws = Workspace::default();
+        let img = reference.as_standard_layout();
+        let x = img.as_slice().expect("standard");
+        let mut feats = Vec::with_capacity(5);
+        let mut stats = vec![channel_stats(x, None)];
+        net.forward(x, rows, cols, &mut ws, |_, f, c, _| {
+            let hw = f.len() / c;
+            stats.extend(
+                f.par_chunks(hw)
+                    .map(|ch| channel_stats(ch, None))
+                    .collect::<Vec<_>>(),
+            );
+            feats.push(f.to_vec());
+        });
+        Ok(PreparedDists {
+            weights: self.weights.clone(),
+            rows,
+            cols,
+            image: x.to_vec(),
+            feats,
+            stats,
+            pool: Mutex::new(vec![ws]),
+        })
+    }
+}
+
+impl Metric for Dists {
+    fn name(&self) -> &str {
+        "dists"
+    }
+    fn prepare(&self, reference: &Array2<f32>) -> Result<Box<dyn PreparedMetric>, IqaError> {
+        Ok(Box::new(self.prepare_dists(reference)?))
+    }
+}
+
+/// Reusable buffers of one forward pass.
+#[derive(Debug, Default)]
+struct Workspace {
+    a: Vec<f32>,
+    b: Vec<f32>,
+    col: Vec<f32>,
+}
+
+/// Per-channel sums: `(Σx, Σx², Σx·y, n)`.
+#[derive(Debug, Clone, Copy)]
+struct Stats {
+    s: f64,
+    ss: f64,
+    sxy: f64,
+    n: f64,
+}
+
+fn channel_stats(y: &[f32], x: Option<&[f32]>) -> Stats {
+    let mut s = [0f64; 4];
+    let mut ss = [0f64; 4];
+    let mut sxy = [0f64; 4];
+    let yc = y.chunks_exact(4);
+    let yr = yc.remainder();
+    match x {
+        Some(x) => {
+            let xc = x.chunks_exact(4);
+            let xr = xc.remainder();
+            for (a, b) in yc.zip(xc) {
+                for l in 0..4 {
+                    let (a, b) = (a[l] as f64, b[l] as f64);
+                    s[l] += a;
+                    ss[l] += a * a;
+                    sxy[l] += a * b;
+                }
+            }
+            for (l, (&a, &b)) in yr.iter().zip(xr).enumerate() {
+                let (a, b) = (a as f64, b as f64);
+                s[l] += a;
+                ss[l] += a * a;
+                sxy[l] += a * b;
+            }
+        }
+        None => {
+            for a in yc {
+                for l in 0..4 {
+                    let a = a[l] as f64;
+                    s[l] += a;
+                    ss[l] += a * a;
+                }
+            }
+            for (l, &a) in yr.iter().enumerate() {
+                let a = a as f64;
+                s[l] += a;
+                ss[l] += a * a;
+            }
+            sxy = ss;
+        }
+    }
+    Stats {
+        s: s.iter().sum(),
+        ss: ss.iter().sum(),
+        sxy: sxy.iter().sum(),
+        n: y.len() as f64,
+    }
+}
+
+struct Net<'a> {
+    w: &'a DistsWeights,
+}
+
+impl Net<'_> {
+    /// Runs VGG16 on a grayscale image (repeated to 3 channels) and calls
+    /// `on_stage(stage 1..5, features [c·h·w], c, (h, w))` after each stage.
+    fn forward(
+        &self,
+        x: &[f32],
+        rows: usize,
+        cols: usize,
+        ws: &mut Workspace,
+        mut on_stage: impl FnMut(usize, &[f32], usize, (usize, usize)),
+    ) {
+        let (mut h, mut w) = (rows, cols);
+        let Workspace { a, b, col } = ws;
+        // Normalised 3-channel input.
+        a.clear();
+        for c in 0..3 {
+            a.extend(x.iter().map(|&v| (v - MEAN[c]) / STD[c]));
+        }
+        let mut ch = 3;
+        let mut conv_idx = 0;
+        for (stage, &n_convs) in STAGE_CONVS.iter().enumerate() {
+            if stage > 0 {
+                let (h2, w2) = l2pool(&a[..ch * h * w], ch, h, w, b);
+                std::mem::swap(a, b);
+                (h, w) = (h2, w2);
+            }
+            for _ in 0..n_convs {
+                let conv = &self.w.convs[conv_idx];
+                debug_assert_eq!(conv.cin, ch);
+                conv3x3_relu(&a[..ch * h * w], h, w, conv, b, col);
+                std::mem::swap(a, b);
+                ch = conv.cout;
+                conv_idx += 1;
+            }
+            on_stage(stage + 1, &a[..ch * h * w], ch, (h, w));
+        }
+    }
+}
+
+/// 3×3 convolution (zero padding 1) + bias + ReLU of `input` (`cin × h × w`) into `out`
+/// (`cout × h × w`), by im2col over bands of output rows and a GEMM per band.
+fn conv3x3_relu(
+    input: &[f32],
+    h: usize,
+    w: usize,
+    conv: &Conv,
+    out: &mut Vec<f32>,
+    col: &mut Vec<f32>,
+) {
+    let (cin, cout) = (conv.cin, conv.cout);
+    let n = h * w;
+    let k = cin * 9;
+    out.resize(cout * n, 0.0);
+    let band_rows = (BAND_ELEMS / (k * w)).clamp(1, h);
+    col.resize(k * band_rows * w, 0.0);
+    let mut out_view = ArrayViewMut2::from_shape((cout, n), &mut out[..cout * n]).expect("sized");
+    let mut r0 = 0;
+    while r0 < h {
+        let r1 = (r0 + band_rows).min(h);
+        let np = (r1 - r0) * w;
+        let colb = &mut col[..k * np];
+        colb.par_chunks_mut(9 * np)
+            .enumerate()
+            .for_each(|(ci, dst)| {
+                let src = &input[ci * n..(ci + 1) * n];
+                for ky in 0..3 {
+                    for kx in 0..3 {
+                        let d = &mut dst[(ky * 3 + kx) * np..(ky * 3 + kx + 1) * np];
+                        for r in r0..r1 {
+                            let drow = &mut d[(r - r0) * w..(r - r0 + 1) * w];
+                            let sr = r as isize + ky as isize - 1;
+                            if sr < 0 || sr >= h as isize {
+                                drow.fill(0.0);
+                                continue;
+                            }
+                            let srow = &src[sr as usize * w..(sr as usize + 1) * w];
+                            match kx {
+                                0 => {
+                                    drow[0] = 0.0;
+                                    drow[1..].copy_from_slice(&srow[..w - 1]);
+                                }
+                                1 => drow.copy_from_slice(srow),
+                                _ => {
+                                    drow[..w - 1].copy_from_slice(&srow[1..]);
+                                    drow[w - 1] = 0.0;
+                                }
+                            }
+                        }
+                    }
+                }
+            });
+        let colv = ArrayView2::from_shape((k, np), &*colb).expect("sized");
+        let mut o = out_view.slice_axis_mut(Axis(1), Slice::from(r0 * w..r1 * w));
+        general_mat_mul(1.0, &conv.w, &colv, 0.0, &mut o);
+        r0 = r1;
+    }
+    out[..cout * n]
+        .par_chunks_mut(n)
+        .zip(conv.b.par_iter())
+        .for_each(|(ch, &b)| {
+            for v in ch {
+                *v = (*v + b).max(0.0);
+            }
+        });
+}
+
+/// L2 pooling of `input` (`c × h × w`) into `out`: `sqrt(conv(x², hann3) + 1e-12)`, stride 2, zero
+/// padding 1. Returns the output size `((h − 1)/2 + 1, (w − 1)/2 + 1)`.
+fn l2pool(input: &[f32], c: usize, h: usize, w: usize, out: &mut Vec<f32>) -> (usize, usize) {
+    const G: [f32; 3] = [0.25, 0.5, 0.25];
+    let (h2, w2) = ((h - 1) / 2 + 1, (w - 1) / 2 + 1);
+    out.resize(c * h2 * w2, 0.0);
+    out[..c * h2 * w2]
+        .par_chunks_mut(h2 * w2)
+        .enumerate()
+        .for_each(|(ci, o)| {
+            let src = &input[ci * h * w..(ci + 1) * h * w];
+            for i in 0..h2 {
+                for j in 0..w2 {
+                    let mut acc = 0f32;
+                    for (a, &ga) in G.iter().enumerate() {
+                        let r = (2 * i + a) as isize - 1;
+                        if r < 0 || r >= h as isize {
+                            continue;
+                        }
+                        let row = &src[r as usize * w..(r as usize + 1) * w];
+                        for (b, &gb) in G.iter().enumerate() {
+                            let cc = (2 * j + b) as isize - 1;
+                            if cc < 0 || cc >= w as isize {
+                                continue;
+                            }
+                            let v = row[cc as usize];
+                            acc += (ga * gb) * (v * v);
+                        }
+                    }
+                    o[i * w2 + j] = (acc + 1e-12).sqrt();
+                }
+            }
+        });
+    (h2, w2)
+}
+
+/// DISTS with a prepared reference: the reference's features (all six stages) and their
+/// statistics are cached; a candidate costs one VGG16 forward pass.
+pub struct PreparedDists {
+    weights: Arc<DistsWeights>,
+    rows: usize,
+    cols: usize,
+    image: Vec<f32>,
+    feats: Vec<Vec<f32>>,
+    /// Reference statistics per channel of stage 0 (one entry: the three input channels are the
+    /// same image) then stages 1..5.
+    stats: Vec<Stats>,
+    pool: Mutex<Vec<Workspace>>,
+}
+
+impl std::fmt::Debug for PreparedDists {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreparedDists")
+            .field("rows", &self.rows)
+            .field("cols", &self.cols)
+            .finish_non_exhaustive()
+    }
+}
+
+fn terms(x: &Stats, y: &Stats) -> (f64, f64) {
+    let n = x.n;
+    let (mx, my) = (x.s / n, y.s / n);
+    let vx = x.ss / n - mx * mx;
+    let vy = y.ss / n - my * my;
+    let cov = y.sxy / n - mx * my;
+    let s1 = (2.0 * mx * my + C1) / (mx * mx + my * my + C1);
+    let s2 = (2.0 * cov + C2) / (vx + vy + C2);
+    (s1, s2)
+}
+
+impl PreparedMetric for PreparedDists {
+    fn distance(&self, candidate: &Array2<f32>) -> Result<f64, IqaError> {
+        check_candidate((self.rows, self.cols), candidate)?;
+        let cand = candidate.as_standard_layout();
+        let y = cand.as_slice().expect("standard");
+        // A workspace from the pool (not thread-local: rayon may run another distance() on this
+        // thread while this one waits inside a parallel section).
+        let mut ws = self
+            .pool
+            .lock()
+            .map(|mut p| p.pop())
+            .ok()
+            .flatten()
+            .unwrap_or_default();
+        let mut cand_stats = Vec::with_capacity(N_CHANNELS - 2);
+        cand_stats.push(channel_stats(y, Some(&self.image)));
+        let net = Net { w: &self.weights };
+        net.forward(y, self.rows, self.cols, &mut ws, |stage, f, c, _| {
+            let hw = f.len() / c;
+            let r = &self.feats[stage - 1];
+            cand_stats.par_extend(
+                f.par_chunks(hw)
+                    .zip(r.par_chunks(hw))
+                    .map(|(yc, xc)| channel_stats(yc, Some(xc))),
+            );
+        });
+        if let Ok(mut p) = self.pool.lock() {
+            p.push(ws);
+        }
+        let wsum: f64 = self
+            .weights
+            .alpha
+            .iter()
+            .chain(&self.weights.beta)
+            .map(|&v| v as f64)
+            .sum();
+        let (alpha, beta) = (&self.weights.alpha, &self.weights.beta);
+        let mut sim = 0.0f64;
+        // Stage 0: the three identical input channels.
+        let (s1, s2) = terms(&self.stats[0], &cand_stats[0]);
+        for c in 0..3 {
+            sim += alpha[c] as f64 / wsum * s1 + beta[c] as f64 / wsum * s2;
+        }
+        for (i, (x, yv)) in self.stats[1..].iter().zip(&cand_stats[1..]).enumerate() {
+            let (s1, s2) = terms(x, yv);
+            sim += alpha[3 + i] as f64 / wsum * s1 + beta[3 + i] as f64 / wsum * s2;
+        }
+        Ok(1.0 - sim)
+    }
+}

@@ -22,9 +22,10 @@
 //!   c_μ Σ_i w°_i y_{i:λ} y_{i:λ}ᵀ with w°_i = w_i·(1 if w_i ≥ 0 else
 //!   D/‖C^{-1/2} y_{i:λ}‖²).
 //! * The eigendecomposition C = B diag(d²) Bᵀ is refreshed every
-//!   max(1, ⌊1/(10 D (c_1 + c_μ))⌋) generations (the tutorial's lazy update)
-//!   with a cyclic Jacobi solver (this module; exact to rounding for the
-//!   dimensions this toolkit meets, D ≤ ~100).
+//!   max(1, ⌊1/(10 D (c_1 + c_μ))⌋) generations (the tutorial's and
+//!   pycma's lazy update) with a cyclic Jacobi solver (this module) started
+//!   in the previous eigenbasis (Bᵀ C B is nearly diagonal, so one or two
+//!   sweeps suffice): O(D³) per update, meant for D ≤ ~100.
 //!
 //! **Coordinates.** The search runs in the box mapped affinely onto
 //! [0, 1]^D, so σ₀ = 0.3 (default, [`CmaEs::sigma0`]) is 0.3 of every
@@ -294,6 +295,11 @@ struct State {
     ymean: Vec<f64>,
     zmean: Vec<f64>,
     tmp: Vec<f64>,
+    // eigendecomposition buffers
+    mat_a: Vec<f64>,
+    mat_t: Vec<f64>,
+    mat_v: Vec<f64>,
+    vals: Vec<f64>,
     // histories for the termination criteria
     best_hist: Vec<f64>,
     median_hist: Vec<f64>,
@@ -366,6 +372,10 @@ impl State {
             ymean: vec![0.0; d],
             zmean: vec![0.0; d],
             tmp: vec![0.0; d],
+            mat_a: vec![0.0; d * d],
+            mat_t: vec![0.0; d * d],
+            mat_v: vec![0.0; d * d],
+            vals: vec![0.0; d],
             best_hist: Vec::new(),
             median_hist: Vec::new(),
         }
@@ -496,13 +506,17 @@ impl State {
         let mut failed = !self.c.iter().all(|v| v.is_finite()) || !self.sigma.is_finite();
         if !failed && self.gen_count - self.last_eigen >= self.eigen_every {
             self.last_eigen = self.gen_count;
-            let mut a = self.c.clone();
-            let mut vals = vec![0.0; d];
-            jacobi_eigen(&mut a, d, &mut vals, &mut self.b);
-            if vals.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+            // Warm start: in the previous eigenbasis, A = Bᵀ C B is nearly
+            // diagonal, so Jacobi needs few sweeps; then B ← B V.
+            mat_mul(&self.c, &self.b, d, &mut self.mat_t);
+            mat_tmul(&self.b, &self.mat_t, d, &mut self.mat_a);
+            jacobi_eigen(&mut self.mat_a, d, &mut self.vals, &mut self.mat_v);
+            mat_mul(&self.b, &self.mat_v, d, &mut self.mat_t);
+            std::mem::swap(&mut self.b, &mut self.mat_t);
+            if self.vals.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
                 failed = true;
             } else {
-                for (di, v) in self.diag.iter_mut().zip(&vals) {
+                for (di, v) in self.diag.iter_mut().zip(&self.vals) {
                     *di = v.sqrt();
                 }
             }
@@ -610,6 +624,34 @@ fn mirror(t: f64) -> f64 {
     if r > 1.0 { 2.0 - r } else { r }
 }
 
+/// `out = a · b` for row-major `n × n` matrices.
+fn mat_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
+    out.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..n {
+        let orow = &mut out[i * n..(i + 1) * n];
+        for k in 0..n {
+            let aik = a[i * n + k];
+            for (o, bkj) in orow.iter_mut().zip(&b[k * n..(k + 1) * n]) {
+                *o += aik * bkj;
+            }
+        }
+    }
+}
+
+/// `out = aᵀ · b` for row-major `n × n` matrices.
+fn mat_tmul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
+    out.iter_mut().for_each(|v| *v = 0.0);
+    for k in 0..n {
+        let brow = &b[k * n..(k + 1) * n];
+        for i in 0..n {
+            let aki = a[k * n + i];
+            for (o, bkj) in out[i * n..(i + 1) * n].iter_mut().zip(brow) {
+                *o += aki * bkj;
+            }
+        }
+    }
+}
+
 /// Cyclic Jacobi eigendecomposition of the symmetric `n × n` matrix `a`
 /// (row-major; its upper triangle is destroyed). Writes the eigenvalues to
 /// `vals` and the eigenvectors as the columns of `vecs` (row-major).
@@ -629,7 +671,10 @@ pub(crate) fn jacobi_eigen(a: &mut [f64], n: usize, vals: &mut [f64], vecs: &mut
                 off += a[idx(p, q)].abs();
             }
         }
-        if off == 0.0 {
+        // Converged: the off-diagonal mass left is below 1e-15 of the
+        // trace (it changes B·Λ·Bᵀ by less than that).
+        let scale: f64 = vals.iter().map(|v| v.abs()).sum();
+        if off == 0.0 || off <= 1e-15 * scale {
             break;
         }
         let tresh = if sweep < 3 {
@@ -641,9 +686,12 @@ pub(crate) fn jacobi_eigen(a: &mut [f64], n: usize, vals: &mut [f64], vecs: &mut
             for q in p + 1..n {
                 let apq = a[idx(p, q)];
                 let g = 100.0 * apq.abs();
-                if sweep > 3
-                    && vals[p].abs() + g == vals[p].abs()
-                    && vals[q].abs() + g == vals[q].abs()
+                // Negligible: below rounding of the diagonal (Numerical
+                // Recipes' test), or below 1e-15 of the geometric mean of
+                // the two diagonal entries (ignoring it changes B·Λ·Bᵀ by
+                // less than that, relative).
+                if (vals[p].abs() + g == vals[p].abs() && vals[q].abs() + g == vals[q].abs())
+                    || apq.abs() <= 1e-15 * (vals[p] * vals[q]).abs().sqrt()
                 {
                     a[idx(p, q)] = 0.0;
                 } else if apq.abs() > tresh {
@@ -727,6 +775,17 @@ mod tests {
                 assert!((o - e).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn matrix_products() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        let b = [5.0, 6.0, 7.0, 8.0];
+        let mut o = [0.0; 4];
+        mat_mul(&a, &b, 2, &mut o);
+        assert_eq!(o, [19.0, 22.0, 43.0, 50.0]);
+        mat_tmul(&a, &b, 2, &mut o);
+        assert_eq!(o, [26.0, 30.0, 38.0, 44.0]);
     }
 
     #[test]

@@ -100,8 +100,8 @@ fn cmaes_rosenbrock_and_ellipsoid_d10() {
     }
 }
 
-/// pycma (same protocol) needs a median of 13,600 evaluations here and ours
-/// 24,000 (20 seeds each; see the notes), so 50,000 leaves room.
+/// Over 20 seeds, pycma (same protocol) solved 11 runs by the end of its
+/// λ = 64 restart (~15,000 evaluations) and ours 9; 50,000 leaves room.
 #[test]
 fn cmaes_ipop_restarts_grow_the_population_and_solve_rastrigin() {
     let d = 5;

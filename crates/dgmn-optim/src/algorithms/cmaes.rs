@@ -1,46 +1,55 @@
-//! CMA-ES with IPOP restarts and box handling by mirroring.
+//! CMA-ES with IPOP restarts and pycma's box transformation.
 //!
 //! The (μ/μ_w, λ) covariance matrix adaptation evolution strategy as in
 //! N. Hansen, *The CMA Evolution Strategy: A Tutorial*, arXiv:1604.00772
-//! (2016), with the default parameters of its Table 1 (which are pycma's):
+//! (2016), with the default parameters of pycma 4.6 (which refine the
+//! tutorial's Table 1 in c_σ, d_σ, c_1, c_μ and h_σ, as marked):
 //!
 //! * λ = 4 + ⌊3 ln D⌋, μ = ⌊λ/2⌋, raw weights w'_i = ln((λ+1)/2) − ln i for
 //!   i = 1..λ; the positive ones are normalised to sum 1 and give
 //!   μ_eff = (Σw⁺)²/Σ(w⁺)²; the negative ones (active CMA, as pycma's
 //!   default `CMA_active`) are scaled by min(α_μ⁻, α_μeff⁻, α_posdef⁻)/Σ|w'⁻|.
-//! * c_σ = (μ_eff + 2)/(D + μ_eff + 5),
-//!   d_σ = 1 + 2 max(0, √((μ_eff − 1)/(D + 1)) − 1) + c_σ,
-//!   c_c = (4 + μ_eff/D)/(D + 4 + 2μ_eff/D), c_1 = 2/((D + 1.3)² + μ_eff),
-//!   c_μ = min(1 − c_1, 2(μ_eff − 2 + 1/μ_eff)/((D + 2)² + μ_eff)), c_m = 1.
+//! * c_σ = min(1/2, (μ_eff + 2)/(D + μ_eff + 3)) (tutorial: + 5, no cap),
+//!   d_σ = 1 + 2 max(0, a √((μ_eff − 1)/(D + 1)) − 1) + c_σ with
+//!   a = max(1, 3(1 − 2^(−D/9))) (tutorial: a = 1),
+//!   c_c = (4 + μ_eff/D)/(D + 4 + 2μ_eff/D),
+//!   c_1 = min(1, λ/6)·2/((D + 1.3)² + μ_eff) (tutorial: no min(1, λ/6)),
+//!   c_μ = min(1 − c_1, 2(1/4 + μ_eff − 2 + 1/μ_eff)/((D + 2)² + μ_eff))
+//!   (tutorial: no 1/4), c_m = 1.
 //! * Sampling y_k = B·diag(d)·z_k, z_k ~ N(0, I), x_k = m + σ y_k;
 //!   mean m ← m + σ Σ_{i≤μ} w_i y_{i:λ};
 //!   cumulative step-size adaptation
 //!   p_σ ← (1 − c_σ) p_σ + √(c_σ(2 − c_σ)μ_eff) C^{-1/2}⟨y⟩_w,
-//!   σ ← σ exp((c_σ/d_σ)(‖p_σ‖/E‖N(0,I)‖ − 1));
+//!   σ ← σ exp(clip₁((c_σ/d_σ)(‖p_σ‖/E‖N(0,I)‖ − 1))) (pycma clips the
+//!   exponent to [−1, 1]);
+//!   h_σ = [‖p_σ‖²/(1 − (1 − c_σ)^{2g})/D < 2 + 4/(D + 1)] (pycma's form);
 //!   rank-one path p_c ← (1 − c_c) p_c + h_σ √(c_c(2 − c_c)μ_eff) ⟨y⟩_w;
 //!   C ← (1 + c_1 δ(h_σ) − c_1 − c_μ Σw_j) C + c_1 p_c p_cᵀ +
 //!   c_μ Σ_i w°_i y_{i:λ} y_{i:λ}ᵀ with w°_i = w_i·(1 if w_i ≥ 0 else
 //!   D/‖C^{-1/2} y_{i:λ}‖²).
 //! * The eigendecomposition C = B diag(d²) Bᵀ is refreshed every
 //!   max(1, ⌊1/(10 D (c_1 + c_μ))⌋) generations (the tutorial's and
-//!   pycma's lazy update) with a cyclic Jacobi solver (this module) started
-//!   in the previous eigenbasis (Bᵀ C B is nearly diagonal, so one or two
-//!   sweeps suffice): O(D³) per update, meant for D ≤ ~100.
+//!   pycma's lazy update) by Householder tridiagonalisation and implicit QL
+//!   (EISPACK `tred2`/`tql2` as in JAMA; in this module, tested against a
+//!   Jacobi solver): O(D³) per update, meant for D up to a few hundred.
 //!
 //! **Coordinates.** The search runs in the box mapped affinely onto
 //! [0, 1]^D, so σ₀ = 0.3 (default, [`CmaEs::sigma0`]) is 0.3 of every
 //! parameter's range and the initial mean is drawn uniformly in the box
 //! from the run's seed.
 //!
-//! **Box handling: mirroring, resampling-free.** The distribution lives on
-//! unconstrained ℝ^D; a sample is evaluated at its reflection into the box
-//! (period-2 mirror of every normalised coordinate: t ↦ t mod 2, then
-//! 2 − t if > 1). CMA-ES thus minimises the mirrored extension of the
-//! objective, which has the same minima and no penalty term, and every
-//! evaluated (and returned) point lies in the box. This is the idea of
-//! pycma's default `BoundTransform` with a piecewise-linear instead of a
-//! piecewise-quadratic transform; the mean is moved by multiples of 2 (a
-//! symmetry of the mirror) when it leaves [−1, 2] so it never drifts far.
+//! **Box handling: pycma's `BoundTransform`, resampling-free.** The
+//! distribution lives on unconstrained ℝ^D; a sample is evaluated at its
+//! image under pycma's `BoxConstraintsLinQuadTransformation`, applied to
+//! every normalised coordinate with margins a = 0.05 (what pycma uses for
+//! the box [0, 1]): periodic with period 2(1 + 2a), mirrored about −a and
+//! 1 + a, the identity on [a, 1 − a] and quadratic, t ↦ (t + a)²/(4a)
+//! (resp. 1 − (t − 1 − a)²/(4a)), near the bounds. The map is smooth and
+//! flat at the bounds, so an optimum on a face of the box becomes a smooth
+//! minimum of the transformed objective; there is no penalty term and every
+//! evaluated (and returned) point lies in the box. The mean is moved by
+//! whole periods (a symmetry of the map) when it leaves the domain
+//! [−0.6, 1.6] that pycma keeps, so it never drifts far.
 //!
 //! **Restarts: IPOP** (Auger & Hansen, CEC 2005). A run ends when one of
 //! pycma's termination criteria fires (in normalised coordinates):
@@ -87,7 +96,7 @@ use rand_distr::StandardNormal;
 const NAME: &str = "CMA-ES";
 
 /// CMA-ES (Hansen 2016 defaults, active covariance update) with IPOP
-/// restarts and mirror box handling. See the [module docs](self).
+/// restarts and pycma's box transformation. See the [module docs](self).
 #[derive(Debug, Clone)]
 pub struct CmaEs {
     lambda: usize,
@@ -296,8 +305,6 @@ struct State {
     zmean: Vec<f64>,
     tmp: Vec<f64>,
     // eigendecomposition buffers
-    mat_a: Vec<f64>,
-    mat_t: Vec<f64>,
     mat_v: Vec<f64>,
     vals: Vec<f64>,
     // histories for the termination criteria
@@ -317,11 +324,15 @@ impl State {
         let mueff = pos_sum * pos_sum / pos_sq;
         let neg_sum: f64 = raw.iter().filter(|&&w| w < 0.0).map(|w| -w).sum();
         let neg_sq: f64 = raw.iter().filter(|&&w| w < 0.0).map(|w| w * w).sum();
-        let cs = (mueff + 2.0) / (df + mueff + 5.0);
-        let damps = 1.0 + 2.0 * (((mueff - 1.0) / (df + 1.0)).sqrt() - 1.0).max(0.0) + cs;
+        // pycma 4.6 defaults (see the module docs for the differences
+        // from the tutorial's Table 1).
+        let cs = ((mueff + 2.0) / (df + mueff + 3.0)).min(0.5);
+        let damp_in = (3.0 * (1.0 - 0.5f64.powf(df / 9.0))).max(1.0);
+        let damps = 1.0 + 2.0 * (damp_in * ((mueff - 1.0) / (df + 1.0)).sqrt() - 1.0).max(0.0) + cs;
         let cc = (4.0 + mueff / df) / (df + 4.0 + 2.0 * mueff / df);
-        let c1 = 2.0 / ((df + 1.3).powi(2) + mueff);
-        let cmu = (1.0 - c1).min(2.0 * (mueff - 2.0 + 1.0 / mueff) / ((df + 2.0).powi(2) + mueff));
+        let c1 = (lambda as f64 / 6.0).min(1.0) * 2.0 / ((df + 1.3).powi(2) + mueff);
+        let cmu =
+            (1.0 - c1).min(2.0 * (0.25 + mueff + 1.0 / mueff - 2.0) / ((df + 2.0).powi(2) + mueff));
         let weights: Vec<f64> = if neg_sum > 0.0 && cmu > 0.0 {
             let mueff_neg = neg_sum * neg_sum / neg_sq;
             let alpha_mu = 1.0 + c1 / cmu;
@@ -372,8 +383,6 @@ impl State {
             ymean: vec![0.0; d],
             zmean: vec![0.0; d],
             tmp: vec![0.0; d],
-            mat_a: vec![0.0; d * d],
-            mat_t: vec![0.0; d * d],
             mat_v: vec![0.0; d * d],
             vals: vec![0.0; d],
             best_hist: Vec::new(),
@@ -381,7 +390,7 @@ impl State {
         }
     }
 
-    /// Draw λ samples; write their mirrored phenotypes (box coordinates)
+    /// Draw λ samples; write their phenotypes (box coordinates)
     /// row-major into `xs`.
     fn sample(&mut self, rng: &mut Rng, bounds: &Bounds, xs: &mut [f64]) {
         let d = self.d;
@@ -401,7 +410,7 @@ impl State {
             }
             let xk = &mut xs[k * d..(k + 1) * d];
             for i in 0..d {
-                let t = mirror(self.mean[i] + self.sigma * yk[i]);
+                let t = box_transform(self.mean[i] + self.sigma * yk[i]);
                 xk[i] = (lo[i] + t * (hi[i] - lo[i])).clamp(lo[i], hi[i]);
             }
         }
@@ -443,7 +452,8 @@ impl State {
         }
         let ps_norm = self.ps.iter().map(|v| v * v).sum::<f64>().sqrt();
         let denom = (1.0 - (1.0 - self.cs).powi(2 * self.gen_count as i32)).sqrt();
-        let hsig = ps_norm / denom.max(1e-300) / self.chi_n < 1.4 + 2.0 / (df + 1.0);
+        let ps_sq = ps_norm * ps_norm;
+        let hsig = ps_sq / (denom * denom).max(1e-300) / df < 2.0 + 4.0 / (df + 1.0);
         let ccn = (self.cc * (2.0 - self.cc) * self.mueff).sqrt();
         for i in 0..d {
             self.pc[i] =
@@ -489,31 +499,27 @@ impl State {
         }
 
         // Step size.
-        self.sigma *= ((self.cs / self.damps) * (ps_norm / self.chi_n - 1.0)).exp();
+        self.sigma *= ((self.cs / self.damps) * (ps_norm / self.chi_n - 1.0))
+            .clamp(-1.0, 1.0)
+            .exp();
         let kth = ((0.1 + self.lambda as f64 / 4.0).ceil() as usize).min(self.lambda - 1);
         if fit[self.order[0]] == fit[self.order[kth]] {
             self.sigma *= (0.2 + self.cs / self.damps).exp();
         }
 
-        // Keep the mean near the fundamental domain of the mirror.
+        // Keep the mean in the domain pycma keeps (shift by whole periods).
         for m in &mut self.mean {
-            if *m < -1.0 || *m > 2.0 {
-                *m -= 2.0 * (*m / 2.0).floor();
-            }
+            *m = shift_into_domain(*m);
         }
 
         // Eigendecomposition (lazy).
         let mut failed = !self.c.iter().all(|v| v.is_finite()) || !self.sigma.is_finite();
         if !failed && self.gen_count - self.last_eigen >= self.eigen_every {
             self.last_eigen = self.gen_count;
-            // Warm start: in the previous eigenbasis, A = Bᵀ C B is nearly
-            // diagonal, so Jacobi needs few sweeps; then B ← B V.
-            mat_mul(&self.c, &self.b, d, &mut self.mat_t);
-            mat_tmul(&self.b, &self.mat_t, d, &mut self.mat_a);
-            jacobi_eigen(&mut self.mat_a, d, &mut self.vals, &mut self.mat_v);
-            mat_mul(&self.b, &self.mat_v, d, &mut self.mat_t);
-            std::mem::swap(&mut self.b, &mut self.mat_t);
-            if self.vals.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
+            self.mat_v.copy_from_slice(&self.c);
+            let ok = sym_eigen(&mut self.mat_v, d, &mut self.vals, &mut self.tmp);
+            std::mem::swap(&mut self.b, &mut self.mat_v);
+            if !ok || self.vals.iter().any(|&v| !(v > 0.0 && v.is_finite())) {
                 failed = true;
             } else {
                 for (di, v) in self.diag.iter_mut().zip(&self.vals) {
@@ -612,190 +618,421 @@ fn median(v: &[f64]) -> f64 {
     }
 }
 
-/// Reflect a normalised coordinate into [0, 1] (period 2).
-fn mirror(t: f64) -> f64 {
-    if (0.0..=1.0).contains(&t) {
-        return t;
+/// Margin of the lin-quad box transformation (normalised units).
+const MARGIN: f64 = 0.05;
+/// Start of the periodic domain, lb − 2a − (ub − lb)/2.
+const DOMAIN_START: f64 = -2.0 * MARGIN - 0.5;
+/// Period of the transformation, 2(ub − lb + 2a).
+const PERIOD: f64 = 2.0 * (1.0 + 2.0 * MARGIN);
+
+/// Shift `t` by whole periods into [−0.6, 1.6) when it is outside
+/// [−0.6, 1.6] (pycma's `_shift_or_mirror_into_invertible_i`, first step).
+fn shift_into_domain(t: f64) -> f64 {
+    if !(DOMAIN_START..=DOMAIN_START + PERIOD).contains(&t) && t.is_finite() {
+        t - PERIOD * ((t - DOMAIN_START) / PERIOD).floor()
+    } else {
+        t
     }
+}
+
+/// pycma's `BoxConstraintsLinQuadTransformation` of a normalised
+/// coordinate into [0, 1] (margins a = 0.05; see the module docs).
+fn box_transform(t: f64) -> f64 {
     if !t.is_finite() {
         return 0.5;
     }
-    let r = t.rem_euclid(2.0);
-    if r > 1.0 { 2.0 - r } else { r }
+    let a = MARGIN;
+    let mut x = shift_into_domain(t);
+    if x > 1.0 + a {
+        x -= 2.0 * (x - 1.0 - a);
+    }
+    if x < -a {
+        x += 2.0 * (-a - x);
+    }
+    let y = if x < a {
+        (x + a) * (x + a) / (4.0 * a)
+    } else if x < 1.0 - a {
+        x
+    } else {
+        1.0 - (x - 1.0 - a) * (x - 1.0 - a) / (4.0 * a)
+    };
+    y.clamp(0.0, 1.0)
 }
 
-/// `out = a · b` for row-major `n × n` matrices.
-fn mat_mul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
-    out.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..n {
-        let orow = &mut out[i * n..(i + 1) * n];
-        for k in 0..n {
-            let aik = a[i * n + k];
-            for (o, bkj) in orow.iter_mut().zip(&b[k * n..(k + 1) * n]) {
-                *o += aik * bkj;
-            }
-        }
+/// Eigendecomposition of the symmetric `n × n` matrix held row-major in
+/// `v` (overwritten by the eigenvectors, as columns): Householder
+/// tridiagonalisation then the implicit QL algorithm (`tred2`/`tql2` of
+/// EISPACK, in the form of the public-domain JAMA library). `d` receives
+/// the eigenvalues, `e` is scratch (length `n`). Returns `false` if the QL
+/// iteration did not converge (non-finite input).
+pub(crate) fn sym_eigen(v: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) -> bool {
+    if n == 0 {
+        return true;
     }
-}
-
-/// `out = aᵀ · b` for row-major `n × n` matrices.
-fn mat_tmul(a: &[f64], b: &[f64], n: usize, out: &mut [f64]) {
-    out.iter_mut().for_each(|v| *v = 0.0);
-    for k in 0..n {
-        let brow = &b[k * n..(k + 1) * n];
-        for i in 0..n {
-            let aki = a[k * n + i];
-            for (o, bkj) in out[i * n..(i + 1) * n].iter_mut().zip(brow) {
-                *o += aki * bkj;
-            }
-        }
+    let ix = |i: usize, j: usize| i * n + j;
+    // tred2: Householder reduction to tridiagonal form.
+    for j in 0..n {
+        d[j] = v[ix(n - 1, j)];
     }
-}
-
-/// Cyclic Jacobi eigendecomposition of the symmetric `n × n` matrix `a`
-/// (row-major; its upper triangle is destroyed). Writes the eigenvalues to
-/// `vals` and the eigenvectors as the columns of `vecs` (row-major).
-pub(crate) fn jacobi_eigen(a: &mut [f64], n: usize, vals: &mut [f64], vecs: &mut [f64]) {
-    vecs.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..n {
-        vecs[i * n + i] = 1.0;
-        vals[i] = a[i * n + i];
-    }
-    let mut bvec: Vec<f64> = vals.to_vec();
-    let mut zvec = vec![0.0; n];
-    let idx = |i: usize, j: usize| i * n + j;
-    for sweep in 0..100 {
-        let mut off = 0.0;
-        for p in 0..n {
-            for q in p + 1..n {
-                off += a[idx(p, q)].abs();
+    for i in (1..n).rev() {
+        let mut scale = 0.0;
+        let mut h = 0.0;
+        for k in 0..i {
+            scale += d[k].abs();
+        }
+        if scale == 0.0 {
+            e[i] = d[i - 1];
+            for j in 0..i {
+                d[j] = v[ix(i - 1, j)];
+                v[ix(i, j)] = 0.0;
+                v[ix(j, i)] = 0.0;
             }
-        }
-        // Converged: the off-diagonal mass left is below 1e-15 of the
-        // trace (it changes B·Λ·Bᵀ by less than that).
-        let scale: f64 = vals.iter().map(|v| v.abs()).sum();
-        if off == 0.0 || off <= 1e-15 * scale {
-            break;
-        }
-        let tresh = if sweep < 3 {
-            0.2 * off / (n * n) as f64
         } else {
-            0.0
-        };
-        for p in 0..n {
-            for q in p + 1..n {
-                let apq = a[idx(p, q)];
-                let g = 100.0 * apq.abs();
-                // Negligible: below rounding of the diagonal (Numerical
-                // Recipes' test), or below 1e-15 of the geometric mean of
-                // the two diagonal entries (ignoring it changes B·Λ·Bᵀ by
-                // less than that, relative).
-                if (vals[p].abs() + g == vals[p].abs() && vals[q].abs() + g == vals[q].abs())
-                    || apq.abs() <= 1e-15 * (vals[p] * vals[q]).abs().sqrt()
-                {
-                    a[idx(p, q)] = 0.0;
-                } else if apq.abs() > tresh {
-                    let h = vals[q] - vals[p];
-                    let t = if h.abs() + g == h.abs() {
-                        apq / h
-                    } else {
-                        let theta = 0.5 * h / apq;
-                        let t = 1.0 / (theta.abs() + (1.0 + theta * theta).sqrt());
-                        if theta < 0.0 { -t } else { t }
-                    };
-                    let c = 1.0 / (1.0 + t * t).sqrt();
-                    let s = t * c;
-                    let tau = s / (1.0 + c);
-                    let h = t * apq;
-                    zvec[p] -= h;
-                    zvec[q] += h;
-                    vals[p] -= h;
-                    vals[q] += h;
-                    a[idx(p, q)] = 0.0;
-                    let rot = |m: &mut [f64], i: usize, k: usize| {
-                        let g = m[i];
-                        let h = m[k];
-                        m[i] = g - s * (h + g * tau);
-                        m[k] = h + s * (g - h * tau);
-                    };
-                    for j in 0..p {
-                        rot(a, idx(j, p), idx(j, q));
-                    }
-                    for j in p + 1..q {
-                        rot(a, idx(p, j), idx(j, q));
-                    }
-                    for j in q + 1..n {
-                        rot(a, idx(p, j), idx(q, j));
-                    }
-                    for j in 0..n {
-                        rot(vecs, idx(j, p), idx(j, q));
-                    }
+            for k in 0..i {
+                d[k] /= scale;
+                h += d[k] * d[k];
+            }
+            let mut f = d[i - 1];
+            let mut g = h.sqrt();
+            if f > 0.0 {
+                g = -g;
+            }
+            e[i] = scale * g;
+            h -= f * g;
+            d[i - 1] = f - g;
+            for j in 0..i {
+                e[j] = 0.0;
+            }
+            for j in 0..i {
+                f = d[j];
+                v[ix(j, i)] = f;
+                g = e[j] + v[ix(j, j)] * f;
+                for k in j + 1..i {
+                    g += v[ix(k, j)] * d[k];
+                    e[k] += v[ix(k, j)] * f;
+                }
+                e[j] = g;
+            }
+            f = 0.0;
+            for j in 0..i {
+                e[j] /= h;
+                f += e[j] * d[j];
+            }
+            let hh = f / (h + h);
+            for j in 0..i {
+                e[j] -= hh * d[j];
+            }
+            for j in 0..i {
+                f = d[j];
+                g = e[j];
+                for k in j..i {
+                    v[ix(k, j)] -= f * e[k] + g * d[k];
+                }
+                d[j] = v[ix(i - 1, j)];
+                v[ix(i, j)] = 0.0;
+            }
+        }
+        d[i] = h;
+    }
+    // Accumulate the transformations.
+    for i in 0..n - 1 {
+        v[ix(n - 1, i)] = v[ix(i, i)];
+        v[ix(i, i)] = 1.0;
+        let h = d[i + 1];
+        if h != 0.0 {
+            for k in 0..=i {
+                d[k] = v[ix(k, i + 1)] / h;
+            }
+            for j in 0..=i {
+                let mut g = 0.0;
+                for k in 0..=i {
+                    g += v[ix(k, i + 1)] * v[ix(k, j)];
+                }
+                for k in 0..=i {
+                    v[ix(k, j)] -= g * d[k];
                 }
             }
         }
-        for p in 0..n {
-            bvec[p] += zvec[p];
-            vals[p] = bvec[p];
-            zvec[p] = 0.0;
+        for k in 0..=i {
+            v[ix(k, i + 1)] = 0.0;
         }
     }
+    for j in 0..n {
+        d[j] = v[ix(n - 1, j)];
+        v[ix(n - 1, j)] = 0.0;
+    }
+    v[ix(n - 1, n - 1)] = 1.0;
+    e[0] = 0.0;
+
+    // tql2: implicit QL on the tridiagonal matrix.
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    let mut f = 0.0;
+    let mut tst1: f64 = 0.0;
+    let eps = f64::EPSILON;
+    for l in 0..n {
+        tst1 = tst1.max(d[l].abs() + e[l].abs());
+        let mut m = l;
+        while m < n - 1 {
+            if e[m].abs() <= eps * tst1 {
+                break;
+            }
+            m += 1;
+        }
+        if m > l {
+            let mut iter = 0;
+            loop {
+                iter += 1;
+                if iter > 100 {
+                    return false;
+                }
+                let mut g = d[l];
+                let mut p = (d[l + 1] - g) / (2.0 * e[l]);
+                let mut r = p.hypot(1.0);
+                if p < 0.0 {
+                    r = -r;
+                }
+                d[l] = e[l] / (p + r);
+                d[l + 1] = e[l] * (p + r);
+                let dl1 = d[l + 1];
+                let mut h = g - d[l];
+                for di in d.iter_mut().take(n).skip(l + 2) {
+                    *di -= h;
+                }
+                f += h;
+                p = d[m];
+                let mut c = 1.0;
+                let mut c2 = c;
+                let mut c3 = c;
+                let el1 = e[l + 1];
+                let mut s = 0.0;
+                let mut s2 = 0.0;
+                for i in (l..m).rev() {
+                    c3 = c2;
+                    c2 = c;
+                    s2 = s;
+                    g = c * e[i];
+                    h = c * p;
+                    r = p.hypot(e[i]);
+                    e[i + 1] = s * r;
+                    s = e[i] / r;
+                    c = p / r;
+                    p = c * d[i] - s * g;
+                    d[i + 1] = h + s * (c * g + s * d[i]);
+                    for k in 0..n {
+                        let h = v[ix(k, i + 1)];
+                        v[ix(k, i + 1)] = s * v[ix(k, i)] + c * h;
+                        v[ix(k, i)] = c * v[ix(k, i)] - s * h;
+                    }
+                }
+                p = -s * s2 * c3 * el1 * e[l] / dl1;
+                e[l] = s * p;
+                d[l] = c * p;
+                if e[l].is_nan() || e[l].abs() <= eps * tst1 {
+                    break;
+                }
+            }
+        }
+        d[l] += f;
+        e[l] = 0.0;
+    }
+    d.iter().all(|x| x.is_finite())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn jacobi_reconstructs_symmetric_matrix() {
-        let n = 6;
-        let mut m = vec![0.0; n * n];
+    /// Independent oracle for [`sym_eigen`]: Numerical Recipes' cyclic Jacobi.
+    /// Cyclic Jacobi eigendecomposition of the symmetric `n × n` matrix `a`
+    /// (row-major; its upper triangle is destroyed). Writes the eigenvalues to
+    /// `vals` and the eigenvectors as the columns of `vecs` (row-major).
+    fn jacobi_eigen(a: &mut [f64], n: usize, vals: &mut [f64], vecs: &mut [f64]) {
+        vecs.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..n {
-            for j in 0..=i {
-                let v = ((i * 7 + j * 3) % 11) as f64 - 4.0 + if i == j { 10.0 } else { 0.0 };
-                m[i * n + j] = v;
-                m[j * n + i] = v;
+            vecs[i * n + i] = 1.0;
+            vals[i] = a[i * n + i];
+        }
+        let mut bvec: Vec<f64> = vals.to_vec();
+        let mut zvec = vec![0.0; n];
+        let idx = |i: usize, j: usize| i * n + j;
+        for sweep in 0..100 {
+            let mut off = 0.0;
+            for p in 0..n {
+                for q in p + 1..n {
+                    off += a[idx(p, q)].abs();
+                }
+            }
+            // Converged: the off-diagonal mass left is below 1e-15 of the
+            // trace (it changes B·Λ·Bᵀ by less than that).
+            let scale: f64 = vals.iter().map(|v| v.abs()).sum();
+            if off == 0.0 || off <= 1e-15 * scale {
+                break;
+            }
+            let tresh = if sweep < 3 {
+                0.2 * off / (n * n) as f64
+            } else {
+                0.0
+            };
+            for p in 0..n {
+                for q in p + 1..n {
+                    let apq = a[idx(p, q)];
+                    let g = 100.0 * apq.abs();
+                    // Negligible: below rounding of the diagonal (Numerical
+                    // Recipes' test), or below 1e-15 of the geometric mean of
+                    // the two diagonal entries (ignoring it changes B·Λ·Bᵀ by
+                    // less than that, relative).
+                    if (vals[p].abs() + g == vals[p].abs() && vals[q].abs() + g == vals[q].abs())
+                        || apq.abs() <= 1e-15 * (vals[p] * vals[q]).abs().sqrt()
+                    {
+                        a[idx(p, q)] = 0.0;
+                    } else if apq.abs() > tresh {
+                        let h = vals[q] - vals[p];
+                        let t = if h.abs() + g == h.abs() {
+                            apq / h
+                        } else {
+                            let theta = 0.5 * h / apq;
+                            let t = 1.0 / (theta.abs() + (1.0 + theta * theta).sqrt());
+                            if theta < 0.0 { -t } else { t }
+                        };
+                        let c = 1.0 / (1.0 + t * t).sqrt();
+                        let s = t * c;
+                        let tau = s / (1.0 + c);
+                        let h = t * apq;
+                        zvec[p] -= h;
+                        zvec[q] += h;
+                        vals[p] -= h;
+                        vals[q] += h;
+                        a[idx(p, q)] = 0.0;
+                        let rot = |m: &mut [f64], i: usize, k: usize| {
+                            let g = m[i];
+                            let h = m[k];
+                            m[i] = g - s * (h + g * tau);
+                            m[k] = h + s * (g - h * tau);
+                        };
+                        for j in 0..p {
+                            rot(a, idx(j, p), idx(j, q));
+                        }
+                        for j in p + 1..q {
+                            rot(a, idx(p, j), idx(j, q));
+                        }
+                        for j in q + 1..n {
+                            rot(a, idx(p, j), idx(q, j));
+                        }
+                        for j in 0..n {
+                            rot(vecs, idx(j, p), idx(j, q));
+                        }
+                    }
+                }
+            }
+            for p in 0..n {
+                bvec[p] += zvec[p];
+                vals[p] = bvec[p];
+                zvec[p] = 0.0;
             }
         }
-        let mut a = m.clone();
+    }
+
+    /// Reconstruction, orthogonality, and agreement with Jacobi.
+    fn check_eigen(m: &[f64], n: usize) {
+        let mut v = m.to_vec();
         let mut vals = vec![0.0; n];
-        let mut vecs = vec![0.0; n * n];
-        jacobi_eigen(&mut a, n, &mut vals, &mut vecs);
+        let mut e = vec![0.0; n];
+        assert!(sym_eigen(&mut v, n, &mut vals, &mut e));
+        let scale = m.iter().map(|x| x.abs()).fold(1e-300, f64::max);
         for i in 0..n {
             for j in 0..n {
-                let r: f64 = (0..n)
-                    .map(|k| vecs[i * n + k] * vals[k] * vecs[j * n + k])
-                    .sum();
-                assert!(
-                    (r - m[i * n + j]).abs() < 1e-10,
-                    "({i},{j}) {r} vs {}",
-                    m[i * n + j]
-                );
-                let o: f64 = (0..n).map(|k| vecs[k * n + i] * vecs[k * n + j]).sum();
-                let e = if i == j { 1.0 } else { 0.0 };
-                assert!((o - e).abs() < 1e-12);
+                let r: f64 = (0..n).map(|k| v[i * n + k] * vals[k] * v[j * n + k]).sum();
+                assert!((r - m[i * n + j]).abs() < 1e-12 * scale, "n={n} ({i},{j})");
+                let o: f64 = (0..n).map(|k| v[k * n + i] * v[k * n + j]).sum();
+                let id = if i == j { 1.0 } else { 0.0 };
+                assert!((o - id).abs() < 1e-12, "n={n} orthogonality ({i},{j})");
             }
+        }
+        let mut a = m.to_vec();
+        let mut jv = vec![0.0; n];
+        let mut jvec = vec![0.0; n * n];
+        jacobi_eigen(&mut a, n, &mut jv, &mut jvec);
+        vals.sort_by(f64::total_cmp);
+        jv.sort_by(f64::total_cmp);
+        for (x, y) in vals.iter().zip(&jv) {
+            assert!((x - y).abs() < 1e-12 * scale, "n={n}: {x} vs {y}");
         }
     }
 
     #[test]
-    fn matrix_products() {
-        let a = [1.0, 2.0, 3.0, 4.0];
-        let b = [5.0, 6.0, 7.0, 8.0];
-        let mut o = [0.0; 4];
-        mat_mul(&a, &b, 2, &mut o);
-        assert_eq!(o, [19.0, 22.0, 43.0, 50.0]);
-        mat_tmul(&a, &b, 2, &mut o);
-        assert_eq!(o, [26.0, 30.0, 38.0, 44.0]);
+    fn symmetric_eigensolver_is_exact_to_rounding() {
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [1usize, 2, 3, 7, 30] {
+            let mut m = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..=i {
+                    let x = next() + if i == j { 2.0 } else { 0.0 };
+                    m[i * n + j] = x;
+                    m[j * n + i] = x;
+                }
+            }
+            check_eigen(&m, n);
+            // Identity and a matrix with a repeated eigenvalue.
+            let mut id = vec![0.0; n * n];
+            for i in 0..n {
+                id[i * n + i] = if i % 2 == 0 { 1.0 } else { 1e-6 };
+            }
+            check_eigen(&id, n);
+        }
+        // A rank-one update of the identity (ill-conditioned as in CMA-ES).
+        let n = 10;
+        let u: Vec<f64> = (0..n).map(|i| (i as f64 + 1.0) * 1e3).collect();
+        let m: Vec<f64> = (0..n * n)
+            .map(|k| u[k / n] * u[k % n] + if k / n == k % n { 1.0 } else { 0.0 })
+            .collect();
+        check_eigen(&m, n);
+        // Non-finite input is reported, not looped on.
+        let mut v = vec![f64::NAN, 1.0, 1.0, 2.0];
+        let (mut d, mut e) = (vec![0.0; 2], vec![0.0; 2]);
+        assert!(!sym_eigen(&mut v, 2, &mut d, &mut e));
     }
 
     #[test]
-    fn mirror_maps_into_unit_interval() {
-        assert_eq!(mirror(0.25), 0.25);
-        assert!((mirror(1.25) - 0.75).abs() < 1e-15);
-        assert!((mirror(-0.25) - 0.25).abs() < 1e-15);
-        assert!((mirror(2.25) - 0.25).abs() < 1e-15);
-        assert!((mirror(-1.75) - 0.25).abs() < 1e-15);
-        assert_eq!(mirror(f64::NAN), 0.5);
+    fn box_transform_matches_pycma() {
+        // Values of cma.transformations.BoxConstraintsLinQuadTransformation
+        // ([[0, 1]]) printed by pycma 4.6.0 (al = au = 0.05 for [0, 1]).
+        let cases = [
+            (0.3, 0.3),
+            (0.95, 0.95),
+            (0.0, 0.0125),
+            (-0.05, 0.0),
+            (-0.3, 0.2),
+            (1.0, 0.9875),
+            (1.2, 0.9),
+            (1.6, 0.5),
+            (2.0, 0.1),
+            (-1.0, 0.9),
+            (7.77, 0.93),
+            (-5.5, 0.9875),
+        ];
+        for (t, y) in cases {
+            assert!(
+                (box_transform(t) - y).abs() < 1e-12,
+                "T({t}) = {} vs {y}",
+                box_transform(t)
+            );
+        }
+        assert_eq!(box_transform(f64::NAN), 0.5);
+        for k in -100..100 {
+            let t = k as f64 * 0.137;
+            let y = box_transform(t);
+            assert!((0.0..=1.0).contains(&y));
+            assert!((box_transform(t + PERIOD) - y).abs() < 1e-9);
+        }
     }
 
     #[test]

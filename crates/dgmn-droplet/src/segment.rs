@@ -136,48 +136,62 @@ fn check_input(img: &Array2<f32>) -> Result<()> {
     Ok(())
 }
 
-/// Gaussian smoothing with σ in px (separable, kernel radius ⌈3σ⌉, borders replicated).
-/// σ = 0 returns a copy.
+/// Gaussian smoothing with σ in px: separable, kernel radius `⌊3σ + 0.5⌋`, borders replicated,
+/// computed as `scipy.ndimage.gaussian_filter(img, σ, mode="nearest", truncate=3.0)` does for
+/// float32 data (columns first, f64 accumulation, float32 intermediate). σ = 0 returns a copy.
 pub fn gaussian_smooth(img: &Array2<f32>, sigma: f64) -> Array2<f32> {
     if sigma <= 0.0 || img.is_empty() {
         return img.clone();
     }
-    let radius = (3.0 * sigma).ceil() as isize;
-    let mut k: Vec<f64> = (-radius..=radius)
-        .map(|i| (-(i as f64).powi(2) / (2.0 * sigma * sigma)).exp())
+    let radius = (3.0 * sigma + 0.5).floor() as usize;
+    let mut k: Vec<f64> = (0..=radius)
+        .map(|i| (-0.5 / (sigma * sigma) * (i * i) as f64).exp())
         .collect();
-    let s: f64 = k.iter().sum();
-    k.iter_mut().for_each(|v| *v /= s);
+    let total: f64 = k[0] + 2.0 * k[1..].iter().sum::<f64>();
+    k.iter_mut().for_each(|v| *v /= total);
     let (h, w) = img.dim();
-    let mut tmp = Array2::<f32>::zeros((h, w));
-    for r in 0..h {
-        for c in 0..w {
-            let mut acc = 0.0f64;
-            for (j, kv) in k.iter().enumerate() {
-                let cc = (c as isize + j as isize - radius).clamp(0, w as isize - 1) as usize;
-                acc += kv * img[[r, cc]] as f64;
+    let mut line = Vec::new();
+    let mut smooth_line = |src: &mut dyn Iterator<Item = f32>, n: usize, out: &mut Vec<f32>| {
+        // Replicate-padded line, then the symmetric correlation (outer pairs first, as scipy).
+        line.clear();
+        let vals: Vec<f32> = src.collect();
+        line.extend(std::iter::repeat_n(vals[0], radius));
+        line.extend_from_slice(&vals);
+        line.extend(std::iter::repeat_n(vals[n - 1], radius));
+        out.clear();
+        for i in 0..n {
+            let c = i + radius;
+            let mut acc = line[c] as f64 * k[0];
+            for j in (1..=radius).rev() {
+                acc += (line[c - j] as f64 + line[c + j] as f64) * k[j];
             }
-            tmp[[r, c]] = acc as f32;
+            out.push(acc as f32);
+        }
+    };
+    let mut tmp = Array2::<f32>::zeros((h, w));
+    let mut buf = Vec::new();
+    for c in 0..w {
+        smooth_line(&mut img.column(c).iter().copied(), h, &mut buf);
+        for (r, &v) in buf.iter().enumerate() {
+            tmp[[r, c]] = v;
         }
     }
     let mut out = Array2::<f32>::zeros((h, w));
     for r in 0..h {
-        for c in 0..w {
-            let mut acc = 0.0f64;
-            for (j, kv) in k.iter().enumerate() {
-                let rr = (r as isize + j as isize - radius).clamp(0, h as isize - 1) as usize;
-                acc += kv * tmp[[rr, c]] as f64;
-            }
-            out[[r, c]] = acc as f32;
+        smooth_line(&mut tmp.row(r).iter().copied(), w, &mut buf);
+        for (c, &v) in buf.iter().enumerate() {
+            out[[r, c]] = v;
         }
     }
     out
 }
 
-/// Otsu's threshold, computed as scikit-image's `threshold_otsu` does for a float image:
+/// Otsu's threshold, computed as scikit-image's `threshold_otsu` does for a float32 image:
 /// a 256-bin histogram spanning `[min, max]`, the threshold being the centre of the bin that
 /// maximises the between-class variance (pixels `> threshold` are the bright class). A constant
-/// image returns its value.
+/// image returns its value. The arithmetic follows numpy/scikit-image step by step (float32
+/// histogram edges and sums), so the result is bit-identical to scikit-image 0.26 on the
+/// goldens in `fixtures/droplet/otsu_goldens.json`.
 ///
 /// # Errors
 /// [`DropletError::EmptyImage`], [`DropletError::NonFiniteImage`].
@@ -192,55 +206,59 @@ pub fn otsu_threshold(img: &Array2<f32>) -> Result<f32> {
     if lo == hi {
         return Ok(lo);
     }
-    // Bin edges as numpy computes them for float32 data: linspace in f64, stored as f32.
-    let (lo64, hi64) = (lo as f64, hi as f64);
-    let edges: Vec<f32> = (0..=NBINS)
-        .map(|i| {
-            if i == NBINS {
-                hi
-            } else {
-                (lo64 + (hi64 - lo64) * i as f64 / NBINS as f64) as f32
-            }
-        })
-        .collect();
-    let norm = NBINS as f64 / (hi64 - lo64);
+    // Histogram exactly as numpy's `np.histogram(a, bins=256)` bins float32 data (edges from
+    // `np.linspace` in float32 arithmetic, indices `(v − lo) / (hi − lo) · 256` in float32,
+    // then numpy's corrections against the edges).
+    let delta = hi - lo;
+    let step = delta / NBINS as f32;
+    let mut edges = [0f32; NBINS + 1];
+    for (i, e) in edges.iter_mut().enumerate() {
+        *e = i as f32 * step + lo;
+    }
+    edges[NBINS] = hi;
     let mut hist = [0u64; NBINS];
     for &v in img.iter() {
-        let mut idx = (((v - lo) as f64 * norm) as f32).floor() as isize;
-        idx = idx.clamp(0, NBINS as isize - 1);
-        let mut i = idx as usize;
-        // numpy's edge corrections: the bin is the one whose edges bracket the value.
-        if v < edges[i] && i > 0 {
+        let f = (v - lo) / delta * NBINS as f32;
+        let mut i = (f as usize).min(NBINS - 1);
+        if v < edges[i] {
             i -= 1;
-        } else if i + 1 < NBINS && v >= edges[i + 1] {
+        }
+        if i != NBINS - 1 && v >= edges[i + 1] {
             i += 1;
         }
         hist[i] += 1;
     }
-    let centers: Vec<f64> = (0..NBINS)
-        .map(|i| ((edges[i] + edges[i + 1]) / 2.0) as f64)
+    let centers: Vec<f32> = (0..NBINS)
+        .map(|i| (edges[i] + edges[i + 1]) / 2.0)
         .collect();
-    // Between-class variance for a split after bin i (class 1 = bins 0..=i).
-    let total: f64 = hist.iter().map(|&c| c as f64).sum();
-    let total_mass: f64 = hist.iter().zip(&centers).map(|(&c, &m)| c as f64 * m).sum();
-    let (mut w1, mut m1) = (0.0f64, 0.0f64);
-    let (mut best, mut best_i) = (f64::NEG_INFINITY, 0usize);
+    // Between-class variance for a split after bin i, evaluated as scikit-image 0.26 does:
+    // counts cast to float32 and every cumulative sum, mean and product in float32 (forward
+    // sums for class 1, backward sums for class 2); the first maximum wins.
+    let counts: Vec<f32> = hist.iter().map(|&c| c as f32).collect();
+    let mut cum2 = [0f32; NBINS];
+    let mut w2 = [0f32; NBINS];
+    let (mut acc, mut wacc) = (0f32, 0f32);
+    for i in (0..NBINS).rev() {
+        acc += counts[i] * centers[i];
+        wacc += counts[i];
+        cum2[i] = acc;
+        w2[i] = wacc;
+    }
+    let (mut w1, mut cum1) = (0f32, 0f32);
+    let (mut best, mut best_i) = (f32::NEG_INFINITY, 0usize);
     for i in 0..NBINS - 1 {
-        w1 += hist[i] as f64;
-        m1 += hist[i] as f64 * centers[i];
-        let w2 = total - w1;
-        if w1 == 0.0 || w2 == 0.0 {
-            continue;
-        }
-        let mean1 = m1 / w1;
-        let mean2 = (total_mass - m1) / w2;
-        let var = w1 * w2 * (mean1 - mean2).powi(2);
+        w1 += counts[i];
+        cum1 += counts[i] * centers[i];
+        let mean1 = cum1 / w1;
+        let mean2 = cum2[i + 1] / w2[i + 1];
+        let diff = mean1 - mean2;
+        let var = w1 * w2[i + 1] * (diff * diff);
         if var > best {
             best = var;
             best_i = i;
         }
     }
-    Ok(centers[best_i] as f32)
+    Ok(centers[best_i])
 }
 
 /// Square dilation (Chebyshev radius `r`) of a boolean mask, separable.
@@ -558,8 +576,8 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
                     }
                     cov = n as f32 / 16.0;
                     // Keep the mask and the painting consistent: a mask pixel is at least half
-                    // dark, a background pixel at most half.
-                    cov = if m { cov.max(0.5) } else { cov.min(0.5) };
+                    // dark, a background pixel less than half (at most 7/16).
+                    cov = if m { cov.max(0.5) } else { cov.min(7.0 / 16.0) };
                 }
             }
             ideal[[r, c]] = background + (droplet - background) * cov;

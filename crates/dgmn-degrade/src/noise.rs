@@ -18,7 +18,7 @@
 //! order: the same (image, model, seed) always give the same result.
 
 use crate::error::{DegradeError, Result};
-use ndarray::ArrayViewMut2;
+use ndarray::{Array2, ArrayView2, ArrayViewMut2};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
@@ -117,18 +117,43 @@ impl NoiseModel {
     ///
     /// # Errors
     /// Invalid σ values; an empty image.
-    pub fn apply(&self, mut img: ArrayViewMut2<'_, f32>, seed: u64) -> Result<()> {
+    pub fn apply(&self, img: ArrayViewMut2<'_, f32>, seed: u64) -> Result<()> {
+        let mut z = Array2::zeros(img.dim());
+        if !matches!(self, NoiseModel::None) {
+            fill_standard_normals(z.view_mut(), seed);
+        }
+        self.apply_with_normals(img, z.view())
+    }
+
+    /// Add the noise `σ(I) · z` for a given field of standard normals `z`
+    /// (from [`fill_standard_normals`]) and clip to `[0, 1]`: identical to
+    /// [`NoiseModel::apply`] with the seed that made `z`. Lets a fit with
+    /// common random numbers draw the normals once.
+    ///
+    /// # Errors
+    /// Invalid σ values; an empty image; `z` of another shape.
+    pub fn apply_with_normals(
+        &self,
+        mut img: ArrayViewMut2<'_, f32>,
+        z: ArrayView2<'_, f32>,
+    ) -> Result<()> {
         self.validate()?;
         if img.is_empty() {
             let (rows, cols) = img.dim();
             return Err(DegradeError::EmptyImage { rows, cols });
+        }
+        if z.dim() != img.dim() {
+            return Err(DegradeError::ShapeMismatch {
+                what: "noise field",
+                expected: img.dim(),
+                got: z.dim(),
+            });
         }
         let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
         for &v in img.iter() {
             lo = lo.min(v);
             hi = hi.max(v);
         }
-        let mut rng = Pcg64Mcg::seed_from_u64(seed);
         // σ = a + b · v, one multiply-add per pixel.
         let (a, b) = match *self {
             NoiseModel::None => {
@@ -148,10 +173,18 @@ impl NoiseModel {
                 }
             }
         };
-        for v in img.iter_mut() {
-            let z: f32 = rng.sample(StandardNormal);
-            *v = (*v + (a + b * *v) * z).clamp(0.0, 1.0);
-        }
+        ndarray::Zip::from(&mut img).and(&z).for_each(|v, &zz| {
+            *v = (*v + (a + b * *v) * zz).clamp(0.0, 1.0);
+        });
         Ok(())
+    }
+}
+
+/// Fill `out` with standard normals for `seed`: `Pcg64Mcg::seed_from_u64(seed)`,
+/// one `StandardNormal` draw per pixel in row-major order.
+pub fn fill_standard_normals(mut out: ArrayViewMut2<'_, f32>, seed: u64) {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    for v in out.iter_mut() {
+        *v = rng.sample(StandardNormal);
     }
 }

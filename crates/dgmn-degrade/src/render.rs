@@ -11,16 +11,22 @@
 
 use crate::error::{DegradeError, Result};
 use crate::model::Model;
-use crate::noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
+use crate::noise::{
+    DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN, fill_standard_normals,
+};
 use crate::params::{DgmnParams, ParamRanges};
 use crate::space::ParamSpace;
 use dgmn_optics::{
     AiryOptions, ConvWork, DefocusMixture, FftConvolver, Kernel, MotionModel, Spectrum,
-    Supersample, airy_kernel_with, compose, defocus_kernel, fill_airy, fill_motion,
-    gaussian_profile_into, max_motion_kernel_size, motion_kernel, motion_kernel_size,
+    Supersample, airy_kernel_with, compose, convolve_sparse_into, defocus_kernel, fill_airy,
+    fill_motion, gaussian_profile_into, max_motion_kernel_size, motion_kernel, motion_kernel_size,
 };
 use ndarray::{Array2, ArrayView2, Axis, Slice};
 use serde::{Deserialize, Serialize};
+
+/// Above this many multiply-adds, `D * V` is composed by a spectrum
+/// product instead of a sparse spatial convolution.
+const SPARSE_COMPOSE_MAX_MACS: usize = 6_000_000;
 
 /// Settings of the pipeline that are not optimised.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -116,6 +122,9 @@ pub struct RenderScratch {
     profile: Vec<f64>,
     col_f: Vec<Vec<f32>>,
     row_f: Vec<Vec<f32>>,
+    dv: Array2<f64>,
+    normals: Array2<f32>,
+    normals_seed: Option<u64>,
     fft_dim: (usize, usize),
 }
 
@@ -224,6 +233,9 @@ impl Renderer {
             profile: vec![0.0; self.max_gk],
             col_f: vec![vec![0.0; nfc]; m],
             row_f: vec![vec![0.0; nr]; m],
+            dv: Array2::zeros((self.max_kd + self.max_mv - 1, self.max_kd + self.max_mv - 1)),
+            normals: Array2::zeros((self.h, self.w)),
+            normals_seed: None,
             fft_dim: self.conv.fft_dim(),
         }
     }
@@ -292,7 +304,16 @@ impl Renderer {
     ) -> Result<()> {
         self.blur_into(params, model, scratch, out)?;
         match noise {
-            Some((n, seed)) => n.apply(out.view_mut(), seed),
+            Some((NoiseModel::None, _)) => NoiseModel::None.apply(out.view_mut(), 0),
+            Some((n, seed)) => {
+                // The normals of the last seed are kept: fits with common
+                // random numbers draw them once.
+                if scratch.normals_seed != Some(seed) {
+                    fill_standard_normals(scratch.normals.view_mut(), seed);
+                    scratch.normals_seed = Some(seed);
+                }
+                n.apply_with_normals(out.view_mut(), scratch.normals.view())
+            }
             None => {
                 out.mapv_inplace(|v| v.clamp(0.0, 1.0));
                 Ok(())
@@ -341,22 +362,38 @@ impl Renderer {
             .airy
             .slice_axis(Axis(0), Slice::from(0..p.kd))
             .slice_axis_move(Axis(1), Slice::from(0..p.kd));
-        self.conv.kernel_spectrum(airy, &mut s.work, &mut s.spec)?;
-        // Motion.
-        if let Some(n) = mv {
-            let mot = s
-                .motion
-                .slice_axis_mut(Axis(0), Slice::from(0..n))
-                .slice_axis_move(Axis(1), Slice::from(0..n));
-            fill_motion(mot, p.kv, p.theta, self.options.motion)?;
-            let mot = s
-                .motion
-                .slice_axis(Axis(0), Slice::from(0..n))
-                .slice_axis_move(Axis(1), Slice::from(0..n));
-            self.conv.kernel_spectrum(mot, &mut s.work, &mut s.tmp)?;
-            s.spec.mul_assign(&s.tmp)?;
+        // Motion: compose with D spatially when V is sparse (a thin line:
+        // ~3 k_v non-zeros), else multiply spectra.
+        match mv {
+            None => self.conv.kernel_spectrum(airy, &mut s.work, &mut s.spec)?,
+            Some(n) => {
+                let mot = s
+                    .motion
+                    .slice_axis_mut(Axis(0), Slice::from(0..n))
+                    .slice_axis_move(Axis(1), Slice::from(0..n));
+                fill_motion(mot, p.kv, p.theta, self.options.motion)?;
+                let mot = s
+                    .motion
+                    .slice_axis(Axis(0), Slice::from(0..n))
+                    .slice_axis_move(Axis(1), Slice::from(0..n));
+                let nnz = mot.iter().filter(|v| **v != 0.0).count();
+                if nnz * p.kd * p.kd <= SPARSE_COMPOSE_MAX_MACS {
+                    let m = p.kd + n - 1;
+                    let dv =
+                        s.dv.slice_axis_mut(Axis(0), Slice::from(0..m))
+                            .slice_axis_move(Axis(1), Slice::from(0..m));
+                    convolve_sparse_into(airy, mot, dv)?;
+                    let dv =
+                        s.dv.slice_axis(Axis(0), Slice::from(0..m))
+                            .slice_axis_move(Axis(1), Slice::from(0..m));
+                    self.conv.kernel_spectrum(dv, &mut s.work, &mut s.spec)?;
+                } else {
+                    self.conv.kernel_spectrum(airy, &mut s.work, &mut s.spec)?;
+                    self.conv.kernel_spectrum(mot, &mut s.work, &mut s.tmp)?;
+                    s.spec.mul_assign(&s.tmp)?;
+                }
+            }
         }
-        s.spec.mul_assign(&self.ideal_spec)?;
         // Gaussian mixture: separable, spectrum from 1-D factors.
         let mix = &self.options.mixture;
         let prof = &mut s.profile[..p.gk];
@@ -370,7 +407,8 @@ impl Renderer {
         for (m, &wt) in mix.weights().iter().enumerate() {
             terms[m] = (wt as f32, &s.col_f[m], &s.row_f[m]);
         }
-        s.spec.mul_separable_sum(&terms[..mix.len()])?;
+        s.spec
+            .mul_product_separable(&self.ideal_spec, &terms[..mix.len()])?;
         self.conv
             .inverse(&mut s.spec, &mut s.work, out.view_mut())?;
         Ok(())

@@ -335,7 +335,36 @@ impl Spectrum {
     /// # Errors
     /// Factor lengths not matching the plan.
     pub fn mul_separable_sum(&mut self, terms: &[(f32, &[f32], &[f32])]) -> Result<()> {
+        self.separable_pass(None, terms)
+    }
+
+    /// Fused `self ← self · other · Σ_m w_m · row_m[r] · col_m[c]` (one
+    /// memory pass instead of two; the renderer's kernel × ideal × Gaussian
+    /// mixture product).
+    ///
+    /// # Errors
+    /// Spectra of different plans; factor lengths not matching the plan.
+    pub fn mul_product_separable(
+        &mut self,
+        other: &Spectrum,
+        terms: &[(f32, &[f32], &[f32])],
+    ) -> Result<()> {
+        self.check_same(other)?;
+        self.separable_pass(Some(other), terms)
+    }
+
+    fn separable_pass(
+        &mut self,
+        other: Option<&Spectrum>,
+        terms: &[(f32, &[f32], &[f32])],
+    ) -> Result<()> {
         let nfc = self.nc / 2 + 1;
+        if terms.is_empty() || terms.len() > 16 {
+            return Err(OpticsError::InvalidMixture(format!(
+                "{} separable terms (need 1..=16)",
+                terms.len()
+            )));
+        }
         for (_, cf, rf) in terms {
             if cf.len() != nfc || rf.len() != self.nr {
                 return Err(OpticsError::ShapeMismatch {
@@ -346,24 +375,43 @@ impl Spectrum {
             }
         }
         let nr = self.nr;
+        let mut a = [0.0f32; 16];
         for c in 0..nfc {
+            for (am, (w, cf, _)) in a.iter_mut().zip(terms) {
+                *am = *w * cf[c];
+            }
             let col = &mut self.data[c * nr..(c + 1) * nr];
-            match terms {
-                [(w, cf, rf)] => {
-                    let a = *w * cf[c];
-                    for (v, r) in col.iter_mut().zip(rf.iter()) {
-                        *v *= a * *r;
-                    }
-                }
-                _ => {
-                    for (r, v) in col.iter_mut().enumerate() {
-                        let mut g = 0.0f32;
-                        for (w, cf, rf) in terms {
-                            g += *w * cf[c] * rf[r];
+            let oth: &[Complex<f32>] = match other {
+                Some(o) => &o.data[c * nr..(c + 1) * nr],
+                None => &[],
+            };
+            // Specialised loops for the common mixture sizes (vectorisable).
+            macro_rules! pass {
+                ($g:expr) => {
+                    if oth.is_empty() {
+                        for (r, v) in col.iter_mut().enumerate() {
+                            *v *= $g(r);
                         }
-                        *v *= g;
+                    } else {
+                        for (r, (v, o)) in col.iter_mut().zip(oth).enumerate() {
+                            *v = *v * *o * $g(r);
+                        }
                     }
+                };
+            }
+            match terms {
+                [(_, _, r0)] => pass!(|r: usize| a[0] * r0[r]),
+                [(_, _, r0), (_, _, r1)] => pass!(|r: usize| a[0] * r0[r] + a[1] * r1[r]),
+                [(_, _, r0), (_, _, r1), (_, _, r2)] => {
+                    pass!(|r: usize| a[0] * r0[r] + a[1] * r1[r] + a[2] * r2[r])
                 }
+                _ => pass!(|r: usize| {
+                    let mut g = 0.0f32;
+                    for (am, (_, _, rf)) in a.iter().zip(terms) {
+                        g += *am * rf[r];
+                    }
+                    g
+                }),
             }
         }
         Ok(())
@@ -558,9 +606,12 @@ impl FftConvolver {
             };
             row.iter_mut().for_each(|v| *v = 0.0);
             let krow = kernel.row(a);
-            for (b, &kv) in krow.iter().enumerate() {
-                let q = (b as isize - hc as isize).rem_euclid(nc as isize) as usize;
-                row[q] = kv as f32;
+            // Offsets 0..=hc go to the start, −hc..−1 to the end of the row.
+            for (dst, &kv) in row[..=hc].iter_mut().zip(krow.iter().skip(hc)) {
+                *dst = kv as f32;
+            }
+            for (dst, &kv) in row[nc - hc..].iter_mut().zip(krow.iter()) {
+                *dst = kv as f32;
             }
             true
         })
@@ -685,6 +736,55 @@ pub fn convolve_direct(
         }
     }
     Ok(out)
+}
+
+/// Full linear convolution of a dense array with a sparse one, into a
+/// caller-provided buffer of size `(r1 + r2 − 1) × (c1 + c2 − 1)` (no
+/// allocation): `out[i + k, j + l] += dense[i, j] · sparse[k, l]` over the
+/// non-zero entries of `sparse`. Costs `nnz(sparse) · len(dense)`
+/// multiply-adds, so it composes a thin motion line with the diffraction
+/// kernel far cheaper than an extra 2-D FFT.
+///
+/// # Errors
+/// `out` of the wrong shape.
+pub fn convolve_sparse_into(
+    dense: ArrayView2<'_, f64>,
+    sparse: ArrayView2<'_, f64>,
+    mut out: ArrayViewMut2<'_, f64>,
+) -> Result<()> {
+    let (r1, c1) = dense.dim();
+    let (r2, c2) = sparse.dim();
+    let want = (r1 + r2 - 1, c1 + c2 - 1);
+    if out.dim() != want {
+        return Err(OpticsError::ShapeMismatch {
+            what: "sparse convolution output",
+            expected: want,
+            got: out.dim(),
+        });
+    }
+    out.fill(0.0);
+    for ((k, l), &wgt) in sparse.indexed_iter() {
+        if wgt == 0.0 {
+            continue;
+        }
+        for i in 0..r1 {
+            let src = dense.row(i);
+            let mut dst = out.row_mut(i + k);
+            match (src.as_slice(), dst.as_slice_mut()) {
+                (Some(s), Some(d)) => {
+                    for (d, s) in d[l..l + c1].iter_mut().zip(s) {
+                        *d += wgt * *s;
+                    }
+                }
+                _ => {
+                    for j in 0..c1 {
+                        dst[l + j] += wgt * src[j];
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Full linear convolution of two arrays (`(r1 + r2 − 1) × (c1 + c2 − 1)`),

@@ -33,7 +33,10 @@ pub use airy::{
 pub use compose::{compose, compose_cropped};
 pub use defocus::{DefocusMixture, defocus_kernel, gaussian_kernel, gaussian_profile_into};
 pub use error::{OpticsError, Result};
-pub use fft::{ConvWork, FftConvolver, Spectrum, convolve_direct, convolve_full, good_fft_size};
+pub use fft::{
+    ConvWork, FftConvolver, Spectrum, convolve_direct, convolve_full, convolve_sparse_into,
+    good_fft_size,
+};
 pub use kernel::{Kernel, KernelMoments, moments_of};
 pub use motion::{
     MotionModel, fill_motion, max_motion_kernel_size, motion_kernel, motion_kernel_size,

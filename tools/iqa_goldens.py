@@ -293,10 +293,43 @@ def dists_goldens():
         json.dump(doc, f, indent=1)
 
 
+def bench_torch(threads=2, reps=5):
+    """Times DISTS_pytorch (random-shaped closed-form weights, float32, CPU) on one 230x230 pair:
+    the full forward of both images (the reference's own `forward`) and one image's features."""
+    import time
+
+    import torch
+
+    torch.set_num_threads(threads)
+    model = build_dists(closed_form_weights())
+    _, a, b = pairs()[0]
+    x = torch.from_numpy(to_float(a).astype(np.float32))[None, None].repeat(1, 3, 1, 1)
+    y = torch.from_numpy(to_float(b).astype(np.float32))[None, None].repeat(1, 3, 1, 1)
+    with torch.no_grad():
+        for _ in range(2):
+            model(x, y)
+        t = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            model(x, y)
+            t.append(time.perf_counter() - t0)
+        f = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            model.forward_once(y)
+            f.append(time.perf_counter() - t0)
+    print(f"torch {torch.__version__}, {threads} threads: DISTS pair forward median {np.median(t)*1e3:.1f} ms, "
+          f"one-image features median {np.median(f)*1e3:.1f} ms (min {min(f)*1e3:.1f})")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", choices=["ssim", "dists"])
+    ap.add_argument("--bench-torch", action="store_true", help="time DISTS_pytorch on CPU and exit")
     args = ap.parse_args()
+    if args.bench_torch:
+        bench_torch()
+        sys.exit(0)
     os.makedirs(OUT, exist_ok=True)
     if args.only in (None, "ssim"):
         ssim_goldens()

@@ -3,7 +3,7 @@
 //! shapes (full VGG16 forward of the candidate; the reference's features are cached).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dgmn_iqa::{Metric, MsSsim, Sdists, Ssim};
+use dgmn_iqa::{Dists, DistsWeights, Metric, MsSsim, Sdists, Ssim};
 use ndarray::Array2;
 use std::hint::black_box;
 
@@ -32,5 +32,20 @@ fn bench_metrics(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_metrics);
+fn bench_dists(c: &mut Criterion) {
+    // Random-looking closed-form weights of the right shapes (not a perceptual metric).
+    let dists = Dists::new(DistsWeights::closed_form());
+    let reference = droplet(1.5, 0.0);
+    let candidate = droplet(3.0, 1.0);
+    let p = dists.prepare(&reference).unwrap();
+    let mut g = c.benchmark_group("iqa_230x230_prepared");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(5));
+    g.bench_function("dists_closed_form_weights", |b| {
+        b.iter(|| black_box(p.distance(black_box(&candidate)).unwrap()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_metrics, bench_dists);
 criterion_main!(benches);

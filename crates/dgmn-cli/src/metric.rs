@@ -1,10 +1,96 @@
-//! `dgmn metric`.
+//! `dgmn metric`: score two images with an image-quality metric.
+//!
+//! Prints the score in the metric's standard orientation: SSIM and MS-SSIM as similarities
+//! (1 = identical), DISTS and the weight-free default `sdists` as distances (0 = identical).
+
+use std::path::PathBuf;
+
+use anyhow::Context;
 
 /// Arguments of `dgmn metric`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Metric: sdists (the weight-free default), ssim, ms-ssim or dists (needs --dists-weights).
+    #[arg(long, default_value = dgmn_iqa::DEFAULT_METRIC)]
+    pub metric: String,
+    /// DISTS weights (safetensors), made by `python tools/export_dists_weights.py --out FILE`.
+    #[arg(long, value_name = "FILE")]
+    pub dists_weights: Option<PathBuf>,
+    /// Print the distance form (0 = identical, as fitting minimises) even for SSIM and MS-SSIM.
+    #[arg(long)]
+    pub distance: bool,
+    /// Print a JSON object (metric, orientation, value) instead of the bare number.
+    #[arg(long)]
+    pub json: bool,
+    /// Reference image (PNG, TIFF or .npy).
+    pub a: PathBuf,
+    /// Candidate image, the same size as the reference.
+    pub b: PathBuf,
+}
 
 /// Run `dgmn metric`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`dgmn metric` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let metric = dgmn_iqa::metric_by_name(&args.metric, args.dists_weights.as_deref())?;
+    let a = dgmn_io::read_gray(&args.a).with_context(|| format!("reading {}", args.a.display()))?;
+    let b = dgmn_io::read_gray(&args.b).with_context(|| format!("reading {}", args.b.display()))?;
+    let prepared = metric.prepare(&a)?;
+    let distance = prepared
+        .distance(&b)
+        .with_context(|| format!("scoring {} against {}", args.b.display(), args.a.display()))?;
+    let similarity = dgmn_iqa::is_similarity(metric.name()) && !args.distance;
+    let value = if similarity { 1.0 - distance } else { distance };
+    if args.json {
+        let orientation = if similarity { "similarity" } else { "distance" };
+        println!(
+            "{}",
+            serde_json::json!({ "metric": metric.name(), "orientation": orientation, "value": value })
+        );
+    } else {
+        println!("{value:.6}");
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array2;
+
+    fn args(metric: &str, a: PathBuf, b: PathBuf) -> Args {
+        Args {
+            metric: metric.into(),
+            dists_weights: None,
+            distance: false,
+            json: false,
+            a,
+            b,
+        }
+    }
+
+    #[test]
+    fn scores_and_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let img = Array2::from_shape_fn((40, 50), |(r, c)| ((r * 3 + c) % 17) as f32 / 17.0);
+        let (pa, pb, pc) = (
+            dir.path().join("a.png"),
+            dir.path().join("b.png"),
+            dir.path().join("c.png"),
+        );
+        dgmn_io::write_gray(&pa, &img, dgmn_io::BitDepth::Eight).unwrap();
+        dgmn_io::write_gray(&pb, &img.mapv(|v| 0.9 * v + 0.05), dgmn_io::BitDepth::Eight).unwrap();
+        dgmn_io::write_gray(
+            &pc,
+            &Array2::<f32>::zeros((40, 49)),
+            dgmn_io::BitDepth::Eight,
+        )
+        .unwrap();
+        for m in ["sdists", "ssim", "ms-ssim"] {
+            run(args(m, pa.clone(), pb.clone())).unwrap();
+        }
+        let err = run(args("ssim", pa.clone(), pc)).unwrap_err();
+        assert!(format!("{err:#}").contains("sizes differ"), "{err:#}");
+        let err = run(args("dists", pa.clone(), pb.clone())).unwrap_err();
+        assert!(format!("{err:#}").contains("export_dists_weights.py"));
+        assert!(run(args("nope", pa, pb)).is_err());
+    }
 }

@@ -322,6 +322,12 @@ fn iteration_budgets_count_generations() {
         )
         .unwrap();
     assert_eq!(res.evaluations, 700);
+    // A huge iteration count with a cap is planned in closed form.
+    let huge = Budget::iterations(usize::MAX - 1).with_max_evals(900);
+    let res = LShade::with_population(0)
+        .minimize(&rastrigin, &b, huge, 1)
+        .unwrap();
+    assert_eq!(res.evaluations, 900);
 }
 
 fn run_both_modes(algo_faithful: &dyn Optimizer, algo_parallel: &(dyn Optimizer + Sync)) {

@@ -310,6 +310,7 @@ struct State {
     // histories for the termination criteria
     best_hist: Vec<f64>,
     median_hist: Vec<f64>,
+    med_buf: Vec<f64>,
 }
 
 impl State {
@@ -387,6 +388,7 @@ impl State {
             vals: vec![0.0; d],
             best_hist: Vec::new(),
             median_hist: Vec::new(),
+            med_buf: Vec::new(),
         }
     }
 
@@ -426,7 +428,7 @@ impl State {
             *o = i;
         }
         self.order
-            .sort_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
+            .sort_unstable_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
 
         // Weighted means of the selected steps.
         self.ymean.iter_mut().for_each(|v| *v = 0.0);
@@ -540,7 +542,7 @@ impl State {
         }
     }
 
-    fn should_stop(&self, fit: &[f64], opts: &CmaEs) -> bool {
+    fn should_stop(&mut self, fit: &[f64], opts: &CmaEs) -> bool {
         let d = self.d;
         let df = d as f64;
         let g = self.gen_count;
@@ -595,9 +597,11 @@ impl State {
                 .min(20000)
                 .min(g);
             let k = ((0.3 * w as f64).ceil() as usize).max(1);
-            let stagnant = |h: &[f64]| {
+            let buf = &mut self.med_buf;
+            let mut stagnant = |h: &[f64]| {
                 let win = &h[g - w..];
-                median(&win[..k]) <= median(&win[w - k..])
+                let old = median_in(buf, &win[..k]);
+                old <= median_in(buf, &win[w - k..])
             };
             if stagnant(&self.best_hist) && stagnant(&self.median_hist) {
                 return true;
@@ -607,9 +611,11 @@ impl State {
     }
 }
 
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
+/// Median of `v`, sorted in the reusable buffer `s`.
+fn median_in(s: &mut Vec<f64>, v: &[f64]) -> f64 {
+    s.clear();
+    s.extend_from_slice(v);
+    s.sort_unstable_by(f64::total_cmp);
     let n = s.len();
     if n % 2 == 1 {
         s[n / 2]

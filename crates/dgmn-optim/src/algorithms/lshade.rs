@@ -39,7 +39,8 @@
 //! N_init)·g/T), so the population reaches N_min at the last generation;
 //! this is the NFE rule with MAX_NFE equal to the evaluations that T
 //! generations spend. With both, the evaluation rule is used when the cap
-//! is below those expected evaluations, the generation rule otherwise.
+//! is below those expected evaluations, N_init + T·(N_init + N_min)/2, and
+//! the generation rule otherwise.
 //!
 //! **Evaluation mode.** The trial vectors of a generation are all built
 //! from the same population (as in the released code) on the calling
@@ -233,12 +234,13 @@ impl Optimizer for LShade {
         let mut s_cr: Vec<f64> = Vec::new();
         let mut s_f: Vec<f64> = Vec::new();
         let mut s_df: Vec<f64> = Vec::new();
+        let mut weights: Vec<f64> = Vec::new();
         let mut generation = 0usize;
 
         while ev.should_continue() {
             order.clear();
             order.extend(0..np);
-            order.sort_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
+            order.sort_unstable_by(|&a, &b| fit[a].total_cmp(&fit[b]).then(a.cmp(&b)));
             let p_num = ((np as f64 * self.p_best).round() as usize).clamp(2, np);
             let n_arc = archive.len() / d;
             for i in 0..np {
@@ -329,7 +331,7 @@ impl Optimizer for LShade {
 
             // Success-history memory update.
             if !s_f.is_empty() {
-                let weights = success_weights(&s_df);
+                success_weights(&s_df, &mut weights);
                 let (mut f2, mut f1, mut c2, mut c1) = (0.0, 0.0, 0.0, 0.0);
                 for ((w, f), cr) in weights.iter().zip(&s_f).zip(&s_cr) {
                     f2 += w * f * f;
@@ -379,25 +381,22 @@ impl Optimizer for LShade {
 
 /// Weights ∝ |Δf| of the successes; infinite improvements share the
 /// weight equally.
-fn success_weights(df: &[f64]) -> Vec<f64> {
+fn success_weights(df: &[f64], w: &mut Vec<f64>) {
+    w.clear();
     let n_inf = df.iter().filter(|v| v.is_infinite()).count();
-    if n_inf > 0 {
-        return df
-            .iter()
-            .map(|v| {
-                if v.is_infinite() {
-                    1.0 / n_inf as f64
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-    }
     let sum: f64 = df.iter().sum();
-    if sum > 0.0 {
-        df.iter().map(|v| v / sum).collect()
-    } else {
-        vec![1.0 / df.len() as f64; df.len()]
+    for &v in df {
+        w.push(if n_inf > 0 {
+            if v.is_infinite() {
+                1.0 / n_inf as f64
+            } else {
+                0.0
+            }
+        } else if sum > 0.0 {
+            v / sum
+        } else {
+            1.0 / df.len() as f64
+        });
     }
 }
 
@@ -432,19 +431,20 @@ impl Schedule {
                 max_nfe,
             },
             Some(max_nfe) => {
-                // Evaluations T generations spend under the generation rule.
-                let mut expected = n_init as u64;
-                for g in 0..budget.max_iters {
-                    expected = expected.saturating_add(gens.size_after(g, 0) as u64);
-                    if expected > max_nfe {
-                        return Self::Evals {
-                            n_init,
-                            n_min,
-                            max_nfe,
-                        };
+                // Evaluations T generations spend under the generation rule
+                // (the population falls linearly from N_init to N_min):
+                // N_init + T·(N_init + N_min)/2.
+                let t = budget.max_iters as f64;
+                let expected = n_init as f64 + t * (n_init + n_min) as f64 / 2.0;
+                if (max_nfe as f64) < expected {
+                    Self::Evals {
+                        n_init,
+                        n_min,
+                        max_nfe,
                     }
+                } else {
+                    gens
                 }
-                gens
             }
         }
     }
@@ -488,8 +488,12 @@ mod tests {
 
     #[test]
     fn weights_handle_infinite_improvements() {
-        assert_eq!(success_weights(&[1.0, 3.0]), vec![0.25, 0.75]);
-        assert_eq!(success_weights(&[f64::INFINITY, 3.0]), vec![1.0, 0.0]);
-        assert_eq!(success_weights(&[0.0, 0.0]), vec![0.5, 0.5]);
+        let mut w = Vec::new();
+        success_weights(&[1.0, 3.0], &mut w);
+        assert_eq!(w, vec![0.25, 0.75]);
+        success_weights(&[f64::INFINITY, 3.0], &mut w);
+        assert_eq!(w, vec![1.0, 0.0]);
+        success_weights(&[0.0, 0.0], &mut w);
+        assert_eq!(w, vec![0.5, 0.5]);
     }
 }

@@ -61,7 +61,7 @@ pub enum ExpError {
     },
     /// The optimizer library rejected a run.
     #[error("optimizer error: {0}")]
-    Optim(String), //TMP
+    Optim(#[from] dgmn_optim::OptError),
     /// Drawing a figure failed.
     #[error("plotting error for {path}: {message}")]
     Plot {

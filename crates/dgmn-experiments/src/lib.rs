@@ -18,12 +18,18 @@
 //! Studies: [`bench`] (the benchmark-function runs), [`table2`] (Table 2,
 //! Figure 5, timing), [`bias`] (the centre-bias audit).
 
+pub mod bench;
+pub mod bias;
 pub mod error;
+pub mod fig5;
 pub mod format;
+pub mod plot;
 pub mod protocol;
+pub mod report;
 pub mod runner;
 pub mod seed;
 pub mod stats;
 pub mod store;
+pub mod table2;
 
 pub use error::{ExpError, Result};

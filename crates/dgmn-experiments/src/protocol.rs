@@ -278,10 +278,10 @@ fn common_checks(
 }
 
 fn check_shift(f: f64) -> Result<()> {
-    if !(f > 0.0 && f <= 0.5) {
+    if !(f > 0.0 && f < 0.5) {
         return Err(invalid(
             "shift_fraction",
-            "must be in (0, 0.5] (half-width of the shift as a fraction of the range)",
+            "must be in (0, 0.5) (half-width of the shift as a fraction of the range)",
         ));
     }
     Ok(())

@@ -7,7 +7,8 @@
 //! image; eq. 1 divides by zero) every pixel gets the **midpoint**
 //! `(σ_min + σ_max)/2`: the image carries no contrast to rank it, so the
 //! neutral middle of the calibrated range is used (never NaN). "Flat"
-//! means `max − min <= 1e-7` (below `f32` resolution of `[0, 1]`).
+//! means `max − min <= 1e-6` (below the 16-bit step 1.5e-5, above the
+//! ~1e-7 rounding of the FFT blur of a flat image).
 //!
 //! The fixed σ of M1/M2 defaults to the same midpoint, 0.02, so that the
 //! ablation M1 → M3 changes only the intensity dependence, not the mean
@@ -31,7 +32,7 @@ pub const PAPER_SIGMA_MAX: f64 = 0.031;
 /// Default fixed σ of M1/M2: `(σ_min + σ_max)/2`.
 pub const DEFAULT_FIXED_SIGMA: f64 = 0.5 * (PAPER_SIGMA_MIN + PAPER_SIGMA_MAX);
 /// Contrast below which an image counts as flat for eq. 1.
-pub const FLAT_CONTRAST: f32 = 1e-7;
+pub const FLAT_CONTRAST: f32 = 1e-6;
 
 /// A noise model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

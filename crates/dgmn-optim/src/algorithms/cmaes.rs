@@ -62,7 +62,9 @@
 //! the newest 30% of best and of median values is not better than of the
 //! oldest 30%), or a numerical failure (non-finite C or a non-positive
 //! eigenvalue). Then the strategy restarts from a new uniform mean with λ
-//! doubled, until the budget ends. Flat fitness (best equal to the
+//! doubled, until the budget ends; λ stops growing at 2⁹ times its initial
+//! value (the nine restarts of the IPOP paper; later restarts keep it), so
+//! memory stays bounded with very large budgets. Flat fitness (best equal to the
 //! ⌈0.1 + λ/4⌉-th best) increases σ by exp(0.2 + c_σ/d_σ) as pycma does.
 //!
 //! **Budget.** One iteration is one generation (λ evaluations, λ growing at
@@ -95,8 +97,24 @@ use rand_distr::StandardNormal;
 
 const NAME: &str = "CMA-ES";
 
-/// CMA-ES (Hansen 2016 defaults, active covariance update) with IPOP
-/// restarts and pycma's box transformation. See the [module docs](self).
+/// CMA-ES (pycma defaults, active covariance update) with IPOP restarts
+/// and pycma's box transformation. See the [module docs](self).
+///
+/// ```
+/// use dgmn_optim::{Bounds, Budget, Optimizer, algorithms::cmaes::CmaEs};
+/// // Rosenbrock in 5-D, optimum (1, …, 1) away from the box centre.
+/// let f = |x: &[f64]| {
+///     x.windows(2)
+///         .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
+///         .sum::<f64>()
+/// };
+/// let bounds = Bounds::uniform(5, -5.0, 5.0).unwrap();
+/// let res = CmaEs::with_population(0)
+///     .minimize(&f, &bounds, Budget::evaluations(10_000), 1)
+///     .unwrap();
+/// assert!(res.best_f < 1e-8);
+/// assert_eq!(res.evaluations, 10_000);
+/// ```
 #[derive(Debug, Clone)]
 pub struct CmaEs {
     lambda: usize,
@@ -233,6 +251,7 @@ impl Optimizer for CmaEs {
         let d = bounds.dim();
         let mut rng = rng_from_seed(seed);
         let mut lambda = self.initial_lambda(d);
+        let lambda_max = lambda.saturating_mul(1 << 9);
         let mut xs = Vec::new();
         let mut fit = Vec::new();
         'runs: while ev.should_continue() {
@@ -256,7 +275,7 @@ impl Optimizer for CmaEs {
                     Tell::Converged | Tell::Failed => break,
                 }
             }
-            lambda = lambda.saturating_mul(2);
+            lambda = lambda.saturating_mul(2).min(lambda_max);
         }
         Ok(ev.finish())
     }

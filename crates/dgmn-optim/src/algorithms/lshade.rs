@@ -58,6 +58,24 @@ use rand_distr::StandardNormal;
 const NAME: &str = "L-SHADE";
 
 /// L-SHADE (Tanabe & Fukunaga, CEC 2014). See the [module docs](self).
+///
+/// ```
+/// use dgmn_optim::{Bounds, Budget, Optimizer, algorithms::lshade::LShade};
+/// // Rastrigin in 5-D, shifted to 1.5 in every coordinate.
+/// let f = |x: &[f64]| {
+///     x.iter()
+///         .map(|v| {
+///             let t = v - 1.5;
+///             t * t - 10.0 * (2.0 * std::f64::consts::PI * t).cos() + 10.0
+///         })
+///         .sum::<f64>()
+/// };
+/// let bounds = Bounds::uniform(5, -5.12, 5.12).unwrap();
+/// let res = LShade::with_population(0)
+///     .minimize(&f, &bounds, Budget::evaluations(30_000), 1)
+///     .unwrap();
+/// assert!(res.best_f < 1e-8);
+/// ```
 #[derive(Debug, Clone)]
 pub struct LShade {
     pop: usize,

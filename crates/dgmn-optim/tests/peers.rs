@@ -569,3 +569,26 @@ fn cmaes_matches_pycma_medians_within_1_5x() {
         );
     }
 }
+
+#[test]
+fn one_dimension_and_tiny_boxes_work() {
+    let b = Bounds::uniform(1, 2.0, 2.000001).unwrap();
+    let f = |x: &[f64]| (x[0] - 2.0000007).powi(2);
+    for algo in [
+        Box::new(CmaEs::with_population(0)) as Box<dyn Optimizer>,
+        Box::new(LShade::with_population(0)),
+    ] {
+        let res = algo
+            .run(
+                &f,
+                &b,
+                Budget::evaluations(2_000),
+                3,
+                &mut dgmn_optim::NoObserver,
+            )
+            .unwrap();
+        check_result(&res, &b);
+        assert!(res.best_f < 1e-20, "{}: {}", algo.name(), res.best_f);
+        assert_eq!(res.evaluations, 2_000);
+    }
+}

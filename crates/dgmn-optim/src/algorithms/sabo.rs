@@ -265,9 +265,40 @@ fn within(a: &[f64], b: &[f64], r2: f64) -> bool {
     (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) <= r2
 }
 
+/// `acc = Σ_j signs[j] · pop[j, ..]` (a transposed matrix-vector product),
+/// register-blocked over 8 dimensions so the accumulators stay in
+/// registers while the rows stream past.
+#[inline]
+fn signed_row_sum(pop: &[f64], signs: &[f64], d: usize, acc: &mut [f64]) {
+    let mut k0 = 0;
+    while k0 + 8 <= d {
+        let mut a = [0.0f64; 8];
+        for (j, &s) in signs.iter().enumerate() {
+            let row: &[f64; 8] = pop[j * d + k0..j * d + k0 + 8].try_into().unwrap();
+            for l in 0..8 {
+                a[l] += s * row[l];
+            }
+        }
+        acc[k0..k0 + 8].copy_from_slice(&a);
+        k0 += 8;
+    }
+    if k0 < d {
+        let r = d - k0;
+        let mut a = [0.0f64; 8];
+        for (j, &s) in signs.iter().enumerate() {
+            let row = &pop[j * d + k0..j * d + d];
+            for l in 0..r {
+                a[l] += s * row[l];
+            }
+        }
+        acc[k0..d].copy_from_slice(&a[..r]);
+    }
+}
+
 /// Per-run work buffers (allocated once).
 struct Work {
     acc: Vec<f64>,
+    signs: Vec<f64>,
     coef: Vec<f64>,
     center: Vec<f64>,
     neighbours: Vec<usize>,
@@ -311,11 +342,9 @@ impl Sabo {
                     let fj = fit[j];
                     let s = f64::from(u8::from(fj < fi)) - f64::from(u8::from(fj > fi));
                     c += s * w.bits.draw_i(rng);
-                    let row = &pop[j * d..(j + 1) * d];
-                    for (a, x) in w.acc.iter_mut().zip(row) {
-                        *a += s * *x;
-                    }
+                    w.signs[j] = s;
                 }
+                signed_row_sum(pop, &w.signs, d, &mut w.acc);
                 for k in 0..d {
                     let u: f64 = rng.random();
                     out[k] = xi[k] + u * (w.acc[k] - c * xi[k]) * inv_n;
@@ -611,6 +640,7 @@ impl Optimizer for Sabo {
         let schedule = budget.schedule_len(n as u64, self.evals_per_iteration());
         let mut w = Work {
             acc: vec![0.0; d],
+            signs: vec![0.0; n],
             coef: vec![0.0; d],
             center: (0..d).map(|k| bounds.center(k)).collect(),
             neighbours: Vec::with_capacity(n),

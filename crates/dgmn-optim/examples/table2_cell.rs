@@ -1,0 +1,64 @@
+//! Time the paper's Table-2 protocol (or a part of it) and print the
+//! statistics: `cargo run --release -p dgmn-optim --example table2_cell --
+//! [F1,F2,..] [misabo,sabo,..] [runs]`. Runs of a cell are spread over the
+//! rayon pool (seeds 0..runs, results in seed order).
+
+use dgmn_benchfns::{BenchFn, Benchmark};
+use dgmn_optim::algorithms::AlgoSpec;
+use dgmn_optim::{Budget, EvalMode, NoObserver};
+use rayon::prelude::*;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let fns: Vec<BenchFn> = args
+        .get(1)
+        .map(|s| s.split(',').map(|x| x.parse().expect("F1..F8")).collect())
+        .unwrap_or_else(|| BenchFn::ALL.to_vec());
+    let algos: Vec<AlgoSpec> = args
+        .get(2)
+        .map(|s| {
+            s.split(',')
+                .map(|x| x.parse().expect("algorithm"))
+                .collect()
+        })
+        .unwrap_or_else(|| AlgoSpec::ALL_PAPER.to_vec());
+    let runs: u64 = args.get(3).map(|s| s.parse().expect("runs")).unwrap_or(50);
+    let total = Instant::now();
+    println!("fn  algo      mean       std        best       worst      evals   seconds");
+    for &f in &fns {
+        let b = Benchmark::new(f, 30).unwrap();
+        let bounds = b.bounds();
+        for &a in &algos {
+            let opt = a.build(50, EvalMode::Faithful).unwrap();
+            let t0 = Instant::now();
+            let res: Vec<(f64, u64)> = (0..runs)
+                .into_par_iter()
+                .map(|s| {
+                    let r = opt
+                        .run(&b, &bounds, Budget::iterations(500), s, &mut NoObserver)
+                        .unwrap();
+                    (r.best_f, r.evaluations)
+                })
+                .collect();
+            let secs = t0.elapsed().as_secs_f64();
+            let v: Vec<f64> = res.iter().map(|r| r.0).collect();
+            let n = v.len() as f64;
+            let mean = v.iter().sum::<f64>() / n;
+            let std = (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0).max(1.0))
+                .sqrt();
+            let best = v.iter().cloned().fold(f64::INFINITY, f64::min);
+            let worst = v.iter().cloned().fold(0.0, f64::max);
+            let evals = res.iter().map(|r| r.1).sum::<u64>() as f64 / n;
+            println!(
+                "{f:3} {:9} {mean:.3e}  {std:.3e}  {best:.3e}  {worst:.3e}  {evals:7.0} {secs:6.2}",
+                a.label()
+            );
+        }
+    }
+    println!(
+        "total {:.2} s on {} rayon threads",
+        total.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+}

@@ -1,10 +1,233 @@
-//! `dgmn degrade`.
+//! `dgmn degrade`: degrade an ideal image with a DGMN model (M1–M3 or full
+//! DGMN). Prints one JSON object describing what was written.
+//!
+//! ```text
+//! dgmn degrade --ideal ideal.png --model dgmn --params params.toml --seed 7 --out degraded.png
+//! dgmn degrade --ideal ideal.png --set na=0.1,kd=51,ks=0.5,gk=41,gs=2.5,kv=40,theta=90 --noise none --out blur.npy
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use dgmn_degrade::{DgmnParams, Model, MotionModel, NoiseModel, RenderOptions};
+use dgmn_io::BitDepth;
+use serde_json::json;
 
 /// Arguments of `dgmn degrade`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The ideal (sharp) image: PNG, TIFF (8/16-bit, colour is converted to gray) or .npy.
+    #[arg(long)]
+    pub ideal: PathBuf,
+    /// Degradation model: m1 (BDDF), m2 (+motion), m3 (+eq. 1 noise), dgmn (= m4, both).
+    #[arg(long, default_value = "dgmn")]
+    pub model: String,
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// Noise seed (the same parameters and seed give the same image).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// `model` (the model's noise: fixed σ for m1/m2, eq. 1 for m3/dgmn) or `none`
+    /// (the blur alone, clipped to [0, 1]).
+    #[arg(long, default_value = "model")]
+    pub noise: String,
+    /// Fixed σ of m1/m2 (default 0.02 = (σ_min + σ_max)/2).
+    #[arg(long)]
+    pub fixed_sigma: Option<f64>,
+    /// Output: .png or .tif (gray, --bits) or .npy (float32, for NumPy).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Bit depth of PNG/TIFF output: 8 or 16.
+    #[arg(long, default_value = "16")]
+    pub bits: String,
+}
+
+/// Parameter sources shared by `dgmn degrade` and `dgmn kernel`.
+#[derive(Debug, clap::Args)]
+pub struct ParamArgs {
+    /// DGMN parameters in physical units (TOML: na, kd, ks, gk, gs, kv, theta; see
+    /// configs/params_example.toml). Without it, --set starts from the centre of Table 3.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Overrides, e.g. `--set na=0.1,kd=51,theta=0` (kd and gk odd integers).
+    #[arg(long = "set")]
+    pub set: Vec<String>,
+    /// Motion kernel: `line` (physical, default) or `literal` (the paper's eq. 4–5 as printed).
+    #[arg(long, default_value = "line")]
+    pub motion: String,
+    /// Wavelength of the diffraction (Airy) kernel in µm.
+    #[arg(long, default_value_t = dgmn_optics::DEFAULT_WAVELENGTH_UM)]
+    pub wavelength: f64,
+}
+
+impl ParamArgs {
+    /// The parameters from the file and overrides, validated.
+    pub fn load(&self) -> anyhow::Result<DgmnParams> {
+        if self.params.is_none() && self.set.is_empty() {
+            bail!("give the parameters with --params FILE.toml and/or --set name=value,...");
+        }
+        let mut p = match &self.params {
+            Some(path) => load_params_file(path)?,
+            None => DgmnParams::default(),
+        };
+        for list in &self.set {
+            p.apply_overrides(list)
+                .with_context(|| format!("--set {list:?}"))?;
+        }
+        Ok(p)
+    }
+
+    /// Render options from the flags (noise σ as in the paper).
+    pub fn options(&self) -> anyhow::Result<RenderOptions> {
+        let motion: MotionModel = self
+            .motion
+            .parse()
+            .map_err(|e| anyhow::anyhow!("--motion: {e}"))?;
+        let o = RenderOptions {
+            motion,
+            wavelength_um: self.wavelength,
+            ..RenderOptions::default()
+        };
+        o.validate().context("--wavelength")?;
+        Ok(o)
+    }
+}
+
+fn load_params_file(path: &Path) -> anyhow::Result<DgmnParams> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read parameter file {}", path.display()))?;
+    DgmnParams::from_toml_str(&text).with_context(|| format!("parameter file {}", path.display()))
+}
 
 /// Run `dgmn degrade`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`dgmn degrade` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let summary = degrade(&args)?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
+    let model: Model = args.model.parse().context("--model")?;
+    let bits: BitDepth = args
+        .bits
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!("--bits: {e}"))?;
+    dgmn_io::FileKind::from_path(&args.out).context("--out")?;
+    let params = args.params.load()?;
+    let mut options = args.params.options()?;
+    if let Some(s) = args.fixed_sigma {
+        options.fixed_sigma = s;
+        options.validate().context("--fixed-sigma")?;
+    }
+    let seed = match args.noise.trim().to_ascii_lowercase().as_str() {
+        "model" => Some(args.seed),
+        "none" => None,
+        other => bail!("--noise must be `model` or `none`, got {other:?}"),
+    };
+    let ideal = dgmn_io::read_gray(&args.ideal).context("--ideal")?;
+    let out = dgmn_degrade::degrade(ideal.view(), &params, model, &options, seed)
+        .context("degradation failed")?;
+    dgmn_io::write_gray(&args.out, &out, bits)?;
+    let noise = match seed {
+        Some(_) => options.noise_for(model),
+        None => NoiseModel::None,
+    };
+    Ok(json!({
+        "command": "degrade",
+        "ideal": args.ideal.display().to_string(),
+        "out": args.out.display().to_string(),
+        "model": model.to_string(),
+        "params": params,
+        "motion_kernel": options.motion.to_string(),
+        "wavelength_um": options.wavelength_um,
+        "noise": noise,
+        "seed": seed,
+        "size": [out.nrows(), out.ncols()],
+        "airy_radius_px": params.airy_radius_px(options.wavelength_um),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(dir: &Path, extra: &[&str]) -> Args {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Cli {
+            #[command(flatten)]
+            a: Args,
+        }
+        let ideal = dir.join("ideal.png");
+        let img = ndarray::Array2::from_shape_fn((40, 40), |(i, j)| {
+            if (i as f32 - 20.0).hypot(j as f32 - 20.0) < 8.0 {
+                0.1
+            } else {
+                0.9
+            }
+        });
+        dgmn_io::write_gray(&ideal, &img, BitDepth::Sixteen).unwrap();
+        let mut v = vec![
+            "x".to_string(),
+            "--ideal".into(),
+            ideal.display().to_string(),
+        ];
+        v.extend(extra.iter().map(|s| s.to_string()));
+        Cli::parse_from(v).a
+    }
+
+    #[test]
+    fn degrade_writes_png_and_npy_deterministically() {
+        let dir = tempfile::tempdir().unwrap();
+        let set = "na=0.1,kd=21,ks=0.5,gk=21,gs=1.5,kv=10,theta=45";
+        for ext in ["png", "npy"] {
+            let out = dir.path().join(format!("d.{ext}"));
+            let o = out.display().to_string();
+            let a = args(dir.path(), &["--set", set, "--seed", "3", "--out", &o]);
+            degrade(&a).unwrap();
+            let first = dgmn_io::read_gray(&out).unwrap();
+            degrade(&a).unwrap();
+            assert_eq!(first, dgmn_io::read_gray(&out).unwrap());
+            assert_eq!(first.dim(), (40, 40));
+        }
+        let out = dir.path().join("n.npy").display().to_string();
+        let a = args(
+            dir.path(),
+            &[
+                "--set", set, "--noise", "none", "--model", "m1", "--out", &out,
+            ],
+        );
+        let s = degrade(&a).unwrap();
+        assert_eq!(s["noise"]["kind"], "none");
+    }
+
+    #[test]
+    fn degrade_bad_inputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let o = dir.path().join("d.png").display().to_string();
+        let e = degrade(&args(dir.path(), &["--set", "kd=50", "--out", &o])).unwrap_err();
+        assert!(format!("{e:#}").contains("kd"), "{e:#}");
+        assert!(degrade(&args(dir.path(), &["--out", &o])).is_err());
+        assert!(
+            degrade(&args(
+                dir.path(),
+                &["--set", "na=0.1", "--model", "m9", "--out", &o]
+            ))
+            .is_err()
+        );
+        assert!(
+            degrade(&args(
+                dir.path(),
+                &["--set", "na=0.1", "--noise", "loud", "--out", &o]
+            ))
+            .is_err()
+        );
+        let bad = dir.path().join("d.bmp").display().to_string();
+        assert!(degrade(&args(dir.path(), &["--set", "na=0.1", "--out", &bad])).is_err());
+        let toml = dir.path().join("p.toml");
+        std::fs::write(&toml, "na = 0.1\nkd = 52\nks = 0.5\ngk = 21\ngs = 1.0\n").unwrap();
+        let t = toml.display().to_string();
+        let e = degrade(&args(dir.path(), &["--params", &t, "--out", &o])).unwrap_err();
+        assert!(format!("{e:#}").contains("`kd` = 52 must be an odd"), "{e:#}");
+    }
 }

@@ -20,6 +20,7 @@
 
 pub mod bench;
 pub mod bias;
+pub mod droplets;
 pub mod error;
 pub mod fig5;
 pub mod format;

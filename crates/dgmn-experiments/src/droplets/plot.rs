@@ -77,7 +77,11 @@ pub fn tile_grid(
         if t.image.dim() != (ih, iw) {
             return Err(plot_err(
                 "<panel>",
-                format!("tiles differ in size: {:?} and {:?}", (ih, iw), t.image.dim()),
+                format!(
+                    "tiles differ in size: {:?} and {:?}",
+                    (ih, iw),
+                    t.image.dim()
+                ),
             ));
         }
     }
@@ -135,7 +139,10 @@ pub fn tile_grid(
                 ))
                 .map_err(|e| plot_err("frame", e))?;
                 if let Some(b) = &tile.badge {
-                    let bw = 11 * b.chars().count() as i32 + 12;
+                    let (tw_px, _) = root
+                        .estimate_text_size(b, &badge_font)
+                        .unwrap_or((11 * b.chars().count() as u32, 18));
+                    let bw = tw_px as i32 + 14;
                     let bx = x0 + tw as i32 - bw - 4;
                     let by = y0 + TITLE_H as i32 + th as i32 - 30;
                     root.draw(&Rectangle::new(
@@ -143,7 +150,7 @@ pub fn tile_grid(
                         RGBAColor(0, 0, 0, 0.65).filled(),
                     ))
                     .map_err(|e| plot_err("badge", e))?;
-                    root.draw(&Text::new(b.clone(), (bx + 6, by + 3), badge_font.clone()))
+                    root.draw(&Text::new(b.clone(), (bx + 7, by + 3), badge_font.clone()))
                         .map_err(|e| plot_err("badge text", e))?;
                 }
             }
@@ -151,7 +158,10 @@ pub fn tile_grid(
         if let Some(cap) = caption {
             root.draw(&Text::new(
                 cap.to_string(),
-                (label_w as i32 + PAD as i32, height as i32 - caption_h as i32 + 4),
+                (
+                    label_w as i32 + PAD as i32,
+                    height as i32 - caption_h as i32 + 4,
+                ),
                 ("sans-serif", 16).into_font().color(&RGBColor(60, 60, 60)),
             ))
             .map_err(|e| plot_err("caption", e))?;
@@ -229,8 +239,12 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(y_label)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.4}"))
-        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(WHITE)
         .draw()
         .map_err(|e| plot_err("mesh", e))?;
     for (i, c) in panel.curves.iter().enumerate() {
@@ -272,7 +286,10 @@ pub fn convergence_figure(
 ) -> Result<()> {
     ensure_font();
     if panels.is_empty() {
-        return Err(plot_err(&path.display().to_string(), "a figure needs at least one panel"));
+        return Err(plot_err(
+            &path.display().to_string(),
+            "a figure needs at least one panel",
+        ));
     }
     let cols = cols.clamp(1, panels.len());
     let rows = panels.len().div_ceil(cols);

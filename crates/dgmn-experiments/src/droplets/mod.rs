@@ -1,0 +1,18 @@
+//! The droplet studies of the paper (Section 4.2–4.3: Table 4, Figure 8,
+//! Tables 5 and 6, Figure 9) and the parameter-recovery study, on the
+//! synthetic fixtures `fixtures/droplets/` or on the real photographs
+//! `../shared/droplets/`, plus the I/O of a single fit (`dgmn fit`).
+//!
+//! * [`fitio`]: settings, inputs and every output file of one fit;
+//! * [`plot`]: image panels and convergence charts (embedded font);
+//! * [`study`]: protocol, image sets, run records in a shared raw store;
+//! * [`tables`]: Table 4 (+ Figure 8), Table 5, Table 6, Figure 9;
+//! * [`recovery`]: how well each metric and algorithm recovers hidden parameters;
+//! * [`fixtures`]: the generator of the synthetic fixtures X1–X9.
+
+pub mod fitio;
+pub mod fixtures;
+pub mod plot;
+pub mod recovery;
+pub mod study;
+pub mod tables;

@@ -663,3 +663,38 @@ impl PreparedMetric for PreparedDists {
         Ok(1.0 - sim)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiny_images_and_identity() {
+        let d = Dists::new(DistsWeights::closed_form());
+        for (r, c) in [(1, 1), (2, 3), (5, 4), (17, 9)] {
+            let a = Array2::from_shape_fn((r, c), |(i, j)| ((i * 5 + j * 3) % 7) as f32 / 7.0);
+            let b = a.mapv(|v| 1.0 - v);
+            let same = d.distance(&a, &a).unwrap();
+            assert!(same.abs() < 1e-12, "{r}x{c}: {same}");
+            let diff = d.distance(&a, &b).unwrap();
+            assert!(diff.is_finite() && diff > 0.0, "{r}x{c}: {diff}");
+        }
+    }
+
+    #[test]
+    fn round_trip_and_shape_errors() {
+        let w = DistsWeights::closed_form();
+        let bytes = w.to_safetensors();
+        let back = DistsWeights::from_safetensors(&bytes).unwrap();
+        assert_eq!(back.alpha, w.alpha);
+        assert_eq!(back.convs[12].w, w.convs[12].w);
+        let mut convs: Vec<(Vec<f32>, Vec<f32>)> = w
+            .convs
+            .iter()
+            .map(|c| (c.w.iter().copied().collect(), c.b.clone()))
+            .collect();
+        convs[3].1.pop();
+        let err = DistsWeights::new(convs, w.alpha.clone(), w.beta.clone()).unwrap_err();
+        assert!(err.to_string().contains("features.7"), "{err}");
+    }
+}

@@ -19,7 +19,7 @@
 //!   16 bits ([`BitDepth`]) after clamping to `[0, 1]` and rounding to nearest; `.npy` stores the
 //!   `f32` values as they are.
 //! * [`encode_png`] / [`encode_png_into`] encode to memory with settings chosen for speed
-//!   (the dataset generator writes thousands of images per second; see [`PNG_COMPRESSION`]).
+//!   (the dataset generator writes thousands of images per second; see [`PngCompression`]).
 //! * Every file is written with [`write_atomic`]: a temporary name in the same directory, then a
 //!   rename, so a killed process never leaves a half-written file under the final name.
 //!   Temporary names start with `.` and end with `.tmp` (see [`is_temporary_name`]).
@@ -41,15 +41,34 @@ use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
 /// applied to the stored (gamma-encoded) values.
 pub const LUMA_WEIGHTS: [f64; 3] = [0.2126, 0.7152, 0.0722];
 
-/// Deflate setting of [`encode_png`]: the `png` crate's fast (`fdeflate`) compressor.
-/// Measured on 230×230 droplet images it is several times faster than the default level while
-/// still compressing smooth backgrounds well (figures in `bench-suite/benches/io.rs`).
-pub const PNG_COMPRESSION: CompressionType = CompressionType::Fast;
+/// Row filter of [`encode_png`]: `Sub` (difference to the left neighbour) suits the smooth,
+/// mostly flat droplet images and costs one subtraction per byte, unlike `Adaptive`, which tries
+/// all five filters on every row (measured 2× slower for ≤ 10 % smaller files).
+pub const PNG_FILTER: FilterType = FilterType::Sub;
 
-/// Row filter of [`encode_png`]. `Up` (difference to the row above) suits the smooth,
-/// mostly-flat droplet images and costs one subtraction per byte, unlike `Adaptive`, which tries
-/// all five filters on every row.
-pub const PNG_FILTER: FilterType = FilterType::Up;
+/// Mean absolute difference between horizontal neighbours, in 16-bit sample units, above which
+/// [`PngCompression::Auto`] stores 16-bit data without deflate. Measured on 230×230 droplet
+/// images (`cargo run --release -p dgmn-io --example png_settings`): with the DGMN noise
+/// (σ ≥ 0.009, mean |Δ| ≳ 700) the fast deflater saves at most ~5 % of the size at 3–6× the
+/// time of storing, and nothing at all at σ = 0.02; below the limit (sharp ideals, blur
+/// without noise) it saves 55–97 %.
+pub const INCOMPRESSIBLE_MEAN_DIFF_16: f32 = 512.0;
+
+/// Deflate strategy of the PNG encoder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PngCompression {
+    /// The `png` crate's fast (`fdeflate`) compressor, except for 16-bit images whose sampled
+    /// neighbour differences exceed [`INCOMPRESSIBLE_MEAN_DIFF_16`] (noisy degraded images),
+    /// which are stored: the fastest choice at a size within ~5 % of deflating them.
+    #[default]
+    Auto,
+    /// Always the fast (`fdeflate`) compressor.
+    Fast,
+    /// No compression (stored deflate blocks): largest files, fastest.
+    Stored,
+    /// The best (slow) zlib level, for files that are written once and kept.
+    Best,
+}
 
 /// Sample depth of integer image files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -589,7 +608,7 @@ fn color_type(depth: BitDepth) -> ExtendedColorType {
 }
 
 /// Encode a gray image as PNG in memory (clamped to `[0, 1]`, rounded to `depth`), with the
-/// fast settings [`PNG_COMPRESSION`] and [`PNG_FILTER`].
+/// fast settings ([`PngCompression::Auto`], filter [`PNG_FILTER`]).
 ///
 /// # Errors
 /// [`IoError::Empty`] and [`IoError::NonFinite`] (NaN/inf pixels), [`IoError::Encode`].
@@ -608,12 +627,56 @@ pub fn encode_png_into(
     samples: &mut Vec<u8>,
     out: &mut Vec<u8>,
 ) -> Result<(), IoError> {
+    encode_png_with(img, depth, PngCompression::Auto, samples, out)
+}
+
+/// Mean absolute horizontal difference over every 8th row, in units of one sample step.
+fn sampled_mean_diff(img: &Array2<f32>, max: f32) -> f32 {
+    let (h, w) = img.dim();
+    if w < 2 {
+        return 0.0;
+    }
+    let (mut sum, mut n) = (0.0f32, 0usize);
+    for r in (0..h).step_by(8) {
+        let row = img.row(r);
+        let mut acc = 0.0f32;
+        for c in 1..w {
+            acc += (row[c].clamp(0.0, 1.0) - row[c - 1].clamp(0.0, 1.0)).abs();
+        }
+        sum += acc;
+        n += w - 1;
+    }
+    sum / n as f32 * max
+}
+
+/// PNG encoding with an explicit deflate strategy (see [`PngCompression`]).
+pub fn encode_png_with(
+    img: &Array2<f32>,
+    depth: BitDepth,
+    compression: PngCompression,
+    samples: &mut Vec<u8>,
+    out: &mut Vec<u8>,
+) -> Result<(), IoError> {
     let path = memory_path();
     check_image(&path, img)?;
+    let (comp, filter) = match compression {
+        PngCompression::Auto => {
+            if depth == BitDepth::Sixteen
+                && sampled_mean_diff(img, 65535.0) > INCOMPRESSIBLE_MEAN_DIFF_16
+            {
+                (CompressionType::Uncompressed, FilterType::NoFilter)
+            } else {
+                (CompressionType::Fast, PNG_FILTER)
+            }
+        }
+        PngCompression::Fast => (CompressionType::Fast, PNG_FILTER),
+        PngCompression::Stored => (CompressionType::Uncompressed, FilterType::NoFilter),
+        PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
+    };
     quantise_into(img, depth, samples);
     out.clear();
     let (h, w) = img.dim();
-    let enc = PngEncoder::new_with_quality(&mut *out, PNG_COMPRESSION, PNG_FILTER);
+    let enc = PngEncoder::new_with_quality(&mut *out, comp, filter);
     enc.write_image(samples, w as u32, h as u32, color_type(depth))
         .map_err(|e| IoError::Encode {
             path,

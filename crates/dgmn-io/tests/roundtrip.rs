@@ -309,3 +309,43 @@ fn encoded_png_decodes_to_the_same_quantised_pixels() {
         }
     }
 }
+
+#[test]
+fn auto_compression_stores_noisy_16_bit_and_deflates_smooth_images() {
+    use dgmn_io::{PngCompression, encode_png_with};
+    let mut state = 12345u64;
+    let noisy = Array2::from_shape_fn((230, 230), |_| {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        0.5 + 0.1 * ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5)
+    });
+    // A sharp ideal-like image: flat disc on a flat background.
+    let smooth = Array2::from_shape_fn((230, 230), |(r, c)| {
+        let d = ((r as f32 - 115.0).powi(2) + (c as f32 - 110.0).powi(2)).sqrt() - 40.0;
+        0.9 - 0.8 * (0.5 - d).clamp(0.0, 1.0)
+    });
+    let (mut s, mut out) = (Vec::new(), Vec::new());
+    for (img, stored) in [(&noisy, true), (&smooth, false)] {
+        for mode in [
+            PngCompression::Auto,
+            PngCompression::Fast,
+            PngCompression::Stored,
+            PngCompression::Best,
+        ] {
+            encode_png_with(img, BitDepth::Sixteen, mode, &mut s, &mut out).unwrap();
+            let back = decode_gray("mem.png", &out, FileKind::Png).unwrap();
+            for (a, b) in img.iter().zip(back.iter()) {
+                assert_eq!((a * 65535.0).round(), (b * 65535.0).round(), "{mode:?}");
+            }
+            if mode == PngCompression::Auto {
+                let raw = 230 * 230 * 2;
+                if stored {
+                    assert!(out.len() > raw, "noisy: {} bytes", out.len());
+                } else {
+                    assert!(out.len() < raw / 4, "smooth: {} bytes", out.len());
+                }
+            }
+        }
+    }
+}

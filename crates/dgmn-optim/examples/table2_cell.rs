@@ -1,11 +1,12 @@
 //! Time the paper's Table-2 protocol (or a part of it) and print the
 //! statistics: `cargo run --release -p dgmn-optim --example table2_cell --
 //! [F1,F2,..] [misabo,sabo,..] [runs]`. Runs of a cell are spread over the
-//! rayon pool (seeds 0..runs, results in seed order).
+//! rayon pool (seeds 0..runs, results in seed order). Environment:
+//! `DGMN_MODE=parallel` (generation-wise SABO family), `DGMN_VARIANT=paper`.
 
 use dgmn_benchfns::{BenchFn, Benchmark};
-use dgmn_optim::algorithms::AlgoSpec;
-use dgmn_optim::{Budget, EvalMode, NoObserver};
+use dgmn_optim::algorithms::{AlgoSpec, SaboVariant};
+use dgmn_optim::{Budget, EvalMode, NoObserver, Optimizer};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -24,13 +25,25 @@ fn main() {
         })
         .unwrap_or_else(|| AlgoSpec::ALL_PAPER.to_vec());
     let runs: u64 = args.get(3).map(|s| s.parse().expect("runs")).unwrap_or(50);
+    // Environment switches: DGMN_MODE=parallel, DGMN_VARIANT=paper.
+    let mode = match std::env::var("DGMN_MODE").as_deref() {
+        Ok("parallel") => EvalMode::Parallel,
+        _ => EvalMode::Faithful,
+    };
+    let variant = match std::env::var("DGMN_VARIANT").as_deref() {
+        Ok("paper") => SaboVariant::Paper,
+        _ => SaboVariant::Released,
+    };
     let total = Instant::now();
     println!("fn  algo      mean       std        best       worst      evals   seconds");
     for &f in &fns {
         let b = Benchmark::new(f, 30).unwrap();
         let bounds = b.bounds();
         for &a in &algos {
-            let opt = a.build(50, EvalMode::Faithful).unwrap();
+            let opt: Box<dyn Optimizer + Send + Sync> = match a.sabo_config(50) {
+                Some(sabo) => Box::new(sabo.mode(mode).variant(variant)),
+                None => a.build(50, mode).unwrap(),
+            };
             let t0 = Instant::now();
             let res: Vec<(f64, u64)> = (0..runs)
                 .into_par_iter()
@@ -52,7 +65,7 @@ fn main() {
             let evals = res.iter().map(|r| r.1).sum::<u64>() as f64 / n;
             println!(
                 "{f:3} {:9} {mean:.3e}  {std:.3e}  {best:.3e}  {worst:.3e}  {evals:7.0} {secs:6.2}",
-                a.label()
+                opt.name()
             );
         }
     }

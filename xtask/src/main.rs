@@ -10,7 +10,13 @@ use clap::{Parser, Subcommand};
 mod bias;
 mod common;
 mod fig5;
+mod fig8;
+mod fig9;
+mod recovery;
 mod table2;
+mod table4;
+mod table5;
+mod table6;
 
 /// Reproduce the paper's experiments.
 #[derive(Parser)]
@@ -29,6 +35,20 @@ enum Task {
     Fig5(fig5::Args),
     /// Centre-bias audit: centred vs shifted optima at a fixed budget.
     Bias(bias::Args),
+    /// Table 4: droplet fits, every algorithm and the manual baseline (+ Figure 8).
+    Table4(table4::Args),
+    /// Figure 8: convergence of the droplet fits per image.
+    Fig8(fig8::Args),
+    /// Table 5: degradation-model ablation M1–M4 (MISABO).
+    Table5(table5::Args),
+    /// Table 6: optimizer ablation V1–V4 on DGMN.
+    Table6(table6::Args),
+    /// Figure 9: ideal | BDDF manual | BDDF-MISABO | DGMN-MISABO | real.
+    Fig9(fig9::Args),
+    /// Recovery of the fixtures' hidden parameters per metric and algorithm.
+    Recovery(recovery::Args),
+    /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
+    DropletFixtures(recovery::FixturesArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -36,5 +56,12 @@ fn main() -> anyhow::Result<()> {
         Task::Table2(a) => table2::run(a),
         Task::Fig5(a) => fig5::run(a),
         Task::Bias(a) => bias::run(a),
+        Task::Table4(a) => table4::run(a),
+        Task::Fig8(a) => fig8::run(a),
+        Task::Table5(a) => table5::run(a),
+        Task::Table6(a) => table6::run(a),
+        Task::Fig9(a) => fig9::run(a),
+        Task::Recovery(a) => recovery::run(a),
+        Task::DropletFixtures(a) => recovery::run_fixtures(a),
     }
 }

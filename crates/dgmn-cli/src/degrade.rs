@@ -228,6 +228,9 @@ mod tests {
         std::fs::write(&toml, "na = 0.1\nkd = 52\nks = 0.5\ngk = 21\ngs = 1.0\n").unwrap();
         let t = toml.display().to_string();
         let e = degrade(&args(dir.path(), &["--params", &t, "--out", &o])).unwrap_err();
-        assert!(format!("{e:#}").contains("`kd` = 52 must be an odd"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("`kd` = 52 must be an odd"),
+            "{e:#}"
+        );
     }
 }

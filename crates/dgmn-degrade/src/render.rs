@@ -162,6 +162,25 @@ impl Renderer {
         options: RenderOptions,
     ) -> Result<Self> {
         let (h, w) = ideal.dim();
+        let mut r = Self::planned(h, w, ranges, options)?;
+        let mut work = r.conv.new_work();
+        r.conv.image_spectrum(ideal, &mut work, &mut r.ideal_spec)?;
+        Ok(r)
+    }
+
+    /// Plan for `h × w` images and the kernels of `ranges` without an ideal
+    /// image yet (its spectrum is zero until [`Renderer::set_ideal`]): for
+    /// callers that render a new ideal per sample, such as the dataset
+    /// generator, so that the plans are made once.
+    ///
+    /// # Errors
+    /// Empty size; invalid ranges or options.
+    pub fn planned(
+        h: usize,
+        w: usize,
+        ranges: &ParamRanges,
+        options: RenderOptions,
+    ) -> Result<Self> {
         if h == 0 || w == 0 {
             return Err(DegradeError::EmptyImage { rows: h, cols: w });
         }
@@ -172,9 +191,7 @@ impl Renderer {
         let max_mv = max_motion_kernel_size(ranges.kv[1], options.motion)?;
         let cmax = max_kd + max_gk + max_mv - 2;
         let conv = FftConvolver::new(h, w, cmax, cmax)?;
-        let mut work = conv.new_work();
-        let mut ideal_spec = conv.new_spectrum();
-        conv.image_spectrum(ideal, &mut work, &mut ideal_spec)?;
+        let ideal_spec = conv.new_spectrum();
         Ok(Self {
             h,
             w,
@@ -186,6 +203,36 @@ impl Renderer {
             max_gk,
             max_mv,
         })
+    }
+
+    /// Replace the ideal image (same size), reusing the plans; `scratch`
+    /// lends its FFT work buffer. Allocates nothing.
+    ///
+    /// # Errors
+    /// A size other than the planned one, a non-finite image, scratch of
+    /// another renderer.
+    pub fn set_ideal(
+        &mut self,
+        ideal: ArrayView2<'_, f32>,
+        scratch: &mut RenderScratch,
+    ) -> Result<()> {
+        if ideal.dim() != (self.h, self.w) {
+            return Err(DegradeError::ShapeMismatch {
+                what: "ideal image",
+                expected: (self.h, self.w),
+                got: ideal.dim(),
+            });
+        }
+        if scratch.fft_dim != self.conv.fft_dim() {
+            return Err(DegradeError::ShapeMismatch {
+                what: "render scratch (made by another renderer)",
+                expected: self.conv.fft_dim(),
+                got: scratch.fft_dim,
+            });
+        }
+        self.conv
+            .image_spectrum(ideal, &mut scratch.work, &mut self.ideal_spec)?;
+        Ok(())
     }
 
     /// [`Renderer::new`] over a space's ranges.

@@ -148,7 +148,7 @@ fn draw<DB: DrawingBackend>(
     head.draw(&Text::new(title, (12, 8), ("sans-serif", 22).into_font()))
         .map_err(e)?;
     let caption = format!(
-        "Mean over runs of the best-so-far error f − f_min, log scale. Exact zeros are drawn at {} (smallest positive normal double). {}",
+        "Mean over runs of the best-so-far error f − f_min, log scale. Exact zeros are drawn at {} (the smallest positive normal double), labelled 0. {}",
         sci(ZERO_CLAMP),
         match study.budget.max_evals {
             Some(ev) if p.equal_evals => format!("Equal budget: {ev} evaluations per run."),
@@ -201,7 +201,18 @@ fn draw<DB: DrawingBackend>(
         let pad = ((hi - lo) * 0.05).max(0.5);
         let (lo, hi) = (lo - pad, hi + pad);
         let xmax = curves.iter().flatten().map(|&(x, _)| x).fold(1.0, f64::max);
-        let ticks = decade_ticks(lo, hi, 7);
+        // Decade ticks, plus a "0" tick at the clamp level when a curve
+        // reaches exact zero (decade ticks too close to it are dropped).
+        let zero = ZERO_CLAMP.log10();
+        let has_zero = curves.iter().flatten().any(|&(_, y)| y <= zero);
+        let mut ticks: Vec<(f64, String)> = decade_ticks(lo, hi, 7)
+            .into_iter()
+            .filter(|&t| !has_zero || (t - zero).abs() > 0.06 * (hi - lo))
+            .map(|t| (t, pow10_label(t)))
+            .collect();
+        if has_zero {
+            ticks.push((zero, "0".into()));
+        }
         let mut chart = ChartBuilder::on(panel)
             .caption(f.to_string(), ("sans-serif", 18))
             .margin(8)
@@ -235,7 +246,8 @@ fn draw<DB: DrawingBackend>(
         // Decade grid lines and `1E±k` labels (drawn by hand: plotters'
         // own labels would fall between powers of ten).
         let base = panel.get_base_pixel();
-        for &t in &ticks {
+        for (t, label) in &ticks {
+            let t = *t;
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(0.0, t), (xmax, t)],
@@ -245,7 +257,7 @@ fn draw<DB: DrawingBackend>(
             let (px, py) = chart.backend_coord(&(0.0, t));
             panel
                 .draw(&Text::new(
-                    pow10_label(t),
+                    label.clone(),
                     (px - base.0 - 5, py - base.1),
                     ("sans-serif", 12)
                         .into_font()

@@ -360,8 +360,13 @@ pub fn render_table2(
 
     let mut md = String::new();
     md.push_str(&format!(
-        "# Table 2 ({}): optimisation results on the benchmark functions\n\n",
-        study.study()
+        "# Table 2{}: optimisation results on the benchmark functions\n\n",
+        match (p.shifted, p.equal_evals) {
+            (false, false) => String::new(),
+            (true, false) => " (shifted functions)".into(),
+            (false, true) => " (equal evaluation budget)".into(),
+            (true, true) => " (shifted functions, equal evaluation budget)".into(),
+        }
     ));
     md.push_str(&format!(
         "Protocol: {} independent runs per algorithm and function, population {}, D = {} \

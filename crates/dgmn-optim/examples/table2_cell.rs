@@ -2,7 +2,8 @@
 //! statistics: `cargo run --release -p dgmn-optim --example table2_cell --
 //! [F1,F2,..] [misabo,sabo,..] [runs]`. Runs of a cell are spread over the
 //! rayon pool (seeds 0..runs, results in seed order). Environment:
-//! `DGMN_MODE=parallel` (generation-wise SABO family), `DGMN_VARIANT=paper`.
+//! `DGMN_MODE=parallel` (generation-wise SABO family), `DGMN_VARIANT=paper`,
+//! `DGMN_SHIFT_SEED=s` (the shifted functions, ±10 % of the range).
 
 use dgmn_benchfns::{BenchFn, Benchmark};
 use dgmn_optim::algorithms::{AlgoSpec, SaboVariant};
@@ -37,7 +38,10 @@ fn main() {
     let total = Instant::now();
     println!("fn  algo      mean       std        best       worst      evals   seconds");
     for &f in &fns {
-        let b = Benchmark::new(f, 30).unwrap();
+        let b = match std::env::var("DGMN_SHIFT_SEED") {
+            Ok(seed) => Benchmark::shifted(f, 30, seed.parse().expect("shift seed")).unwrap(),
+            Err(_) => Benchmark::new(f, 30).unwrap(),
+        };
         let bounds = b.bounds();
         for &a in &algos {
             let opt: Box<dyn Optimizer + Send + Sync> = match a.sabo_config(50) {

@@ -46,7 +46,8 @@ pub struct Args {
     /// Iterations (generations).
     #[arg(long)]
     pub iters: Option<usize>,
-    /// Image-quality metric: sdists (weight-free default), ssim, ms-ssim, dists.
+    /// Image-quality metric: ms-ssim (default, chosen by the recovery study), sdists, ssim,
+    /// dists (needs --dists-weights).
     #[arg(long)]
     pub metric: Option<String>,
     /// Weights of the DISTS network (safetensors), needed for `--metric dists`.

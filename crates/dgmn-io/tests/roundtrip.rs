@@ -349,3 +349,30 @@ fn auto_compression_stores_noisy_16_bit_and_deflates_smooth_images() {
         }
     }
 }
+
+#[test]
+fn stored_png_decodes_exactly_at_both_depths_and_many_sizes() {
+    use dgmn_io::{PngCompression, encode_png_with};
+    let (mut s, mut out) = (Vec::new(), Vec::new());
+    // Tiny, odd sizes, and 300×300×2 bytes (> 65,535: several stored deflate blocks).
+    for (h, w) in [(2, 2), (3, 7), (230, 230), (300, 300)] {
+        let img = test_image(h, w);
+        for depth in [BitDepth::Eight, BitDepth::Sixteen] {
+            encode_png_with(&img, depth, PngCompression::Stored, &mut s, &mut out).unwrap();
+            let back = decode_gray("mem.png", &out, FileKind::Png).unwrap();
+            assert_eq!(back.dim(), (h, w));
+            let m = depth.max_value() as f32;
+            for (a, b) in img.iter().zip(back.iter()) {
+                assert_eq!((a * m).round(), (b * m).round(), "{h}x{w} {depth:?}");
+            }
+            // A corrupted byte in the pixel data must be caught by the decoder's checksums.
+            let mut bad = out.clone();
+            let mid = bad.len() / 2;
+            bad[mid] ^= 0x55;
+            assert!(
+                decode_gray("bad.png", &bad, FileKind::Png).is_err(),
+                "{h}x{w} {depth:?}: corruption not detected"
+            );
+        }
+    }
+}

@@ -37,13 +37,22 @@ pub struct FitRunConfig {
 /// `configs/fit.toml` for why).
 pub const DEFAULT_ALGO: &str = "misabo";
 
+/// The default metric of `dgmn fit`: MS-SSIM (as the distance 1 − MS-SSIM),
+/// chosen by the recovery study (`cargo xtask recovery`): on the fixtures
+/// with hidden parameters it gave the lowest noise-free render error of the
+/// fitted parameters (median RMSE 0.56 gray levels of 255, against 1.09 for
+/// SSIM and 1.31 for the weight-free `sdists`), with every algorithm. Like
+/// `sdists` it needs no download. The droplet tables (Tables 4–6) keep
+/// `sdists`, the weight-free stand-in for the paper's DISTS.
+pub const DEFAULT_FIT_METRIC: &str = "ms-ssim";
+
 impl Default for FitRunConfig {
     fn default() -> Self {
         Self {
             algo: DEFAULT_ALGO.into(),
             agents: 15,
             iters: 50,
-            metric: dgmn_iqa::DEFAULT_METRIC.into(),
+            metric: DEFAULT_FIT_METRIC.into(),
             model: "dgmn".into(),
             seed: 1,
             noise_seed: 0,

@@ -7,7 +7,9 @@ Run in a throwaway venv (never needed by CI):
     /work/venvs/xtask/bin/pip install numpy scipy
     /work/venvs/xtask/bin/python tools/stats_goldens.py
 
-Writes fixtures/stats/ranksum.json, friedman.json and gamma.json.
+Writes fixtures/stats/ranksum.json, friedman.json, gamma.json and signedrank.json.
+The signed-rank test is scipy.stats.wilcoxon(x, y, zero_method="wilcox", correction=False,
+method="approx").
 The rank-sum test is scipy.stats.mannwhitneyu(x, y, alternative="two-sided",
 method="asymptotic", use_continuity=True) (tie-corrected variance,
 continuity correction), which is what the Rust code implements.
@@ -55,6 +57,28 @@ def ranksum_cases(rng):
     return out
 
 
+def signedrank_cases(rng):
+    cases = []
+    for n, shift in [(10, 0.0), (27, 0.3), (45, 0.1), (90, -0.2), (90, 0.0)]:
+        x = rng.normal(0.0, 1.0, n)
+        y = x + rng.normal(shift, 0.5, n)
+        cases.append(("normal", x, y))
+    # Ties among |d| and zero differences (dropped).
+    x = rng.integers(0, 5, 40).astype(float)
+    y = rng.integers(0, 5, 40).astype(float)
+    cases.append(("integer-ties-and-zeros", x, y))
+    # Droplet-score-like: tiny paired differences.
+    x = 0.117 + rng.normal(0, 5e-4, 90)
+    y = x + rng.normal(5e-6, 2e-5, 90)
+    cases.append(("tiny-differences", x, y))
+    out = []
+    for name, x, y in cases:
+        r = stats.wilcoxon(x, y, zero_method="wilcox", correction=False, method="approx")
+        out.append({"name": name, "x": x.tolist(), "y": y.tolist(),
+                    "statistic": float(r.statistic), "p": float(r.pvalue)})
+    return out
+
+
 def friedman_cases(rng):
     cases = []
     # Continuous: 8 blocks x 4 treatments, and 10 x 6.
@@ -99,7 +123,8 @@ def main():
     rng = np.random.default_rng(20250613)
     os.makedirs(OUT, exist_ok=True)
     meta = {"generator": "tools/stats_goldens.py", "scipy": scipy.__version__, "numpy": np.__version__}
-    for name, cases in [("ranksum", ranksum_cases(rng)), ("friedman", friedman_cases(rng)), ("gamma", gamma_cases())]:
+    for name, cases in [("ranksum", ranksum_cases(rng)), ("friedman", friedman_cases(rng)), ("gamma", gamma_cases()),
+                        ("signedrank", signedrank_cases(np.random.default_rng(20261215)))]:
         with open(os.path.join(OUT, name + ".json"), "w") as f:
             json.dump({"meta": meta, "cases": cases}, f, indent=1)
             f.write("\n")

@@ -36,7 +36,8 @@ pub struct Args {
     /// Degradation model: m1 (BDDF), m2 (+motion), m3 (+adaptive noise), dgmn (= m4).
     #[arg(long, default_value = "dgmn")]
     pub model: String,
-    /// Optimizer: misabo, sabo, sabo-v2, sabo-v3, sca, sfo, cmaes, lshade
+    /// Optimizer: lshade (default, see the README), misabo (the paper's), sabo, sabo-v2,
+    /// sabo-v3, sca, sfo, cmaes
     /// (default: from the fit config, see `configs/fit.toml`).
     #[arg(long)]
     pub algo: Option<String>,

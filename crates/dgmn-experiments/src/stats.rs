@@ -178,6 +178,74 @@ pub fn rank_sum(x: &[f64], y: &[f64]) -> Option<RankSum> {
     Some(RankSum { u: u1, z, p })
 }
 
+/// Result of the two-sided Wilcoxon signed-rank test of paired samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignedRank {
+    /// `min(W+, W−)` over the non-zero differences, as SciPy reports it.
+    pub statistic: f64,
+    /// Pairs with a non-zero difference (zero differences are dropped).
+    pub n: usize,
+    /// Pairs where `x < y`.
+    pub x_smaller: usize,
+    /// Two-sided p-value (normal approximation).
+    pub p: f64,
+}
+
+/// Two-sided Wilcoxon signed-rank test of the paired samples `x` and `y`
+/// (`x[i]` and `y[i]` share a block, e.g. the same image and noise seed):
+/// zero differences dropped (`zero_method="wilcox"`), ties among |d| given
+/// average ranks with the tie-corrected variance, no continuity correction,
+/// normal approximation — `scipy.stats.wilcoxon(x, y, method="approx")`.
+/// Returns `None` for unequal lengths or no non-zero difference.
+pub fn signed_rank(x: &[f64], y: &[f64]) -> Option<SignedRank> {
+    if x.len() != y.len() {
+        return None;
+    }
+    let d: Vec<f64> = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| a - b)
+        .filter(|d| *d != 0.0)
+        .collect();
+    let n = d.len();
+    if n == 0 {
+        return None;
+    }
+    let abs: Vec<f64> = d.iter().map(|v| v.abs()).collect();
+    let ranks = average_ranks(&abs);
+    let w_plus: f64 = d
+        .iter()
+        .zip(&ranks)
+        .filter(|(v, _)| **v > 0.0)
+        .map(|(_, r)| r)
+        .sum();
+    let nf = n as f64;
+    let total = nf * (nf + 1.0) / 2.0;
+    let w_minus = total - w_plus;
+    let statistic = w_plus.min(w_minus);
+    let mean = total / 2.0;
+    let tie: f64 = tie_groups(&abs)
+        .iter()
+        .map(|&t| {
+            let t = t as f64;
+            t * t * t - t
+        })
+        .sum();
+    let var = nf * (nf + 1.0) * (2.0 * nf + 1.0) / 24.0 - tie / 48.0;
+    let p = if var > 0.0 {
+        let z = (statistic - mean) / var.sqrt();
+        (2.0 * normal_sf(z.abs())).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    Some(SignedRank {
+        statistic,
+        n,
+        x_smaller: x.iter().zip(y).filter(|(a, b)| a < b).count(),
+        p,
+    })
+}
+
 /// Upper tail `P(Z > z)` of the standard normal distribution.
 pub fn normal_sf(z: f64) -> f64 {
     0.5 * libm::erfc(z / std::f64::consts::SQRT_2)

@@ -1,7 +1,7 @@
 //! The statistics against SciPy goldens (fixtures/stats, made by
 //! tools/stats_goldens.py).
 
-use dgmn_experiments::stats::{friedman, gamma_q, rank_sum};
+use dgmn_experiments::stats::{friedman, gamma_q, rank_sum, signed_rank};
 use serde_json::Value;
 
 fn load(name: &str) -> Vec<Value> {
@@ -73,4 +73,25 @@ fn incomplete_gamma_matches_scipy() {
             "Q({a}, {x}) = {got} vs scipy {q}"
         );
     }
+}
+
+#[test]
+fn signed_rank_matches_scipy_wilcoxon_approx() {
+    let cases = load("signedrank");
+    assert!(cases.len() >= 6);
+    for c in cases {
+        let name = c["name"].as_str().unwrap();
+        let (x, y) = (vec_f64(&c["x"]), vec_f64(&c["y"]));
+        let r = signed_rank(&x, &y).unwrap();
+        let (w, p) = (c["statistic"].as_f64().unwrap(), c["p"].as_f64().unwrap());
+        assert!(
+            close(r.statistic, w, 1e-12),
+            "{name}: W {} vs scipy {w}",
+            r.statistic
+        );
+        assert!(close(r.p, p, 1e-9), "{name}: p {} vs scipy {p}", r.p);
+    }
+    // Unequal lengths and all-zero differences have no test.
+    assert!(signed_rank(&[1.0, 2.0], &[1.0]).is_none());
+    assert!(signed_rank(&[1.0, 2.0], &[1.0, 2.0]).is_none());
 }

@@ -33,9 +33,17 @@ pub struct FitRunConfig {
     pub mode: String,
 }
 
-/// The default optimizer of `dgmn fit` (see the `recovery` study and
-/// `configs/fit.toml` for why).
-pub const DEFAULT_ALGO: &str = "misabo";
+/// The default optimizer of `dgmn fit`: L-SHADE, chosen on the evidence of
+/// the droplet studies (`cargo xtask table4`, `cargo xtask recovery`; see
+/// the README, "Which metric, which algorithm"). At the paper's 15 agents ×
+/// 50 iterations it spends about 500 evaluations, against MISABO's 2,265,
+/// and reaches scores at least as good (paired by noise seed, better on the
+/// fixtures, no different on the photographs); at equal evaluations it
+/// beats MISABO's best-so-far on both image sets; its recovery of hidden
+/// parameters does not differ significantly; and it shows no centre bias on
+/// the shifted benchmark functions, where MISABO does. MISABO stays
+/// available as `--algo misabo`.
+pub const DEFAULT_ALGO: &str = "lshade";
 
 /// The default metric of `dgmn fit`: MS-SSIM (as the distance 1 − MS-SSIM),
 /// chosen by the recovery study (`cargo xtask recovery`): on the fixtures

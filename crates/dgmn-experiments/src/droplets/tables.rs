@@ -7,7 +7,7 @@ use crate::droplets::study::{
     DropletProtocol, FitRecord, ImageSet, Method, RunSpec, raw_path, run_fits, scores,
 };
 use crate::runner::{RunOptions, RunStats};
-use crate::stats::{summary, verdict};
+use crate::stats::{signed_rank, summary, verdict};
 use crate::{ExpError, Result};
 use dgmn_degrade::Model;
 use dgmn_optim::algorithms::AlgoSpec;
@@ -195,6 +195,12 @@ pub fn table4(
         100.0 * (man_dgmn - m) / man_dgmn,
         100.0 * (man_m1 - m) / man_m1
     );
+    md.push_str(&paired_section(
+        set,
+        &records,
+        &labels[..labels.len() - 1],
+        proto.agents,
+    ));
     let _ = writeln!(
         md,
         "Paper's Table 4 for context (DISTS with pretrained VGG weights on the authors' OLED images, one run per cell; not comparable in value):\n\n| Image | MISABO | SABO | SCA | SFO | Baseline |\n|---|---|---|---|---|---|"
@@ -221,6 +227,76 @@ pub fn table4(
         markdown: md,
         stats,
     })
+}
+
+/// The reference's best-so-far after the last iteration at which it had
+/// spent at most `evals` evaluations (its evaluations per iteration taken
+/// as constant, true of the SABO family: `N` to initialise, then a fixed
+/// number per iteration).
+fn best_at_evals(r: &FitRecord, agents: usize, evals: u64) -> f64 {
+    let iters = r.history.len();
+    if iters == 0 {
+        return r.score;
+    }
+    let per_iter = (r.evaluations.saturating_sub(agents as u64) as f64 / iters as f64).max(1.0);
+    let k = ((evals.saturating_sub(agents as u64)) as f64 / per_iter).floor() as usize;
+    r.history[k.clamp(1, iters) - 1]
+}
+
+/// Paired comparisons with the reference (the first label): runs of a cell
+/// share their noise seed across methods, so (image, run) pairs are blocks.
+/// Final score against final score, and each method's final score against
+/// the reference's best-so-far at the same number of evaluations.
+fn paired_section(
+    set: &ImageSet,
+    records: &[FitRecord],
+    labels: &[String],
+    agents: usize,
+) -> String {
+    let mut md = String::new();
+    let reference = &labels[0];
+    let _ = writeln!(
+        md,
+        "Paired comparisons with {reference} (runs of a cell share their noise seed across methods, so each (image, run) is a block; two-sided Wilcoxon signed-rank test, normal approximation, as `scipy.stats.wilcoxon(method=\"approx\")`). *Equal evaluations*: each method's final score against {reference}'s best-so-far after the iteration at which {reference} had spent no more evaluations than that method spent in all.\n\n| Method | evaluations per run | better than {reference} (final vs final) | p | better than {reference} at equal evaluations | p |\n|---|---|---|---|---|---|"
+    );
+    let find = |label: &str, image: &str, run: usize| {
+        records.iter().find(|r| {
+            r.method == label && r.model == Model::Dgmn && r.image == image && r.run == run
+        })
+    };
+    for label in &labels[1..] {
+        let (mut fin_ref, mut fin_other, mut eq_ref) = (vec![], vec![], vec![]);
+        let mut ev = vec![];
+        for case in &set.images {
+            for r in records
+                .iter()
+                .filter(|r| &r.method == label && r.model == Model::Dgmn && r.image == case.name)
+            {
+                if let Some(rr) = find(reference, &case.name, r.run) {
+                    fin_ref.push(rr.score);
+                    fin_other.push(r.score);
+                    eq_ref.push(best_at_evals(rr, agents, r.evaluations));
+                    ev.push(r.evaluations as f64);
+                }
+            }
+        }
+        let cell = |a: &[f64], b: &[f64]| match signed_rank(b, a) {
+            Some(t) => (
+                format!("{}/{}", t.x_smaller, a.len()),
+                format!("{:.2E}", t.p),
+            ),
+            None => (format!("0/{} (all tied)", a.len()), "1".into()),
+        };
+        let (c1, p1) = cell(&fin_ref, &fin_other);
+        let (c2, p2) = cell(&eq_ref, &fin_other);
+        let _ = writeln!(
+            md,
+            "| {label} | {:.0} | {c1} | {p1} | {c2} | {p2} |",
+            mean(&ev)
+        );
+    }
+    md.push('\n');
+    md
 }
 
 /// Figure 8: mean best-so-far vs iteration per algorithm, one panel per image.

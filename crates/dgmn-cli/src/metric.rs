@@ -1,7 +1,8 @@
 //! `dgmn metric`: score two images with an image-quality metric.
 //!
 //! Prints the score in the metric's standard orientation: SSIM and MS-SSIM as similarities
-//! (1 = identical), DISTS and the weight-free default `sdists` as distances (0 = identical).
+//! (1 = identical), DISTS and the weight-free `sdists` as distances (0 = identical). Without
+//! `--metric` it uses the fitting default, MS-SSIM (chosen by the recovery study).
 
 use std::path::PathBuf;
 
@@ -10,8 +11,8 @@ use anyhow::Context;
 /// Arguments of `dgmn metric`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Metric: sdists (the weight-free default), ssim, ms-ssim or dists (needs --dists-weights).
-    #[arg(long, default_value = dgmn_iqa::DEFAULT_METRIC)]
+    /// Metric: ms-ssim (the fitting default), sdists, ssim or dists (needs --dists-weights).
+    #[arg(long, default_value = dgmn_experiments::droplets::fitio::DEFAULT_FIT_METRIC)]
     pub metric: String,
     /// DISTS weights (safetensors), made by `python tools/export_dists_weights.py --out FILE`.
     #[arg(long, value_name = "FILE")]

@@ -13,7 +13,7 @@
 //! | [`Sdists`] (weight-free structure-and-texture distance) | `sdists` | distance | itself |
 //!
 //! [`DEFAULT_METRIC`] is the weight-free [`Sdists`]: it needs no download, so a fit runs on a fresh
-//! machine. DISTS needs the VGG16 and alpha/beta weights in a safetensors file that
+//! machine (the command line's fitting default is MS-SSIM, chosen by the recovery study). DISTS needs the VGG16 and alpha/beta weights in a safetensors file that
 //! `tools/export_dists_weights.py` writes (see [`dists`]).
 //!
 //! Images are `Array2<f32>` indexed `[row, col]` with values nominally in [0, 1]. The two images of
@@ -37,9 +37,11 @@ pub use ssim::{Ssim, ssim};
 
 /// Name of the metric used when none is given: the weight-free [`Sdists`] (`"sdists"`).
 ///
-/// Chosen because it needs no download; the fitting experiments (issue 6, `recovery`) decide by
-/// evidence which metric recovers known degradation parameters best and may change the fitting
-/// default accordingly.
+/// Chosen because it needs no download and has DISTS's own form, so the droplet tables use it as
+/// the stand-in for the paper's DISTS. The *fitting* default is a separate choice made by
+/// evidence: the recovery study (`cargo xtask recovery`) found MS-SSIM recovers known
+/// degradation parameters best, so `dgmn fit` and `dgmn metric` default to `ms-ssim`
+/// (`dgmn_experiments::droplets::fitio::DEFAULT_FIT_METRIC`).
 pub const DEFAULT_METRIC: &str = "sdists";
 
 /// Names accepted by [`metric_by_name`] (case-insensitive; `msssim` and `ms_ssim` are aliases of

@@ -69,6 +69,10 @@ pub struct Args {
     /// With --from: drop components smaller than this many pixels.
     #[arg(long, default_value_t = 30, requires = "from")]
     pub min_area: usize,
+    /// With --from: quantile of the smoothed dark core taken as the droplet level (0.5 = median;
+    /// the default 0.05 copes with blurred droplets, whose core the blur lightens).
+    #[arg(long, default_value_t = 0.05, requires = "from")]
+    pub droplet_quantile: f32,
     /// With --from: do not anti-alias the painted outline.
     #[arg(long, requires = "from")]
     pub no_antialias: bool,
@@ -212,6 +216,7 @@ fn from_real(
         threshold: args.threshold,
         min_area_px: args.min_area,
         antialias: !args.no_antialias,
+        droplet_quantile: args.droplet_quantile,
         ..Default::default()
     };
     let res = ideal_from_real(&img, &opts)

@@ -29,6 +29,14 @@ pub struct SegmentOptions {
     /// Width (px) of the band around the mask's outline excluded when measuring the background
     /// and droplet levels, so that blurred edges do not bias them (default 3).
     pub level_band_px: usize,
+    /// Quantile of the droplet's dark core pixels, in the lightly smoothed image, taken as the
+    /// droplet level (default 0.05; 0.5 is the median). A blurred dark droplet is never darker
+    /// than its true level, and once the blur reaches the core (the paper's OLED droplets blur
+    /// over ~30 px) the median lies far above it: on the fixture X1 the median gives 0.16
+    /// against a true level of 0.078, the 5 % quantile 0.075. Smoothing (σ = `smooth_sigma`)
+    /// keeps the noise's pull on a low quantile small (about −1.6 smoothed-noise σ on a flat
+    /// core).
+    pub droplet_quantile: f32,
     /// Anti-alias the painted edge (default true): on the outline, the droplet coverage of a
     /// pixel is the fraction of 4×4 sub-pixel samples of the (bilinearly interpolated) smoothed
     /// image that fall below the threshold, so the outline keeps sub-pixel position without
@@ -45,6 +53,7 @@ impl Default for SegmentOptions {
             close_radius: 2,
             min_area_px: 30,
             level_band_px: 3,
+            droplet_quantile: 0.05,
             antialias: true,
         }
     }
@@ -65,6 +74,12 @@ impl SegmentOptions {
             return Err(DropletError::InvalidParameter {
                 name: "threshold",
                 detail: format!("{t} (must be finite)"),
+            });
+        }
+        if !(self.droplet_quantile.is_finite() && (0.0..=1.0).contains(&self.droplet_quantile)) {
+            return Err(DropletError::InvalidParameter {
+                name: "droplet_quantile",
+                detail: format!("{} (must be in [0, 1])", self.droplet_quantile),
             });
         }
         if self.close_radius > 50 || self.level_band_px > 50 {
@@ -111,7 +126,8 @@ pub struct IdealFromReal {
     pub mask: Array2<bool>,
     /// Background level of the photograph (median outside the mask and its edge band).
     pub background: f32,
-    /// Droplet level (median of the dark pixels inside the mask, away from its edge).
+    /// Droplet level (the `droplet_quantile` of the smoothed dark pixels inside the mask, away
+    /// from its edge).
     pub droplet: f32,
     /// The threshold used (image units).
     pub threshold: f32,
@@ -385,6 +401,19 @@ fn components(mask: &Array2<bool>) -> (Array2<u32>, Vec<Component>) {
     (labels, comps)
 }
 
+/// The `q` quantile (linear interpolation between order statistics, as NumPy's default);
+/// `q = 0.5` is the median.
+fn quantile(mut v: Vec<f32>, q: f32) -> Option<f32> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_unstable_by(|a, b| a.total_cmp(b));
+    let pos = f64::from(q.clamp(0.0, 1.0)) * (v.len() - 1) as f64;
+    let (i, frac) = (pos as usize, (pos - pos.floor()) as f32);
+    let j = (i + 1).min(v.len() - 1);
+    Some(v[i] + (v[j] - v[i]) * frac)
+}
+
 fn median(mut v: Vec<f32>) -> Option<f32> {
     if v.is_empty() {
         return None;
@@ -419,8 +448,9 @@ fn bilinear(img: &Array2<f32>, y: f64, x: f64) -> f32 {
 /// pixels `≤ threshold` are dark; (3) closing of the dark mask (`close_radius`); (4) hole
 /// filling: everything the background cannot reach from the border is droplet (the bright
 /// spot); (5) 8-connected components below `min_area_px` are dropped; (6) levels: background =
-/// median of the photograph outside the mask dilated by `level_band_px`, droplet = median of the
-/// dark pixels inside the mask eroded by `level_band_px`; (7) paint `background` / `droplet`,
+/// median of the photograph outside the mask dilated by `level_band_px`, droplet = the
+/// `droplet_quantile` (default 5 %) of the smoothed dark pixels inside the mask eroded by
+/// `level_band_px`; (7) paint `background` / `droplet`,
 /// with anti-aliased outline pixels if `antialias`.
 ///
 /// # Errors
@@ -514,7 +544,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         .ok_or_else(|| DropletError::NoDroplet("the droplet mask covers the whole image".into()))?;
     let core = erode(&mask, opts.level_band_px);
     let collect_dark = |region: &Array2<bool>| -> Vec<f32> {
-        ndarray::Zip::from(img)
+        ndarray::Zip::from(&smooth)
             .and(region)
             .and(&dark)
             .fold(Vec::new(), |mut v, &x, &m, &d| {
@@ -528,7 +558,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     if dk_vals.is_empty() {
         dk_vals = collect_dark(&mask);
     }
-    let droplet = median(dk_vals)
+    let droplet = quantile(dk_vals, opts.droplet_quantile)
         .ok_or_else(|| DropletError::NoDroplet("the mask holds no dark pixel".into()))?;
     if droplet >= background {
         return Err(DropletError::NoDroplet(format!(
@@ -598,6 +628,68 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantile_interpolates_like_numpy() {
+        let v = vec![4.0, 1.0, 3.0, 2.0, 5.0];
+        assert_eq!(quantile(v.clone(), 0.5), Some(3.0));
+        assert_eq!(quantile(v.clone(), 0.0), Some(1.0));
+        assert_eq!(quantile(v.clone(), 1.0), Some(5.0));
+        assert_eq!(quantile(v, 0.1), Some(1.4)); // numpy.quantile([1,2,3,4,5], 0.1)
+        assert_eq!(quantile(vec![], 0.5), None);
+    }
+
+    /// A dark disc (level 0.1) on a bright background (0.9), blurred with σ = 8 px and noisy
+    /// (σ = 0.01): the default 5 % quantile recovers the droplet level far better than the
+    /// median of the core, which the blur lightens.
+    #[test]
+    fn droplet_level_of_a_blurred_disc() {
+        let (h, w) = (160, 160);
+        let sharp = Array2::from_shape_fn((h, w), |(r, c)| {
+            let d = ((r as f32 - 80.0).powi(2) + (c as f32 - 80.0).powi(2)).sqrt();
+            if d < 30.0 { 0.1 } else { 0.9 }
+        });
+        let blurred = gaussian_smooth(&sharp, 8.0);
+        let mut state = 7u64;
+        let noisy = blurred.mapv(|v| {
+            // Sum of 12 uniforms − 6: an approximately standard normal.
+            let mut z = -6.0f32;
+            for _ in 0..12 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                z += (state >> 40) as f32 / (1u64 << 24) as f32;
+            }
+            v + 0.01 * z
+        });
+        let new = ideal_from_real(&noisy, &SegmentOptions::default()).unwrap();
+        let old = ideal_from_real(
+            &noisy,
+            &SegmentOptions {
+                droplet_quantile: 0.5,
+                ..SegmentOptions::default()
+            },
+        )
+        .unwrap();
+        let (e_new, e_old) = ((new.droplet - 0.1).abs(), (old.droplet - 0.1).abs());
+        assert!(e_new < 0.04, "5 % quantile {} (true 0.1)", new.droplet);
+        assert!(
+            e_new < 0.5 * e_old,
+            "quantile {} vs median {}",
+            new.droplet,
+            old.droplet
+        );
+        assert!(
+            (new.background - 0.9).abs() < 0.02,
+            "background {}",
+            new.background
+        );
+        let bad = SegmentOptions {
+            droplet_quantile: 1.5,
+            ..SegmentOptions::default()
+        };
+        assert!(ideal_from_real(&noisy, &bad).is_err());
+    }
 
     #[test]
     fn median_odd_and_even() {

@@ -45,7 +45,7 @@ pub fn sdists(a: &Array2<f32>, b: &Array2<f32>) -> Result<f64, IqaError> {
     p.distance(b)
 }
 
-/// The weight-free default metric ([`Metric`] name `sdists`).
+/// The weight-free DISTS-form metric ([`Metric`] name `sdists`; the droplet tables use it, `dgmn fit` defaults to MS-SSIM).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Sdists;
 

@@ -105,6 +105,7 @@ fn quick_recovery_reports_a_verdict_and_refuses_photos_without_truth() {
     assert!(proto.recovery_metrics.contains(&out.best_metric));
     assert!(out.markdown.contains("Verdict"));
     assert!(out.markdown.contains("NA·k_s"));
+    assert!(out.markdown.contains("Paired check"));
     for f in &out.files {
         exists_nonempty(f);
     }

@@ -563,6 +563,46 @@ fn report(
         "\n## Verdict\n\nBest recovery (lowest median noise-free render RMSE over all fixtures and algorithms): metric **{}**; with it the best algorithm is **{}**.",
         best_metric.1, best_algo
     );
+    // Is the best algorithm's lead significant? Pair the runs by (fixture, run).
+    let _ = writeln!(
+        md,
+        "\nPaired check (render RMSE of each algorithm against {best_algo}'s, metric `{}`, pairs = same fixture and run index, two-sided Wilcoxon signed-rank):\n\n| algorithm | pairs | lower RMSE than {best_algo} | p |\n|---|---|---|---|",
+        best_metric.1
+    );
+    let rmse_of = |algo: &str| -> BTreeMap<(String, usize), f64> {
+        records
+            .iter()
+            .filter(|r| r.metric == best_metric.1 && r.algo == algo)
+            .map(|r| ((r.fixture.clone(), r.run), r.render_rmse))
+            .collect()
+    };
+    let reference = rmse_of(&best_algo);
+    let algos: std::collections::BTreeSet<&str> = records
+        .iter()
+        .filter(|r| r.metric == best_metric.1 && r.algo != best_algo)
+        .map(|r| r.algo.as_str())
+        .collect();
+    for algo in algos {
+        let other = rmse_of(algo);
+        let (x, y): (Vec<f64>, Vec<f64>) = other
+            .iter()
+            .filter_map(|(k, &v)| reference.get(k).map(|&r| (v, r)))
+            .unzip();
+        match crate::stats::signed_rank(&x, &y) {
+            Some(t) => {
+                let _ = writeln!(
+                    md,
+                    "| {algo} | {} | {} | {:.2E} |",
+                    x.len(),
+                    t.x_smaller,
+                    t.p
+                );
+            }
+            None => {
+                let _ = writeln!(md, "| {algo} | {} | – | – |", x.len());
+            }
+        }
+    }
     let dir = results.join("droplets");
     let md_path = dir.join("recovery.md");
     let csv_path = dir.join("recovery.csv");

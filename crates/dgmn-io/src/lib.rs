@@ -580,7 +580,7 @@ fn check_image(path: &Path, img: &Array2<f32>) -> Result<(), IoError> {
 ///
 /// The value `v·max + 0.5` is non-negative, so truncating it (`as`) is its floor: exactly the
 /// same result as `.floor()`, without the libm call that `f32::floor` compiles to on baseline
-/// x86-64 (measured ~3 ns per pixel, most of the cost of encoding a 230×230 image).
+/// x86-64 (a stored 16-bit 230×230 encode went from 225 to 199 µs).
 #[inline]
 fn quantise(v: f32, max: f32) -> f32 {
     ((v.clamp(0.0, 1.0) * max + 0.5) as u32) as f32
@@ -602,89 +602,6 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
             }
         }
     }
-}
-
-/// Stored (uncompressed) PNG written directly: the `png` crate spends most of its time on
-/// per-row bookkeeping for stored data, and the dataset generator writes thousands of noisy
-/// 16-bit images per second. Layout: signature, `IHDR` (gray, 8 or 16 bits), one `IDAT` holding
-/// a zlib stream of stored deflate blocks (filter byte 0 before every row, samples big-endian,
-/// Adler-32 at the end), `IEND`; chunk CRCs by `crc32fast`. Decoders read it like any PNG (the
-/// tests decode it with the `image` crate).
-fn encode_png_stored(
-    img: &Array2<f32>,
-    depth: BitDepth,
-    h: usize,
-    w: usize,
-    raw: &mut Vec<u8>,
-    out: &mut Vec<u8>,
-) {
-    let bytes_per = if depth == BitDepth::Sixteen { 2 } else { 1 };
-    raw.clear();
-    raw.reserve(h * (1 + w * bytes_per));
-    for row in img.rows() {
-        raw.push(0);
-        match depth {
-            BitDepth::Eight => raw.extend(row.iter().map(|&v| quantise(v, 255.0) as u8)),
-            BitDepth::Sixteen => {
-                for &v in row {
-                    raw.extend_from_slice(&(quantise(v, 65535.0) as u16).to_be_bytes());
-                }
-            }
-        }
-    }
-    const BLOCK: usize = 65_535;
-    let n_blocks = raw.len().div_ceil(BLOCK).max(1);
-    let zlen = 2 + raw.len() + 5 * n_blocks + 4;
-    out.clear();
-    out.reserve(8 + 25 + 12 + zlen + 12);
-    out.extend_from_slice(b"\x89PNG\r\n\x1a\n");
-    let chunk = |out: &mut Vec<u8>, kind: &[u8; 4], data: &dyn Fn(&mut Vec<u8>), len: usize| {
-        out.extend_from_slice(&(len as u32).to_be_bytes());
-        let start = out.len();
-        out.extend_from_slice(kind);
-        data(out);
-        debug_assert_eq!(out.len() - start - 4, len);
-        let mut crc = crc32fast::Hasher::new();
-        crc.update(&out[start..]);
-        out.extend_from_slice(&crc.finalize().to_be_bytes());
-    };
-    let bit_depth = (bytes_per * 8) as u8;
-    chunk(
-        out,
-        b"IHDR",
-        &|o: &mut Vec<u8>| {
-            o.extend_from_slice(&(w as u32).to_be_bytes());
-            o.extend_from_slice(&(h as u32).to_be_bytes());
-            // bit depth, colour type 0 (gray), compression 0, filter 0, no interlace
-            o.extend_from_slice(&[bit_depth, 0, 0, 0, 0]);
-        },
-        13,
-    );
-    let raw_ref: &[u8] = raw;
-    chunk(
-        out,
-        b"IDAT",
-        &|o: &mut Vec<u8>| {
-            o.extend_from_slice(&[0x78, 0x01]);
-            let mut blocks = raw_ref.chunks(BLOCK).peekable();
-            if raw_ref.is_empty() {
-                o.extend_from_slice(&[1, 0, 0, 0xff, 0xff]);
-            }
-            while let Some(b) = blocks.next() {
-                let last = u8::from(blocks.peek().is_none());
-                let len = b.len() as u16;
-                o.push(last);
-                o.extend_from_slice(&len.to_le_bytes());
-                o.extend_from_slice(&(!len).to_le_bytes());
-                o.extend_from_slice(b);
-            }
-            let mut adler = adler2::Adler32::new();
-            adler.write_slice(raw_ref);
-            o.extend_from_slice(&adler.checksum().to_be_bytes());
-        },
-        zlen,
-    );
-    chunk(out, b"IEND", &|_: &mut Vec<u8>| {}, 0);
 }
 
 fn color_type(depth: BitDepth) -> ExtendedColorType {
@@ -760,11 +677,6 @@ pub fn encode_png_with(
         PngCompression::Stored => (CompressionType::Uncompressed, FilterType::NoFilter),
         PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
     };
-    if comp == CompressionType::Uncompressed {
-        let (h, w) = img.dim();
-        encode_png_stored(img, depth, h, w, samples, out);
-        return Ok(());
-    }
     quantise_into(img, depth, samples);
     out.clear();
     let (h, w) = img.dim();

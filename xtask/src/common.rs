@@ -88,6 +88,11 @@ impl StudyArgs {
     }
 }
 
+/// The repository root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
 /// The default protocol file `configs/<name>` of the repository.
 pub fn default_config(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

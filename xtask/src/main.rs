@@ -8,6 +8,7 @@
 use clap::{Parser, Subcommand};
 
 mod bias;
+mod camera;
 mod common;
 mod fig5;
 mod fig8;
@@ -47,6 +48,8 @@ enum Task {
     Fig9(fig9::Args),
     /// Recovery of the fixtures' hidden parameters per metric and algorithm.
     Recovery(recovery::Args),
+    /// Realism of `dgmn fit`'s camera-adaptive defaults, with ablations (fixtures + photos).
+    Camera(camera::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
 }
@@ -63,5 +66,6 @@ fn main() -> anyhow::Result<()> {
         Task::Fig9(a) => fig9::run(a),
         Task::Recovery(a) => recovery::run(a),
         Task::DropletFixtures(a) => recovery::run_fixtures(a),
+        Task::Camera(a) => camera::run(a),
     }
 }

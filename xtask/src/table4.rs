@@ -2,10 +2,10 @@
 //! manual baseline, several seeds per cell) and Figure 8 from the same runs.
 //! Also the shared options of the droplet tasks.
 
-use crate::common::{default_config, with_progress};
+use crate::common::{default_config, repo, with_progress};
 use anyhow::Context;
 use dgmn_experiments::droplets::study::{DropletProtocol, ImageSet, raw_path};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Options shared by the droplet studies (table4, fig8, table5, table6, fig9, recovery).
 #[derive(clap::Args, Debug, Clone)]
@@ -18,6 +18,10 @@ pub struct DropletArgs {
     /// `configs/ranges_real_photos.toml` for a folder of photographs.
     #[arg(long)]
     pub ranges: Option<PathBuf>,
+    /// Set every image up as `dgmn fit` does by default (camera ranges from the image's blur,
+    /// measured noise, the photo ideal) instead of the paper's protocol.
+    #[arg(long, conflicts_with = "ranges")]
+    pub camera: bool,
     /// Protocol file (default `configs/droplets.toml`).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -57,10 +61,6 @@ pub struct DropletArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 impl DropletArgs {
@@ -116,6 +116,10 @@ impl DropletArgs {
                 "image folder {} not found (the real photos live in ../shared/droplets relative to the repository)",
                 dir.display()
             );
+        }
+        if self.camera {
+            return ImageSet::load_camera(&dir, proto.max_images)
+                .with_context(|| format!("setting up the images of {}", dir.display()));
         }
         let ranges = match &self.ranges {
             Some(r) => Some(r.clone()),

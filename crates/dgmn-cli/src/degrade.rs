@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use dgmn_degrade::{DgmnParams, Model, MotionModel, NoiseModel, RenderOptions};
+use dgmn_degrade::{DgmnParams, Model, MotionModel, NoiseModel, ParamsFile, RenderOptions};
 use dgmn_io::BitDepth;
 use serde_json::json;
 
@@ -20,15 +20,19 @@ pub struct Args {
     #[arg(long)]
     pub ideal: PathBuf,
     /// Degradation model: m1 (BDDF), m2 (+motion), m3 (+eq. 1 noise), dgmn (= m4, both).
-    #[arg(long, default_value = "dgmn")]
-    pub model: String,
+    /// Default: the model recorded in the --params file, else dgmn.
+    #[arg(long)]
+    pub model: Option<String>,
     #[command(flatten)]
     pub params: ParamArgs,
-    /// Noise seed (the same parameters and seed give the same image).
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
-    /// `model` (the model's noise: fixed σ for m1/m2, eq. 1 for m3/dgmn) or `none`
-    /// (the blur alone, clipped to [0, 1]).
+    /// Noise seed (the same parameters and seed give the same image). Default: the
+    /// `noise_seed` recorded in the --params file (a fit's seed), else 0.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// `model` (default: the noise model recorded in the --params file, e.g. a fit's
+    /// measured camera noise, else the model's paper noise), `paper` (fixed σ for m1/m2,
+    /// eq. 1 for m3/dgmn, whatever the file records) or `none` (the blur alone, clipped to
+    /// [0, 1]).
     #[arg(long, default_value = "model")]
     pub noise: String,
     /// Fixed σ of m1/m2 (default 0.02 = (σ_min + σ_max)/2).
@@ -61,20 +65,22 @@ pub struct ParamArgs {
 }
 
 impl ParamArgs {
-    /// The parameters from the file and overrides, validated.
-    pub fn load(&self) -> anyhow::Result<DgmnParams> {
+    /// The parameters from the file and overrides, validated (with what the file records
+    /// besides them: model, noise model, noise seed).
+    pub fn load(&self) -> anyhow::Result<ParamsFile> {
         if self.params.is_none() && self.set.is_empty() {
             bail!("give the parameters with --params FILE.toml and/or --set name=value,...");
         }
-        let mut p = match &self.params {
+        let mut f = match &self.params {
             Some(path) => load_params_file(path)?,
-            None => DgmnParams::default(),
+            None => ParamsFile::from_params(DgmnParams::default()),
         };
         for list in &self.set {
-            p.apply_overrides(list)
+            f.params
+                .apply_overrides(list)
                 .with_context(|| format!("--set {list:?}"))?;
         }
-        Ok(p)
+        Ok(f)
     }
 
     /// Render options from the flags (noise σ as in the paper).
@@ -93,10 +99,10 @@ impl ParamArgs {
     }
 }
 
-fn load_params_file(path: &Path) -> anyhow::Result<DgmnParams> {
+fn load_params_file(path: &Path) -> anyhow::Result<ParamsFile> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read parameter file {}", path.display()))?;
-    DgmnParams::from_toml_str(&text).with_context(|| format!("parameter file {}", path.display()))
+    ParamsFile::from_toml_str(&text).with_context(|| format!("parameter file {}", path.display()))
 }
 
 /// Run `dgmn degrade`.
@@ -107,23 +113,33 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
-    let model: Model = args.model.parse().context("--model")?;
     let bits: BitDepth = args
         .bits
         .parse()
         .map_err(|e: String| anyhow::anyhow!("--bits: {e}"))?;
     dgmn_io::FileKind::from_path(&args.out).context("--out")?;
-    let params = args.params.load()?;
+    let file = args.params.load()?;
+    let params = file.params;
+    let model: Model = match &args.model {
+        Some(m) => m.parse().context("--model")?,
+        None => file.model.unwrap_or_default(),
+    };
     let mut options = args.params.options()?;
+    let noise_seed = args.seed.or(file.noise_seed).unwrap_or(0);
+    let seed = match args.noise.trim().to_ascii_lowercase().as_str() {
+        "model" => {
+            options.noise = file.noise;
+            Some(noise_seed)
+        }
+        "paper" => Some(noise_seed),
+        "none" => None,
+        other => bail!("--noise must be `model`, `paper` or `none`, got {other:?}"),
+    };
     if let Some(s) = args.fixed_sigma {
         options.fixed_sigma = s;
+        options.noise = None;
         options.validate().context("--fixed-sigma")?;
     }
-    let seed = match args.noise.trim().to_ascii_lowercase().as_str() {
-        "model" => Some(args.seed),
-        "none" => None,
-        other => bail!("--noise must be `model` or `none`, got {other:?}"),
-    };
     let ideal = dgmn_io::read_gray(&args.ideal).context("--ideal")?;
     let out = dgmn_degrade::degrade(ideal.view(), &params, model, &options, seed)
         .context("degradation failed")?;

@@ -1,80 +1,114 @@
-//! `dgmn fit`: find the degradation parameters whose synthetic image matches
-//! a real droplet image, and show the result.
+//! `dgmn fit`: find the degradation parameters whose synthetic image matches a photograph of
+//! the user's own camera, and say how well it matches.
 //!
-//! Outputs in `--out DIR`: `params.toml` (physical units, loadable by
-//! `dgmn degrade --params`), `synthetic.png`, `ideal.png`, `real.png` (the
-//! image as read, 8-bit), `convergence.csv` (iteration, evaluations,
-//! best_score), `convergence.svg`, `report.json` and `panel.png`
-//! (ideal | synthetic | real with the score).
+//! The work is done by `dgmn_fit::job` (measure the camera, derive the sharp scene, choose
+//! ranges and noise, optimise) and `dgmn_fit::report` (every output in memory); this module
+//! parses options, shows progress and writes the files. Outputs in `--out DIR`: see
+//! `dgmn_fit::report` (`params.toml`, `fit.toml`, images, convergence, `panel.png`,
+//! `report.json`, `realism.json`, `realism.png`).
 //!
-//! Parallelism: with `--mode parallel` (the default) the algorithms evaluate
-//! each generation's candidates with rayon (SABO family: every phase of a
-//! generation from one snapshot; SCA, SFO, CMA-ES, L-SHADE: their
-//! populations). `--mode faithful` is the published sequential behaviour
-//! (SABO family: agents updated in place one after another). Results depend
-//! only on the seeds, never on the number of threads.
+//! Parallelism: with `--mode parallel` (the default) the algorithms evaluate each generation's
+//! candidates with rayon; `--mode faithful` is the published sequential behaviour. Results
+//! depend only on the seeds, never on the number of threads.
 
-use anyhow::{Context, Result, bail};
-use dgmn_degrade::{Model, ParamRanges};
-use dgmn_experiments::droplets::fitio::{self, FitRunConfig};
-use dgmn_optim::algorithms::AlgoSpec;
-use dgmn_optim::{Control, EvalMode, IterationInfo};
+use anyhow::{Context, Result, anyhow};
+use dgmn_degrade::ParamRanges;
+use dgmn_fit::{FitInput, FitSettings, NoiseSetting, RangesName, RangesSetting, score_label};
+use dgmn_optim::{Control, IterationInfo};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Every file a fit may write (stale ones from an earlier fit into the same directory are
+/// removed).
+const OUTPUT_FILES: [&str; 13] = [
+    "params.toml",
+    "fit.toml",
+    "synthetic.png",
+    "ideal.png",
+    "real.png",
+    "convergence.csv",
+    "convergence.svg",
+    "convergence.png",
+    "panel.png",
+    "report.json",
+    "realism.json",
+    "realism.png",
+    "summary.txt",
+];
 
 /// Arguments of `dgmn fit`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The real (measured) droplet image: PNG/TIFF (8/16-bit) or .npy.
+    /// The photograph: PNG/TIFF (8/16-bit; colour converted to gray) or .npy.
     #[arg(long)]
     pub real: PathBuf,
-    /// The sharp ideal image; derived from the real one by segmentation when absent.
+    /// A sharp ideal image of the same size; derived from the photograph when absent.
     #[arg(long)]
     pub ideal: Option<PathBuf>,
-    /// Degradation model: m1 (BDDF), m2 (+motion), m3 (+adaptive noise), dgmn (= m4).
-    #[arg(long, default_value = "dgmn")]
-    pub model: String,
+    /// Degradation model: m1 (BDDF), m2 (+motion), m3 (+intensity-dependent noise), dgmn
+    /// (= m4, default).
+    #[arg(long)]
+    pub model: Option<String>,
     /// Optimizer: lshade (default, see the README), misabo (the paper's), sabo, sabo-v2,
-    /// sabo-v3, sca, sfo, cmaes
-    /// (default: from the fit config, see `configs/fit.toml`).
+    /// sabo-v3, sca, sfo, cmaes.
     #[arg(long)]
     pub algo: Option<String>,
-    /// Population size (search agents).
+    /// Population size (search agents, default 15).
     #[arg(long)]
     pub agents: Option<usize>,
-    /// Iterations (generations).
+    /// Iterations (generations, default 50).
     #[arg(long)]
     pub iters: Option<usize>,
-    /// Image-quality metric: ms-ssim (default, chosen by the recovery study), sdists, ssim,
-    /// dists (needs --dists-weights).
+    /// Image-quality metric: ms-ssim (default; the fit minimises 1 − MS-SSIM), sdists,
+    /// ssim, dists (needs --dists-weights).
     #[arg(long)]
     pub metric: Option<String>,
     /// Weights of the DISTS network (safetensors), needed for `--metric dists`.
     #[arg(long)]
     pub dists_weights: Option<PathBuf>,
-    /// Seed of the optimizer.
+    /// Seed of the optimizer (default 1).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Seed of the synthetic noise, fixed during the fit (common random numbers).
+    /// Seed of the synthetic noise, fixed during the fit (common random numbers; default 0).
     #[arg(long)]
     pub noise_seed: Option<u64>,
-    /// Parameter ranges (TOML, Table 3 layout); default: the paper's Table 3.
-    /// For the horizontal real photos use `configs/ranges_real_photos.toml`.
+    /// Parameter ranges: `camera` (default: sized by the photograph's measured blur, θ over
+    /// the half-circle), `paper` (Table 3), or a TOML file in Table 3's layout.
     #[arg(long)]
-    pub ranges: Option<PathBuf>,
-    /// Override one range, e.g. `--set-range theta=-10:10` (repeatable).
-    /// Names: na, kd, ks, gk, gs, kv, theta.
+    pub ranges: Option<String>,
+    /// Override one range, e.g. `--set-range kv=0:80` (repeatable). Names: na, kd, ks, gk,
+    /// gs, kv, theta.
     #[arg(long = "set-range", value_name = "NAME=LO:HI")]
     pub set_range: Vec<String>,
-    /// Evaluation mode: parallel (generation-wise, rayon) or faithful (published, sequential).
+    /// Noise: `measured` (default: the photograph's Poisson–Gaussian noise level function),
+    /// `measured-eq1` (eq. 1 with measured σ_min/σ_max) or `paper` (σ 0.009–0.031).
+    #[arg(long)]
+    pub noise: Option<String>,
+    /// Backlight of the derived ideal: poly2 (default), poly1–poly4, or flat (the paper's
+    /// one level).
+    #[arg(long)]
+    pub backlight: Option<String>,
+    /// The bright spot in the derived ideal: copy (default), level, or none (filled dark).
+    #[arg(long)]
+    pub spot: Option<String>,
+    /// The bright rim ring in the derived ideal: auto (default) or none.
+    #[arg(long)]
+    pub rim: Option<String>,
+    /// The paper's protocol: Table 3 ranges, the paper's noise, the paper's ideal (flat
+    /// backlight, spot filled dark, no rim). Explicit options still override it.
+    #[arg(long)]
+    pub paper: bool,
+    /// Evaluation mode: parallel (generation-wise, rayon; default) or faithful (published,
+    /// sequential).
     #[arg(long)]
     pub mode: Option<String>,
-    /// Fit defaults (TOML); the command-line options override it.
+    /// Fit settings (TOML: a `[fit]` table or top-level keys, as in `configs/fit.toml` or a
+    /// fit's own `fit.toml`); the command-line options override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output directory (created).
+    /// Output directory (created; files of an earlier fit there are replaced).
     #[arg(long)]
     pub out: PathBuf,
     /// No progress bar.
@@ -82,68 +116,139 @@ pub struct Args {
     pub quiet: bool,
 }
 
-fn parse_mode(s: &str) -> Result<EvalMode> {
-    match s.to_ascii_lowercase().as_str() {
-        "parallel" => Ok(EvalMode::Parallel),
-        "faithful" | "sequential" => Ok(EvalMode::Faithful),
-        other => bail!("unknown --mode {other:?}: expected parallel or faithful"),
+/// The error of a fit stopped by Ctrl-C (after its best result was written): exit code 130.
+#[derive(Debug)]
+pub struct Interrupted(pub String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
     }
+}
+
+impl std::error::Error for Interrupted {}
+
+/// The settings from `--config` and the options.
+///
+/// # Errors
+/// An unreadable or malformed config, a malformed option.
+pub fn settings(args: &Args) -> Result<FitSettings> {
+    let mut s = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read the fit settings {}", p.display()))?;
+            FitSettings::from_toml_str(&text)
+                .with_context(|| format!("fit settings {}", p.display()))?
+        }
+        None if args.paper => FitSettings::paper(),
+        None => FitSettings::default(),
+    };
+    if args.paper && args.config.is_some() {
+        let p = FitSettings::paper();
+        s.ranges = p.ranges;
+        s.noise = p.noise;
+        s.ideal = p.ideal;
+    }
+    macro_rules! set {
+        ($field:ident) => {
+            if let Some(v) = &args.$field {
+                s.$field = v.clone();
+            }
+        };
+    }
+    set!(algo);
+    set!(agents);
+    set!(iters);
+    set!(metric);
+    set!(seed);
+    set!(noise_seed);
+    set!(mode);
+    set!(model);
+    if let Some(r) = &args.ranges {
+        s.ranges = match r.trim().to_ascii_lowercase().as_str() {
+            "camera" => RangesSetting::Named(RangesName::Camera),
+            "paper" | "table3" => RangesSetting::Named(RangesName::Paper),
+            _ => {
+                let p = Path::new(r);
+                let text = std::fs::read_to_string(p).with_context(|| {
+                    format!("--ranges {r}: not `camera` or `paper`, and not a readable file")
+                })?;
+                RangesSetting::Explicit(
+                    ParamRanges::from_toml_str(&text)
+                        .with_context(|| format!("--ranges {}", p.display()))?,
+                )
+            }
+        };
+    }
+    if !args.set_range.is_empty() {
+        let mut base = match &s.ranges {
+            RangesSetting::Explicit(r) => *r,
+            RangesSetting::Named(RangesName::Paper) => ParamRanges::table3(),
+            RangesSetting::Named(RangesName::Camera) => {
+                return Err(anyhow!(
+                    "--set-range needs explicit ranges: combine it with `--ranges paper` or a \
+                     ranges file (or copy the camera ranges from a fit's fit.toml)"
+                ));
+            }
+        };
+        let mut seen = std::collections::HashSet::new();
+        for spec in &args.set_range {
+            let name = spec.split('=').next().unwrap_or("").trim().to_ascii_lowercase();
+            if !seen.insert(name.clone()) {
+                return Err(anyhow!("--set-range {name} is given twice"));
+            }
+            base.apply_set_range(spec)?;
+        }
+        s.ranges = RangesSetting::Explicit(base);
+    }
+    if let Some(n) = &args.noise {
+        s.noise = NoiseSetting::Named(n.parse().map_err(|e: String| anyhow!("--noise: {e}"))?);
+    }
+    if let Some(b) = &args.backlight {
+        s.ideal.backlight = b.parse().context("--backlight")?;
+    }
+    if let Some(v) = &args.spot {
+        s.ideal.spot = v.parse().context("--spot")?;
+    }
+    if let Some(v) = &args.rim {
+        s.ideal.rim = v.parse().context("--rim")?;
+    }
+    s.validate()?;
+    Ok(s)
+}
+
+/// Create `dir` and check that a file can be written there, before any work.
+fn check_out_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the output directory {}", dir.display()))?;
+    let probe = dir.join(".dgmn-write-test");
+    std::fs::write(&probe, b"ok")
+        .with_context(|| format!("cannot write into the output directory {}", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
 }
 
 /// Run `dgmn fit`.
 pub fn run(args: Args) -> Result<()> {
-    let mut cfg = match &args.config {
-        Some(p) => FitRunConfig::load(p)?,
-        None => FitRunConfig::default(),
+    let settings = settings(&args)?;
+    let real = dgmn_io::read_gray(&args.real)
+        .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
+    let ideal = match &args.ideal {
+        Some(p) => Some(
+            dgmn_io::read_gray(p)
+                .with_context(|| format!("cannot read the ideal image {}", p.display()))?,
+        ),
+        None => None,
     };
-    if let Some(a) = &args.algo {
-        cfg.algo = a.clone();
-    }
-    if let Some(v) = args.agents {
-        cfg.agents = v;
-    }
-    if let Some(v) = args.iters {
-        cfg.iters = v;
-    }
-    if let Some(v) = &args.metric {
-        cfg.metric = v.clone();
-    }
-    if let Some(v) = args.seed {
-        cfg.seed = v;
-    }
-    if let Some(v) = args.noise_seed {
-        cfg.noise_seed = v;
-    }
-    if let Some(v) = &args.mode {
-        cfg.mode = v.clone();
-    }
-    cfg.model = args.model.clone();
-    let algo: AlgoSpec = cfg
-        .algo
-        .parse()
-        .map_err(|e| anyhow::anyhow!("--algo: {e}"))?;
-    let model: Model = cfg
-        .model
-        .parse()
-        .map_err(|e| anyhow::anyhow!("--model: {e}"))?;
-    let mode = parse_mode(&cfg.mode)?;
-    let mut ranges = match &args.ranges {
-        Some(p) => fitio::load_ranges(p)?,
-        None => ParamRanges::default(),
+    check_out_dir(&args.out)?;
+    let input = FitInput {
+        real,
+        ideal,
+        real_name: args.real.display().to_string(),
+        ideal_name: args.ideal.as_ref().map(|p| p.display().to_string()),
     };
-    for s in &args.set_range {
-        fitio::apply_set_range(&mut ranges, s).with_context(|| format!("--set-range {s}"))?;
-    }
-
-    let inputs = fitio::load_inputs(&args.real, args.ideal.as_deref())?;
-    let problem = fitio::prepare(
-        &inputs,
-        model,
-        &ranges,
-        &cfg.metric,
-        args.dists_weights.as_deref(),
-        cfg.noise_seed,
-    )?;
+    let prep = dgmn_fit::prepare(&input, &settings, args.dists_weights.as_deref())?;
+    let label = score_label(&settings.metric);
 
     // Ctrl-C → stop after the current iteration, keep the best.
     let stop = Arc::new(AtomicBool::new(false));
@@ -154,21 +259,21 @@ pub fn run(args: Args) -> Result<()> {
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::new(cfg.iters as u64);
+        let b = ProgressBar::new(settings.iters as u64);
         b.set_style(
             ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} it  {msg}",
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        b.set_message(format!("{} on {}", algo.label(), cfg.metric));
+        b.set_message(format!("{} on {label}", prep.algo.label()));
         b
     };
     let mut observer = |info: &IterationInfo<'_>| {
         bar.set_position(info.iteration as u64);
         bar.set_message(format!(
-            "best {} {:.5}  ({} evals)",
-            cfg.metric, info.best_f, info.evaluations
+            "best {label} {:.5}  ({} evals)",
+            info.best_f, info.evaluations
         ));
         if stop.load(Ordering::SeqCst) {
             Control::Stop
@@ -176,35 +281,42 @@ pub fn run(args: Args) -> Result<()> {
             Control::Continue
         }
     };
-    let result = dgmn_fit::fit(
-        &problem,
-        algo,
-        cfg.agents,
-        cfg.iters,
-        cfg.seed,
-        mode,
-        &mut observer,
-    )?;
+    let result = dgmn_fit::run(&prep, &mut observer)?;
     bar.finish_and_clear();
-    if stop.load(Ordering::SeqCst) {
-        eprintln!(
-            "interrupted after {} iterations: writing the best result found",
-            result.iterations
-        );
+    let interrupted = stop.load(Ordering::SeqCst);
+    let outputs = dgmn_fit::build_outputs(&prep, &result)?;
+    let written: Vec<&str> = outputs.files.iter().map(|(n, _)| n.as_str()).collect();
+    for name in OUTPUT_FILES {
+        if !written.contains(&name) {
+            let p = args.out.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p)
+                    .with_context(|| format!("cannot remove the stale {}", p.display()))?;
+            }
+        }
     }
-    let written = fitio::write_fit_outputs(&args.out, &inputs, &problem, &cfg, algo, &result)?;
-    println!(
-        "{} {} = {:.5} after {} evaluations in {:.2} s (render {:.0}% / score {:.0}% of objective time)",
-        algo.label(),
-        cfg.metric,
-        result.score,
-        result.evaluations,
-        result.wall_s,
-        100.0 * result.time.render_share(),
-        100.0 * (1.0 - result.time.render_share()),
-    );
-    println!("panel:      {}", written.panel.display());
-    println!("parameters: {}", written.params.display());
-    println!("all outputs in {}", args.out.display());
+    let lines = dgmn_fit::summary_lines(&prep, &outputs);
+    for (name, bytes) in &outputs.files {
+        dgmn_io::write_atomic(args.out.join(name), bytes)?;
+    }
+    let mut out = std::io::stdout().lock();
+    use std::io::Write;
+    for l in &lines {
+        writeln!(out, "{l}")?;
+    }
+    writeln!(out, "panel:      {}", args.out.join("panel.png").display())?;
+    writeln!(out, "realism:    {}", args.out.join("realism.png").display())?;
+    writeln!(out, "parameters: {}", args.out.join("params.toml").display())?;
+    writeln!(out, "all outputs in {}", args.out.display())?;
+    out.flush()?;
+    if interrupted {
+        return Err(Interrupted(format!(
+            "interrupted after {} of {} iterations: the best result so far is written to {}",
+            result.iterations,
+            settings.iters,
+            args.out.display()
+        ))
+        .into());
+    }
     Ok(())
 }

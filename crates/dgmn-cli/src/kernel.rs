@@ -43,7 +43,7 @@ fn kernel(args: &Args) -> anyhow::Result<serde_json::Value> {
     let model: Model = args.model.parse().context("--model")?;
     let kind = args.kind.trim().to_ascii_lowercase();
     let out_kind = dgmn_io::FileKind::from_path(&args.out).context("--out")?;
-    let params = args.params.load()?;
+    let params = args.params.load()?.params;
     let options = args.params.options()?;
     let k = match kind.as_str() {
         "diffraction" => psf_parts(&params, Model::M1, &options)?.diffraction,

@@ -12,7 +12,7 @@ use anyhow::Context;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Metric: ms-ssim (the fitting default), sdists, ssim or dists (needs --dists-weights).
-    #[arg(long, default_value = dgmn_experiments::droplets::fitio::DEFAULT_FIT_METRIC)]
+    #[arg(long, default_value = dgmn_fit::DEFAULT_FIT_METRIC)]
     pub metric: String,
     /// DISTS weights (safetensors), made by `python tools/export_dists_weights.py --out FILE`.
     #[arg(long, value_name = "FILE")]

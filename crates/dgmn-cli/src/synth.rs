@@ -322,14 +322,17 @@ fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
 /// Load the fits (or the single parameter file) and the ranges into a config.
 fn build_config(args: &Args) -> Result<SynthConfig> {
     let mut centres = Vec::new();
+    let mut recorded: Vec<Option<dgmn_degrade::ParamRanges>> = Vec::new();
     if let Some(p) = &args.params {
         let text = fs::read_to_string(p)
             .with_context(|| format!("cannot read the parameter file {}", p.display()))?;
-        let params = dgmn_synth::parse_params(&text)
+        let file = dgmn_synth::parse_params(&text)
             .with_context(|| format!("parameter file {} is malformed", p.display()))?;
+        recorded.push(file.ranges);
         centres.push(Centre {
             name: p.display().to_string(),
-            params,
+            params: file.params,
+            noise: file.noise,
         });
     }
     for dir in &args.fits {
@@ -347,11 +350,13 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
                 p.display()
             )
         })?;
-        let params = dgmn_synth::parse_params(&text)
+        let file = dgmn_synth::parse_params(&text)
             .with_context(|| format!("fit {}: params.toml is malformed", dir.display()))?;
+        recorded.push(file.ranges);
         centres.push(Centre {
             name: dir.display().to_string(),
-            params,
+            params: file.params,
+            noise: file.noise,
         });
     }
     let ranges = match &args.ranges {
@@ -361,6 +366,13 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
             dgmn_synth::parse_ranges(&text)
                 .with_context(|| format!("ranges file {} is malformed", p.display()))?
         }
+        // The fits' own ranges (a camera fit records them), joined; Table 3 for files that
+        // record none.
+        None if recorded.iter().any(Option::is_some) => recorded
+            .iter()
+            .map(|r| r.unwrap_or_else(dgmn_degrade::ParamRanges::table3))
+            .reduce(|a, b| a.hull(&b))
+            .unwrap_or_else(dgmn_degrade::ParamRanges::table3),
         None => dgmn_degrade::ParamRanges::table3(),
     };
     let mut config = SynthConfig::new(centres);

@@ -35,6 +35,14 @@ pub enum DegradeError {
         /// The offending value.
         value: usize,
     },
+    /// A `NAME=LO:HI` range override is malformed.
+    #[error("invalid range override `{spec}`: {reason}")]
+    InvalidOverride {
+        /// The override as given.
+        spec: String,
+        /// Why.
+        reason: String,
+    },
     /// A parameter range is malformed.
     #[error("invalid range for `{name}`: [{lo}, {hi}] ({reason})")]
     InvalidRange {

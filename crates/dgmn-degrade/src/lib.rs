@@ -9,7 +9,10 @@
 //!   `configs/dgmn_ranges.toml`).
 //! * [`ParamSpace`]: the one mapping between the optimizer's box
 //!   `[0, 100]^d` and [`DgmnParams`].
-//! * [`NoiseModel`]: fixed or intensity-dependent Gaussian noise, seeded.
+//! * [`ParamsFile`]: `params.toml` — the parameters with the model, noise
+//!   model and noise seed that reproduce a render.
+//! * [`NoiseModel`]: fixed, intensity-dependent (eq. 1) or Poisson–Gaussian
+//!   Gaussian noise, seeded.
 //! * [`Renderer`]: plans and the ideal image's spectrum cached once;
 //!   renders without allocating; `Send + Sync`.
 //!
@@ -22,6 +25,7 @@ pub mod error;
 pub mod model;
 pub mod noise;
 pub mod params;
+pub mod params_file;
 pub mod render;
 pub mod space;
 
@@ -30,6 +34,7 @@ pub use error::{DegradeError, Result};
 pub use model::Model;
 pub use noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
 pub use params::{DgmnParams, PARAM_NAMES, ParamRanges};
+pub use params_file::ParamsFile;
 pub use render::{PsfParts, RenderOptions, RenderScratch, Renderer, degrade, psf, psf_parts};
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
 

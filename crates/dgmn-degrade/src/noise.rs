@@ -1,5 +1,14 @@
-//! Additive Gaussian noise: fixed σ (BDDF, M1/M2) or intensity dependent
-//! (eq. 1, M3/DGMN), seeded, clipped to `[0, 1]`.
+//! Additive Gaussian noise: fixed σ (BDDF, M1/M2), intensity dependent
+//! (eq. 1, M3/DGMN) or a sensor's Poisson–Gaussian noise level function,
+//! seeded, clipped to `[0, 1]`.
+//!
+//! The Poisson–Gaussian model (Foi et al. 2008, "Practical
+//! Poissonian-Gaussian noise modeling and fitting for single-image raw
+//! data") is `σ²(I) = a·I + b` in absolute intensity: `a` is the
+//! signal-dependent (photon shot noise) part, `b` the signal-independent
+//! (read noise) part. Unlike eq. 1 it does not depend on the image's own
+//! minimum and maximum, so a measured camera keeps its noise whatever the
+//! scene. `dgmn-measure` estimates `a` and `b` from a photograph.
 //!
 //! Eq. 1: `σ(I_m) = σ_min + (σ_max − σ_min) · (I_m − min I_m) / (max I_m −
 //! min I_m)`, with `I_m` the blurred (noise-free) image; the paper's values
@@ -52,6 +61,14 @@ pub enum NoiseModel {
         /// σ at the brightest pixel.
         sigma_max: f64,
     },
+    /// A sensor's noise level function `σ²(I) = a·I + b` (absolute
+    /// intensity `I` in `[0, 1]`; negative variances clamp to 0).
+    PoissonGaussian {
+        /// Signal-dependent variance per unit intensity (`>= 0`).
+        a: f64,
+        /// Signal-independent variance (`>= 0`).
+        b: f64,
+    },
 }
 
 impl NoiseModel {
@@ -92,6 +109,25 @@ impl NoiseModel {
             } => Err(DegradeError::InvalidNoise(format!(
                 "sigma_min = {sigma_min}, sigma_max = {sigma_max}: need finite 0 <= sigma_min <= sigma_max"
             ))),
+            NoiseModel::PoissonGaussian { a, b } if ok(a) && ok(b) && a + b <= 1.0 => Ok(()),
+            NoiseModel::PoissonGaussian { a, b } => Err(DegradeError::InvalidNoise(format!(
+                "poisson_gaussian a = {a}, b = {b}: need finite a >= 0, b >= 0 and a + b <= 1 (σ <= 1 at full scale)"
+            ))),
+        }
+    }
+
+    /// A short human-readable description (`"eq. 1, σ 0.009–0.031"`).
+    pub fn describe(&self) -> String {
+        match *self {
+            NoiseModel::None => "none".into(),
+            NoiseModel::Fixed { sigma } => format!("fixed σ = {sigma:.5}"),
+            NoiseModel::IntensityDependent {
+                sigma_min,
+                sigma_max,
+            } => format!("eq. 1, σ from {sigma_min:.5} (darkest) to {sigma_max:.5} (brightest)"),
+            NoiseModel::PoissonGaussian { a, b } => {
+                format!("Poisson–Gaussian σ²(I) = {a:.3e}·I + {b:.3e}")
+            }
         }
     }
 
@@ -110,6 +146,7 @@ impl NoiseModel {
                     sigma_min + (sigma_max - sigma_min) * f64::from(v - min) / f64::from(max - min)
                 }
             }
+            NoiseModel::PoissonGaussian { a, b } => (a * f64::from(v) + b).max(0.0).sqrt(),
         }
     }
 
@@ -159,6 +196,14 @@ impl NoiseModel {
         let (a, b) = match *self {
             NoiseModel::None => {
                 img.mapv_inplace(|v| v.clamp(0.0, 1.0));
+                return Ok(());
+            }
+            NoiseModel::PoissonGaussian { a, b } => {
+                let (a, b) = (a as f32, b as f32);
+                ndarray::Zip::from(&mut img).and(&z).for_each(|v, &zz| {
+                    let s = (a * *v + b).max(0.0).sqrt();
+                    *v = (*v + s * zz).clamp(0.0, 1.0);
+                });
                 return Ok(());
             }
             NoiseModel::Fixed { sigma } => (sigma as f32, 0.0f32),

@@ -366,6 +366,58 @@ impl ParamRanges {
         toml::to_string(self).unwrap_or_default()
     }
 
+    /// Apply one `NAME=LO:HI` override (e.g. `theta=-10:10`), then validate.
+    ///
+    /// # Errors
+    /// [`DegradeError::InvalidOverride`] for a malformed override, an unknown name, an end
+    /// that is not a number or a kernel-size end that is not an odd integer; what
+    /// [`ParamRanges::validate`] rejects.
+    pub fn apply_set_range(&mut self, spec: &str) -> Result<()> {
+        let bad = |reason: String| DegradeError::InvalidOverride {
+            spec: spec.to_string(),
+            reason,
+        };
+        let usage = "expected NAME=LO:HI, e.g. theta=-10:10";
+        let (name, rest) = spec.split_once('=').ok_or_else(|| bad(usage.into()))?;
+        let (lo, hi) = rest.split_once(':').ok_or_else(|| bad(usage.into()))?;
+        let num = |t: &str, which: &str| -> Result<f64> {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("the {which} end `{}` is not a finite number", t.trim())))
+        };
+        let (lo, hi) = (num(lo, "lower")?, num(hi, "upper")?);
+        let odd = |v: f64, which: &str| -> Result<usize> {
+            let r = v.round();
+            if (r - v).abs() > 1e-9 || r < 1.0 || r > 1e9 || (r as usize) % 2 == 0 {
+                return Err(bad(format!(
+                    "the {which} end of a kernel size must be an odd integer >= 1, got {v}"
+                )));
+            }
+            Ok(r as usize)
+        };
+        let mut next = *self;
+        match name.trim().to_ascii_lowercase().as_str() {
+            "na" => next.na = [lo, hi],
+            "kd" => next.kd = [odd(lo, "lower")?, odd(hi, "upper")?],
+            "ks" => next.ks = [lo, hi],
+            "gk" => next.gk = [odd(lo, "lower")?, odd(hi, "upper")?],
+            "gs" => next.gs = [lo, hi],
+            "kv" => next.kv = [lo, hi],
+            "theta" => next.theta = [lo, hi],
+            other => {
+                return Err(bad(format!(
+                    "unknown parameter `{other}` (expected one of {})",
+                    PARAM_NAMES.join(", ")
+                )));
+            }
+        }
+        next.validate()?;
+        *self = next;
+        Ok(())
+    }
+
     /// Check that `p` lies in the ranges (motion fields only when the
     /// model has motion blur).
     ///
@@ -394,6 +446,21 @@ impl ParamRanges {
             }
         }
         Ok(())
+    }
+
+    /// The smallest ranges containing both `self` and `other`.
+    pub fn hull(&self, other: &Self) -> Self {
+        let f = |a: [f64; 2], b: [f64; 2]| [a[0].min(b[0]), a[1].max(b[1])];
+        let u = |a: [usize; 2], b: [usize; 2]| [a[0].min(b[0]), a[1].max(b[1])];
+        Self {
+            na: f(self.na, other.na),
+            kd: u(self.kd, other.kd),
+            ks: f(self.ks, other.ks),
+            gk: u(self.gk, other.gk),
+            gs: f(self.gs, other.gs),
+            kv: f(self.kv, other.kv),
+            theta: f(self.theta, other.theta),
+        }
     }
 
     /// The smallest widening of these ranges that contains `p` (kernel

@@ -46,6 +46,10 @@ pub struct RenderOptions {
     pub sigma_min: f64,
     /// σ_max of eq. 1 (default 0.031).
     pub sigma_max: f64,
+    /// A noise model that replaces the model's own (fixed σ of M1/M2, eq. 1
+    /// of M3/DGMN) for every model, e.g. a camera's measured
+    /// Poisson–Gaussian noise; `None` (default) keeps the paper's noise.
+    pub noise: Option<NoiseModel>,
 }
 
 impl Default for RenderOptions {
@@ -58,13 +62,18 @@ impl Default for RenderOptions {
             fixed_sigma: DEFAULT_FIXED_SIGMA,
             sigma_min: PAPER_SIGMA_MIN,
             sigma_max: PAPER_SIGMA_MAX,
+            noise: None,
         }
     }
 }
 
 impl RenderOptions {
-    /// The noise model `model` uses with these options.
+    /// The noise model `model` uses with these options: [`Self::noise`]
+    /// when set, else the model's own.
     pub fn noise_for(&self, model: Model) -> NoiseModel {
+        if let Some(n) = self.noise {
+            return n;
+        }
         if model.has_adaptive_noise() {
             NoiseModel::IntensityDependent {
                 sigma_min: self.sigma_min,
@@ -97,7 +106,11 @@ impl RenderOptions {
             });
         }
         self.noise_for(Model::M1).validate()?;
-        self.noise_for(Model::M3).validate()
+        self.noise_for(Model::M3).validate()?;
+        if let Some(n) = &self.noise {
+            n.validate()?;
+        }
+        Ok(())
     }
 }
 

@@ -3,6 +3,9 @@
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
+use crate::backlight::{Backlight, BacklightField, fit_backlight};
+use crate::morph::{bilinear, components, dilate, distance_to, erode, median, quantile, reach_from_border};
+use crate::scene::{RimInfo, RimMode, SpotInfo, SpotMode, detect_rim};
 use crate::{DropletError, Result};
 
 /// Options of [`ideal_from_real`].
@@ -42,6 +45,17 @@ pub struct SegmentOptions {
     /// image that fall below the threshold, so the outline keeps sub-pixel position without
     /// reintroducing the photograph's blur.
     pub antialias: bool,
+    /// The backlight of the sharp scene (default: a degree-2 polynomial fitted to the
+    /// background, see [`crate::backlight`]); [`Backlight::Flat`] is the paper's one level.
+    pub backlight: Backlight,
+    /// The bright central spot (default [`SpotMode::Copy`], see [`crate::scene`]).
+    pub spot: SpotMode,
+    /// The bright rim ring (default [`RimMode::Auto`], see [`crate::scene`]).
+    pub rim: RimMode,
+    /// Largest fraction of the frame the droplet mask may cover (default 0.6). A larger dark
+    /// region means the photograph is not a shadowgraph of droplets on a bright backlight (for
+    /// instance bright drops on a dark field, which must be inverted first).
+    pub max_mask_fraction: f32,
 }
 
 impl Default for SegmentOptions {
@@ -55,13 +69,35 @@ impl Default for SegmentOptions {
             level_band_px: 3,
             droplet_quantile: 0.05,
             antialias: true,
+            backlight: Backlight::default(),
+            spot: SpotMode::default(),
+            rim: RimMode::default(),
+            max_mask_fraction: 0.6,
         }
     }
 }
 
 impl SegmentOptions {
+    /// The paper's ideal: one background level, the spot filled dark, no rim (what the
+    /// paper-protocol studies use).
+    pub fn paper() -> Self {
+        Self {
+            backlight: Backlight::Flat,
+            spot: SpotMode::None,
+            rim: RimMode::None,
+            ..Self::default()
+        }
+    }
+
     /// Check the options.
     pub fn validate(&self) -> Result<()> {
+        self.backlight.validate()?;
+        if !(self.max_mask_fraction.is_finite() && self.max_mask_fraction > 0.0) {
+            return Err(DropletError::InvalidParameter {
+                name: "max_mask_fraction",
+                detail: format!("{} (must be in (0, 1])", self.max_mask_fraction),
+            });
+        }
         if !(self.smooth_sigma.is_finite() && (0.0..=50.0).contains(&self.smooth_sigma)) {
             return Err(DropletError::InvalidParameter {
                 name: "smooth_sigma",
@@ -135,6 +171,20 @@ pub struct IdealFromReal {
     pub components: Vec<Component>,
     /// Pixels added by hole filling and closing (e.g. the bright central spot).
     pub filled_px: usize,
+    /// The backlight field `B` of the sharp scene (flat: `background` everywhere).
+    pub backlight: BacklightField,
+    /// The droplet's transmission `τ_d`: its level relative to the backlight.
+    pub transmission: f32,
+    /// The bright spot, if the options keep one and the photograph has one.
+    pub spot: Option<SpotInfo>,
+    /// The rim ring, if the options keep one and the photograph has one.
+    pub rim: Option<RimInfo>,
+    /// A quick estimate of the outline's 10–90 % edge width (px): the pixels between the two
+    /// levels divided by the outline length. It sets the margins of the background samples.
+    pub edge_width_px: f32,
+    /// Things worth knowing about the photograph (a droplet cut by the border, a backlight fit
+    /// of lower degree than asked), in words.
+    pub notes: Vec<String>,
 }
 
 fn check_input(img: &Array2<f32>) -> Result<()> {
@@ -277,170 +327,6 @@ pub fn otsu_threshold(img: &Array2<f32>) -> Result<f32> {
     Ok(centers[best_i])
 }
 
-/// Square dilation (Chebyshev radius `r`) of a boolean mask, separable.
-fn dilate(mask: &Array2<bool>, r: usize) -> Array2<bool> {
-    if r == 0 {
-        return mask.clone();
-    }
-    let (h, w) = mask.dim();
-    let mut tmp = Array2::from_elem((h, w), false);
-    for row in 0..h {
-        for col in 0..w {
-            let (a, b) = (col.saturating_sub(r), (col + r).min(w - 1));
-            tmp[[row, col]] = (a..=b).any(|c| mask[[row, c]]);
-        }
-    }
-    let mut out = Array2::from_elem((h, w), false);
-    for row in 0..h {
-        let (a, b) = (row.saturating_sub(r), (row + r).min(h - 1));
-        for col in 0..w {
-            out[[row, col]] = (a..=b).any(|rr| tmp[[rr, col]]);
-        }
-    }
-    out
-}
-
-/// Square erosion; pixels beyond the border count as background for the purpose of keeping
-/// shapes that touch the border (the border is replicated).
-fn erode(mask: &Array2<bool>, r: usize) -> Array2<bool> {
-    let inv = mask.mapv(|v| !v);
-    dilate(&inv, r).mapv(|v| !v)
-}
-
-/// Flood-fill the `passable` pixels 4-connected to the border pixels that are `seeds`;
-/// returns the reached set.
-fn reach_from_border(passable: &Array2<bool>, seeds: &Array2<bool>) -> Array2<bool> {
-    let (h, w) = passable.dim();
-    let mut reached = Array2::from_elem((h, w), false);
-    let mut stack: Vec<(usize, usize)> = Vec::new();
-    let push = |r: usize, c: usize, reached: &mut Array2<bool>, stack: &mut Vec<(usize, usize)>| {
-        if passable[[r, c]] && !reached[[r, c]] {
-            reached[[r, c]] = true;
-            stack.push((r, c));
-        }
-    };
-    let border = (0..w)
-        .flat_map(|c| [(0, c), (h - 1, c)])
-        .chain((0..h).flat_map(|r| [(r, 0), (r, w - 1)]));
-    for (r, c) in border {
-        if seeds[[r, c]] {
-            push(r, c, &mut reached, &mut stack);
-        }
-    }
-    while let Some((r, c)) = stack.pop() {
-        if r > 0 {
-            push(r - 1, c, &mut reached, &mut stack);
-        }
-        if r + 1 < h {
-            push(r + 1, c, &mut reached, &mut stack);
-        }
-        if c > 0 {
-            push(r, c - 1, &mut reached, &mut stack);
-        }
-        if c + 1 < w {
-            push(r, c + 1, &mut reached, &mut stack);
-        }
-    }
-    reached
-}
-
-/// 8-connected components of `mask`: (label image with 0 = none, components in label order).
-fn components(mask: &Array2<bool>) -> (Array2<u32>, Vec<Component>) {
-    let (h, w) = mask.dim();
-    let mut labels = Array2::<u32>::zeros((h, w));
-    let mut comps = Vec::new();
-    let mut stack = Vec::new();
-    for r0 in 0..h {
-        for c0 in 0..w {
-            if !mask[[r0, c0]] || labels[[r0, c0]] != 0 {
-                continue;
-            }
-            let label = comps.len() as u32 + 1;
-            labels[[r0, c0]] = label;
-            stack.push((r0, c0));
-            let mut comp = Component {
-                area: 0,
-                bbox: [r0, c0, r0 + 1, c0 + 1],
-                centroid_x: 0.0,
-                centroid_y: 0.0,
-                touches_border: false,
-            };
-            let (mut sx, mut sy) = (0.0f64, 0.0f64);
-            while let Some((r, c)) = stack.pop() {
-                comp.area += 1;
-                sx += c as f64;
-                sy += r as f64;
-                comp.bbox = [
-                    comp.bbox[0].min(r),
-                    comp.bbox[1].min(c),
-                    comp.bbox[2].max(r + 1),
-                    comp.bbox[3].max(c + 1),
-                ];
-                if r == 0 || c == 0 || r + 1 == h || c + 1 == w {
-                    comp.touches_border = true;
-                }
-                for dr in -1isize..=1 {
-                    for dc in -1isize..=1 {
-                        let (rr, cc) = (r as isize + dr, c as isize + dc);
-                        if rr < 0 || cc < 0 || rr >= h as isize || cc >= w as isize {
-                            continue;
-                        }
-                        let (rr, cc) = (rr as usize, cc as usize);
-                        if mask[[rr, cc]] && labels[[rr, cc]] == 0 {
-                            labels[[rr, cc]] = label;
-                            stack.push((rr, cc));
-                        }
-                    }
-                }
-            }
-            comp.centroid_x = sx / comp.area as f64;
-            comp.centroid_y = sy / comp.area as f64;
-            comps.push(comp);
-        }
-    }
-    (labels, comps)
-}
-
-/// The `q` quantile (linear interpolation between order statistics, as NumPy's default);
-/// `q = 0.5` is the median.
-fn quantile(mut v: Vec<f32>, q: f32) -> Option<f32> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_unstable_by(|a, b| a.total_cmp(b));
-    let pos = f64::from(q.clamp(0.0, 1.0)) * (v.len() - 1) as f64;
-    let (i, frac) = (pos as usize, (pos - pos.floor()) as f32);
-    let j = (i + 1).min(v.len() - 1);
-    Some(v[i] + (v[j] - v[i]) * frac)
-}
-
-fn median(mut v: Vec<f32>) -> Option<f32> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    let (_, m, _) = v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    let m = *m;
-    if v.len() % 2 == 1 {
-        Some(m)
-    } else {
-        let lower = v[..mid].iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        Some(0.5 * (lower + m))
-    }
-}
-
-fn bilinear(img: &Array2<f32>, y: f64, x: f64) -> f32 {
-    let (h, w) = img.dim();
-    let y = y.clamp(0.0, (h - 1) as f64);
-    let x = x.clamp(0.0, (w - 1) as f64);
-    let (y0, x0) = (y.floor() as usize, x.floor() as usize);
-    let (y1, x1) = ((y0 + 1).min(h - 1), (x0 + 1).min(w - 1));
-    let (fy, fx) = ((y - y0 as f64) as f32, (x - x0 as f64) as f32);
-    let top = img[[y0, x0]] * (1.0 - fx) + img[[y0, x1]] * fx;
-    let bot = img[[y1, x0]] * (1.0 - fx) + img[[y1, x1]] * fx;
-    top * (1.0 - fy) + bot * fy
-}
-
 /// Derive an ideal (sharp) image from a real photograph of dark droplets on a bright backlit
 /// background.
 ///
@@ -518,18 +404,36 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let filled_px = ndarray::Zip::from(&mask)
         .and(&dark)
         .fold(0usize, |n, &m, &d| n + usize::from(m && !d));
+    let covered = mask.iter().filter(|m| **m).count() as f32 / (h * w) as f32;
+    if covered > opts.max_mask_fraction {
+        return Err(DropletError::NoDroplet(format!(
+            "the dark region covers {:.0} % of the frame (at most {:.0} % allowed): dgmn expects dark \
+             droplets on a bright backlight; a photograph of bright droplets on a dark field must \
+             be inverted first",
+            100.0 * covered,
+            100.0 * opts.max_mask_fraction
+        )));
+    }
+    let mut notes = Vec::new();
+    let cut = kept.iter().filter(|c| c.touches_border).count();
+    if cut > 0 {
+        notes.push(format!(
+            "{cut} of {} droplet(s) touch the image border: the ideal keeps them cut by the crop, \
+             and their outline at the border is not measured",
+            kept.len()
+        ));
+    }
 
-    // Levels.
+    // Flat levels (the paper's ideal, and the reported `background`/`droplet`).
     let near = dilate(&mask, opts.level_band_px);
-    let mut bg_vals: Vec<f32> =
-        ndarray::Zip::from(img)
-            .and(&near)
-            .fold(Vec::new(), |mut v, &x, &n| {
-                if !n {
-                    v.push(x);
-                }
-                v
-            });
+    let mut bg_vals: Vec<f32> = ndarray::Zip::from(img)
+        .and(&near)
+        .fold(Vec::new(), |mut v, &x, &n| {
+            if !n {
+                v.push(x);
+            }
+            v
+        });
     if bg_vals.is_empty() {
         bg_vals = ndarray::Zip::from(img)
             .and(&mask)
@@ -543,22 +447,23 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let background = median(bg_vals)
         .ok_or_else(|| DropletError::NoDroplet("the droplet mask covers the whole image".into()))?;
     let core = erode(&mask, opts.level_band_px);
-    let collect_dark = |region: &Array2<bool>| -> Vec<f32> {
-        ndarray::Zip::from(&smooth)
-            .and(region)
-            .and(&dark)
-            .fold(Vec::new(), |mut v, &x, &m, &d| {
-                if m && d {
-                    v.push(x);
-                }
-                v
-            })
+    let collect_dark = |region: &Array2<bool>, scale: Option<&Array2<f32>>| -> Vec<f32> {
+        let mut v = Vec::new();
+        for ((idx, &x), (&m, &d)) in smooth.indexed_iter().zip(region.iter().zip(dark.iter())) {
+            if m && d {
+                v.push(match scale {
+                    Some(b) => x / b[idx].max(1e-6),
+                    None => x,
+                });
+            }
+        }
+        v
     };
-    let mut dk_vals = collect_dark(&core);
-    if dk_vals.is_empty() {
-        dk_vals = collect_dark(&mask);
+    let mut core_region = core.clone();
+    if collect_dark(&core, None).is_empty() {
+        core_region = mask.clone();
     }
-    let droplet = quantile(dk_vals, opts.droplet_quantile)
+    let droplet = quantile(collect_dark(&core_region, None), opts.droplet_quantile)
         .ok_or_else(|| DropletError::NoDroplet("the mask holds no dark pixel".into()))?;
     if droplet >= background {
         return Err(DropletError::NoDroplet(format!(
@@ -566,51 +471,223 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         )));
     }
 
-    // Paint.
-    let mut ideal = Array2::<f32>::from_elem((h, w), background);
+    let paper_ideal = matches!(opts.backlight, Backlight::Flat)
+        && opts.spot == SpotMode::None
+        && opts.rim == RimMode::None;
+    let coverage = |r: usize, c: usize, m: bool| -> f32 {
+        let mut cov = if m { 1.0f32 } else { 0.0 };
+        if !opts.antialias {
+            return cov;
+        }
+        let mut boundary = false;
+        let mut any_kept = m;
+        for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1)] {
+            let (rr, cc) = (r as isize + dr, c as isize + dc);
+            if rr >= 0 && cc >= 0 && rr < h as isize && cc < w as isize {
+                let nb = mask[[rr as usize, cc as usize]];
+                boundary |= nb != m;
+                any_kept |= nb;
+            }
+        }
+        // Only the outer outline is anti-aliased; outline pixels of removed specks stay
+        // background.
+        if boundary && any_kept {
+            let mut n = 0u32;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let y = r as f64 + (sy as f64 - 1.5) / 4.0;
+                    let x = c as f64 + (sx as f64 - 1.5) / 4.0;
+                    n += u32::from(bilinear(&smooth, y, x) <= threshold);
+                }
+            }
+            cov = n as f32 / 16.0;
+            // Keep the mask and the painting consistent: a mask pixel is at least half dark, a
+            // background pixel less than half (at most 7/16).
+            cov = if m { cov.max(0.5) } else { cov.min(7.0 / 16.0) };
+        }
+        cov
+    };
+
+    if paper_ideal {
+        // The paper's ideal, painted exactly as before the photo options existed.
+        let mut ideal = Array2::<f32>::from_elem((h, w), background);
+        for r in 0..h {
+            for c in 0..w {
+                let cov = coverage(r, c, mask[[r, c]]);
+                ideal[[r, c]] = background + (droplet - background) * cov;
+            }
+        }
+        return Ok(IdealFromReal {
+            ideal,
+            mask,
+            background,
+            droplet,
+            threshold,
+            components: kept,
+            filled_px,
+            backlight: BacklightField {
+                field: Array2::from_elem((h, w), background),
+                coefficients: Vec::new(),
+                residual_sigma: 0.0,
+                samples: 0,
+                degree: 0,
+            },
+            transmission: droplet / background,
+            spot: None,
+            rim: None,
+            edge_width_px: f32::NAN,
+            notes,
+        });
+    }
+
+    // The backlight field: first from pixels 10 px beyond the outline, then with a margin of
+    // 1.5 edge widths (the blurred edge's dark tail must not pull the field down).
+    let dist_out = distance_to(&mask);
+    let dist_in = distance_to(&mask.mapv(|m| !m));
+    let band = opts.level_band_px as f32;
+    let samples_beyond = |d: f32| dist_out.mapv(|v| v > d);
+    let prelim = fit_backlight(img, &samples_beyond(band + 7.0), opts.backlight)
+        .or_else(|_| fit_backlight(img, &samples_beyond(band), opts.backlight))?;
+    let tau0 = droplet / background;
+    let edge_width = quick_edge_width(&smooth, &mask, &dark, &dist_out, &dist_in, &prelim.field, tau0);
+    let margin = band + (1.5 * edge_width).max(3.0);
+    let backlight = match fit_backlight(img, &samples_beyond(margin), opts.backlight) {
+        Ok(f) if f.samples >= 200 => f,
+        _ => prelim,
+    };
+    if let Backlight::Polynomial { degree } = opts.backlight
+        && backlight.degree < degree
+    {
+        notes.push(format!(
+            "the background left around the droplet holds too few pixels for a degree-{degree} \
+             backlight; degree {} was fitted",
+            backlight.degree
+        ));
+    }
+    let b = &backlight.field;
+    let transmission = quantile(collect_dark(&core_region, Some(b)), opts.droplet_quantile)
+        .ok_or_else(|| DropletError::NoDroplet("the mask holds no dark pixel".into()))?;
+
+    // The spot: mask pixels brighter than the threshold, away from the outline.
+    let spot_region = ndarray::Zip::from(&mask)
+        .and(&dark)
+        .and(&dist_in)
+        .map_collect(|&m, &d, &di| m && !d && di >= 2.0);
+    let spot_px = spot_region.iter().filter(|v| **v).count();
+    let spot = if opts.spot != SpotMode::None && spot_px >= 4 {
+        let ratios: Vec<f32> = ndarray::Zip::from(&smooth)
+            .and(b)
+            .and(&spot_region)
+            .fold(Vec::new(), |mut v, &x, &bb, &s| {
+                if s {
+                    v.push(x / bb.max(1e-6));
+                }
+                v
+            });
+        let peak = ratios.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        Some(SpotInfo {
+            area_px: spot_px,
+            transmission: median(ratios).unwrap_or(transmission),
+            peak,
+            mode: opts.spot,
+        })
+    } else {
+        None
+    };
+    // Where the copied spot may be painted: near the spot, inside the droplet, 3 px away from
+    // its outline (the outline's blur is what the fit measures).
+    let spot_zone = match &spot {
+        Some(s) if s.mode == SpotMode::Copy => {
+            let z = dilate(&spot_region, 3);
+            ndarray::Zip::from(&z)
+                .and(&mask)
+                .and(&dist_in)
+                .map_collect(|&z, &m, &di| z && m && di >= 3.0)
+        }
+        _ => Array2::from_elem((h, w), false),
+    };
+
+    // The rim: mean excess over the backlight against the distance outside the outline.
+    let rim = if opts.rim == RimMode::Auto {
+        let reach = (3.0 * edge_width + 6.0).clamp(8.0, 40.0);
+        let nbins = ((reach + 10.0) / 0.5) as usize;
+        let (mut sum, mut sum2, mut cnt) = (vec![0f64; nbins], vec![0f64; nbins], vec![0usize; nbins]);
+        for ((idx, &d), &x) in dist_out.indexed_iter().zip(img.iter()) {
+            if d <= 0.0 || !d.is_finite() {
+                continue;
+            }
+            let k = (d / 0.5) as usize;
+            if k >= nbins {
+                continue;
+            }
+            let e = f64::from(x / b[idx].max(1e-6) - 1.0);
+            sum[k] += e;
+            sum2[k] += e * e;
+            cnt[k] += 1;
+        }
+        let mean: Vec<f64> = (0..nbins)
+            .map(|k| if cnt[k] > 0 { sum[k] / cnt[k] as f64 } else { 0.0 })
+            .collect();
+        let var: Vec<f64> = (0..nbins)
+            .map(|k| {
+                if cnt[k] > 1 {
+                    (sum2[k] / cnt[k] as f64 - mean[k] * mean[k]).max(0.0)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        detect_rim(&mean, &cnt, &var, reach)
+    } else {
+        None
+    };
+
+    // Paint I_s = B · τ.
+    let spot_level_cov = |r: usize, c: usize| -> f32 {
+        if spot_region[[r, c]] {
+            return 1.0;
+        }
+        if !opts.antialias || !mask[[r, c]] {
+            return 0.0;
+        }
+        let mut next = false;
+        for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1)] {
+            let (rr, cc) = (r as isize + dr, c as isize + dc);
+            if rr >= 0 && cc >= 0 && rr < h as isize && cc < w as isize {
+                next |= spot_region[[rr as usize, cc as usize]];
+            }
+        }
+        if !next {
+            return 0.0;
+        }
+        let mut n = 0u32;
+        for sy in 0..4 {
+            for sx in 0..4 {
+                let y = r as f64 + (sy as f64 - 1.5) / 4.0;
+                let x = c as f64 + (sx as f64 - 1.5) / 4.0;
+                n += u32::from(bilinear(&smooth, y, x) > threshold);
+            }
+        }
+        (n as f32 / 16.0).min(7.0 / 16.0)
+    };
+    let mut ideal = Array2::<f32>::zeros((h, w));
     for r in 0..h {
         for c in 0..w {
             let m = mask[[r, c]];
-            let mut cov = if m { 1.0f32 } else { 0.0 };
-            if opts.antialias {
-                let boundary = {
-                    let mut b = false;
-                    for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1)] {
-                        let (rr, cc) = (r as isize + dr, c as isize + dc);
-                        if rr >= 0 && cc >= 0 && rr < h as isize && cc < w as isize {
-                            b |= mask[[rr as usize, cc as usize]] != m;
-                        }
-                    }
-                    b
-                };
-                // Only the outer outline is anti-aliased; outline pixels of removed specks stay
-                // background.
-                let next_to_kept = m || {
-                    let mut any = false;
-                    for (dr, dc) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1)] {
-                        let (rr, cc) = (r as isize + dr, c as isize + dc);
-                        if rr >= 0 && cc >= 0 && rr < h as isize && cc < w as isize {
-                            any |= mask[[rr as usize, cc as usize]];
-                        }
-                    }
-                    any
-                };
-                if boundary && next_to_kept {
-                    let mut n = 0u32;
-                    for sy in 0..4 {
-                        for sx in 0..4 {
-                            let y = r as f64 + (sy as f64 - 1.5) / 4.0;
-                            let x = c as f64 + (sx as f64 - 1.5) / 4.0;
-                            n += u32::from(bilinear(&smooth, y, x) <= threshold);
-                        }
-                    }
-                    cov = n as f32 / 16.0;
-                    // Keep the mask and the painting consistent: a mask pixel is at least half
-                    // dark, a background pixel less than half (at most 7/16).
-                    cov = if m { cov.max(0.5) } else { cov.min(7.0 / 16.0) };
+            let cov = coverage(r, c, m);
+            let outside = 1.0 + rim.as_ref().map_or(0.0, |ri| ri.excess_at(dist_out[[r, c]]));
+            let inside = match &spot {
+                Some(s) if s.mode == SpotMode::Copy && spot_zone[[r, c]] => {
+                    transmission.max(smooth[[r, c]] / b[[r, c]].max(1e-6))
                 }
-            }
-            ideal[[r, c]] = background + (droplet - background) * cov;
+                Some(s) if s.mode == SpotMode::Level => {
+                    let k = spot_level_cov(r, c);
+                    transmission + (s.transmission - transmission) * k
+                }
+                _ => transmission,
+            };
+            let tau = outside * (1.0 - cov) + inside * cov;
+            ideal[[r, c]] = (b[[r, c]] * tau).clamp(0.0, 1.0);
         }
     }
 
@@ -618,16 +695,66 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         ideal,
         mask,
         background,
-        droplet,
+        droplet: transmission * background,
         threshold,
         components: kept,
         filled_px,
+        backlight,
+        transmission,
+        spot,
+        rim,
+        edge_width_px: edge_width,
+        notes,
     })
+}
+
+/// The outline's 10–90 % edge width from areas: the pixels whose level lies between 10 % and
+/// 90 % of the way from the droplet to the backlight, within 40 px of the outline (and away
+/// from the spot), divided by the outline length (pixel edges between mask and background
+/// × π/4, the mean projection factor of a randomly oriented unit edge).
+fn quick_edge_width(
+    smooth: &Array2<f32>,
+    mask: &Array2<bool>,
+    dark: &Array2<bool>,
+    dist_out: &Array2<f32>,
+    dist_in: &Array2<f32>,
+    backlight: &Array2<f32>,
+    tau_d: f32,
+) -> f32 {
+    let (h, w) = mask.dim();
+    let spot_near = dilate(&ndarray::Zip::from(mask).and(dark).map_collect(|&m, &d| m && !d), 3);
+    let mut between = 0usize;
+    for ((idx, &s), &b) in smooth.indexed_iter().zip(backlight.iter()) {
+        let near = if mask[idx] { dist_in[idx] <= 40.0 } else { dist_out[idx] <= 40.0 };
+        if !near || spot_near[idx] {
+            continue;
+        }
+        let t = (s / b.max(1e-6) - tau_d) / (1.0 - tau_d);
+        if t > 0.1 && t < 0.9 {
+            between += 1;
+        }
+    }
+    let mut edges = 0usize;
+    for r in 0..h {
+        for c in 0..w {
+            if c + 1 < w && mask[[r, c]] != mask[[r, c + 1]] {
+                edges += 1;
+            }
+            if r + 1 < h && mask[[r, c]] != mask[[r + 1, c]] {
+                edges += 1;
+            }
+        }
+    }
+    if edges == 0 {
+        return 0.0;
+    }
+    between as f32 / (edges as f32 * std::f32::consts::FRAC_PI_4)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::morph::{median, quantile};
 
     #[test]
     fn quantile_interpolates_like_numpy() {

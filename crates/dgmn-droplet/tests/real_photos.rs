@@ -68,7 +68,8 @@ fn ideal_from_real_segments_the_nine_photographs() {
         return;
     };
     let heights = manifest_heights(&dir);
-    let opts = SegmentOptions::default();
+    // The paper's ideal (flat background, spot filled dark): the segmentation itself.
+    let opts = SegmentOptions::paper();
     for i in 1..=9 {
         let name = format!("x{i}");
         let img = dgmn_io::read_gray(dir.join(format!("{name}.png"))).unwrap();
@@ -150,4 +151,56 @@ fn ideal_from_real_segments_the_nine_photographs() {
             assert_eq!(*m, v <= mid + 1e-6, "{name}: mask and ideal disagree");
         }
     }
+}
+
+/// The photo options on the photographs: a backlight that varies across the frame, the spot
+/// kept, and a rim ring found just outside the outline on the large drops.
+#[test]
+fn photo_ideal_keeps_backlight_spot_and_rim() {
+    let Some(dir) = common::photos_dir("photo ideal on real photographs") else {
+        return;
+    };
+    let mut rims = 0;
+    for i in 1..=9 {
+        let name = format!("x{i}");
+        let img = dgmn_io::read_gray(dir.join(format!("{name}.png"))).unwrap();
+        let res = ideal_from_real(&img, &SegmentOptions::default()).unwrap();
+        let un = res.backlight.unevenness();
+        eprintln!(
+            "{name}: backlight deg {} unevenness {:.3} resid {:.4}, τ_d {:.3}, edge {:.2} px, spot {:?}, rim {:?}",
+            res.backlight.degree,
+            un,
+            res.backlight.residual_sigma,
+            res.transmission,
+            res.edge_width_px,
+            res.spot.as_ref().map(|s| (s.area_px, s.transmission, s.peak)),
+            res.rim.as_ref().map(|r| (r.peak_excess, r.peak_offset_px, r.width_px))
+        );
+        assert_eq!(res.backlight.degree, 2, "{name}");
+        // The photographs' backlight changes by 10-40 % across the frame (measured by eye on
+        // the corners); a flat field would be 0.
+        assert!((0.08..0.5).contains(&un), "{name}: unevenness {un}");
+        // Residual of the field ≈ the photographs' noise (≈ 0.009-0.010).
+        assert!(res.backlight.residual_sigma < 0.02, "{name}");
+        assert!(res.edge_width_px > 1.0 && res.edge_width_px < 12.0, "{name}");
+        if i != 2 {
+            let spot = res.spot.as_ref().expect("the large drops have a spot");
+            assert!(spot.peak > 1.2, "{name}: spot peak {}", spot.peak);
+            // The ideal keeps the spot brighter than the backlight somewhere inside the drop.
+            let inside_max = res
+                .ideal
+                .iter()
+                .zip(res.mask.iter())
+                .filter(|(_, m)| **m)
+                .map(|(v, _)| *v)
+                .fold(0f32, f32::max);
+            assert!(inside_max > res.background, "{name}");
+        }
+        if let Some(rim) = &res.rim {
+            rims += 1;
+            assert!(rim.peak_excess > 0.005 && rim.peak_excess < 0.2, "{name}");
+            assert!(rim.peak_offset_px > 1.0 && rim.peak_offset_px < 20.0, "{name}");
+        }
+    }
+    assert!(rims >= 5, "a rim on only {rims} of 9 photographs");
 }

@@ -18,13 +18,32 @@
 //! per evaluation plans an FFT, transforms the ideal image or prepares the
 //! reference; render buffers are checked out of a pool (one per thread).
 //!
+//! The product's fit of a photograph builds on these:
+//!
+//! * [`camera`]: camera-adaptive ranges (sized by the photograph's measured edge width, θ over
+//!   the half-circle centred on the measured blur direction) and measured noise;
+//! * [`settings`]: [`FitSettings`], everything that decides a fit (TOML, `fit.toml`);
+//! * [`job`]: [`prepare`] (measure, derive the ideal, choose ranges and noise, build the
+//!   problem) and [`run`];
+//! * [`report`]: the outputs in memory — parameters that reproduce the synthetic image, the
+//!   settings that rerun the fit, figures, `report.json`, the realism report — and parameters
+//!   at a range end ([`bound_hits`]).
+//!
 //! No file I/O and no printing: progress crosses the boundary as a
-//! [`dgmn_optim::Observer`].
+//! [`dgmn_optim::Observer`]; outputs leave as bytes for the caller to write.
 
+pub mod camera;
 pub mod dgmn;
 pub mod engine;
 mod error;
+pub mod job;
+pub mod report;
+pub mod settings;
 
 pub use dgmn::{DgmnForward, FitProblem, FitResult, MetricDistance, fit, render_once};
 pub use engine::{BOX_HI, BOX_LO, Distance, FitObjective, FitOutcome, Forward, TimeSplit, run_fit};
+pub use camera::{NoiseChoice, camera_ranges};
 pub use error::FitError;
+pub use job::{CameraReport, FitInput, PreparedFit, prepare, run};
+pub use report::{BoundHit, FitOutputs, FitReport, RealismSummary, bound_hits, build_outputs, summary_lines};
+pub use settings::{DEFAULT_ALGO, DEFAULT_FIT_METRIC, FitSettings, NoiseSetting, RangesName, RangesSetting, score_label};

@@ -760,20 +760,18 @@ pub fn write_npy_f64(path: impl AsRef<Path>, arr: &Array2<f64>) -> Result<(), Io
     write_atomic(path, &buf)
 }
 
-/// Write an 8-bit RGB image (`rgb` is row-major `R, G, B` bytes, `width × height × 3` of them)
-/// as PNG, atomically (for panels and figures).
-pub fn write_rgb_png(
-    path: impl AsRef<Path>,
-    width: u32,
-    height: u32,
-    rgb: &[u8],
-) -> Result<(), IoError> {
-    let path = path.as_ref();
-    check_nonempty(path, (height as usize, width as usize))?;
+/// Encode an 8-bit RGB image (`rgb` is row-major `R, G, B` bytes, `width × height × 3` of
+/// them) as PNG in memory.
+///
+/// # Errors
+/// An empty size or a buffer of the wrong length.
+pub fn encode_rgb_png(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, IoError> {
+    let here = Path::new("<rgb image>");
+    check_nonempty(here, (height as usize, width as usize))?;
     let expected = width as usize * height as usize * 3;
     if rgb.len() != expected {
         return Err(IoError::Encode {
-            path: path.to_path_buf(),
+            path: here.to_path_buf(),
             detail: format!(
                 "buffer has {} bytes, {width}×{height} RGB needs {expected}",
                 rgb.len()
@@ -784,9 +782,31 @@ pub fn write_rgb_png(
     PngEncoder::new_with_quality(&mut out, CompressionType::Default, FilterType::Adaptive)
         .write_image(rgb, width, height, ExtendedColorType::Rgb8)
         .map_err(|e| IoError::Encode {
-            path: path.to_path_buf(),
+            path: here.to_path_buf(),
             detail: e.to_string(),
         })?;
+    Ok(out)
+}
+
+/// Write an 8-bit RGB image (see [`encode_rgb_png`]) as PNG, atomically (for panels and
+/// figures).
+///
+/// # Errors
+/// As [`encode_rgb_png`], and write failures naming the file.
+pub fn write_rgb_png(
+    path: impl AsRef<Path>,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let out = encode_rgb_png(width, height, rgb).map_err(|e| match e {
+        IoError::Encode { detail, .. } => IoError::Encode {
+            path: path.to_path_buf(),
+            detail,
+        },
+        other => other,
+    })?;
     write_atomic(path, &out)
 }
 

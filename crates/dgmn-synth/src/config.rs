@@ -1,6 +1,6 @@
 //! Generator settings and `dataset.toml`.
 
-use dgmn_degrade::{DgmnParams, Model, ParamRanges, RenderOptions};
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges, RenderOptions};
 use dgmn_droplet::{RandomDropletConfig, Shape};
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +19,21 @@ pub struct Centre {
     pub name: String,
     /// The parameters, physical units.
     pub params: DgmnParams,
+    /// The fit's noise model (a camera's measured noise), if it records one; `None` = the
+    /// model's paper noise (`render` options).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseModel>,
+}
+
+impl Centre {
+    /// A centre with the model's paper noise.
+    pub fn new(name: impl Into<String>, params: DgmnParams) -> Self {
+        Self {
+            name: name.into(),
+            params,
+            noise: None,
+        }
+    }
 }
 
 /// Everything that determines the samples of a dataset.
@@ -134,12 +149,13 @@ pub fn parse_shapes<S: AsRef<str>>(names: &[S]) -> Result<Vec<Shape>, SynthError
     Ok(out)
 }
 
-/// Parse a parameter file (physical units, the TOML of `dgmn degrade --params`).
+/// Parse a parameter file (physical units, the TOML of `dgmn degrade --params`; a fit's
+/// `params.toml` also records its noise model and ranges).
 ///
 /// # Errors
-/// What [`DgmnParams::from_toml_str`] rejects.
-pub fn parse_params(text: &str) -> Result<DgmnParams, SynthError> {
-    DgmnParams::from_toml_str(text).map_err(|e| SynthError::Settings(e.to_string()))
+/// What [`dgmn_degrade::ParamsFile::from_toml_str`] rejects.
+pub fn parse_params(text: &str) -> Result<dgmn_degrade::ParamsFile, SynthError> {
+    dgmn_degrade::ParamsFile::from_toml_str(text).map_err(|e| SynthError::Settings(e.to_string()))
 }
 
 /// Parse a ranges file (the TOML of [`ParamRanges`]).
@@ -265,10 +281,7 @@ mod tests {
     use super::*;
 
     fn cfg() -> SynthConfig {
-        SynthConfig::new(vec![Centre {
-            name: "a".into(),
-            params: DgmnParams::default(),
-        }])
+        SynthConfig::new(vec![Centre::new("a", DgmnParams::default())])
     }
 
     #[test]

@@ -13,6 +13,7 @@ use crate::render::SampleRenderer;
 pub struct Generator {
     renderer: SampleRenderer,
     model: dgmn_degrade::Model,
+    noise: Vec<Option<dgmn_degrade::NoiseModel>>,
     sharp: Array2<f32>,
     degraded: Array2<f32>,
 }
@@ -29,6 +30,7 @@ impl Generator {
         Ok(Generator {
             renderer,
             model: c.model,
+            noise: c.centres.iter().map(|c| c.noise).collect(),
             sharp: Array2::zeros((c.size, c.size)),
             degraded: Array2::zeros((c.size, c.size)),
         })
@@ -69,10 +71,11 @@ impl Generator {
     /// As [`Generator::generate`].
     pub fn render_degraded(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
         self.renderer
-            .render(
+            .render_with_noise(
                 self.sharp.view(),
                 &plan.params,
                 self.model,
+                self.noise.get(plan.fit).copied().flatten(),
                 plan.noise_seed,
                 &mut self.degraded,
             )

@@ -10,7 +10,9 @@
 //! usual render. It is the same code path as `dgmn degrade` and `dgmn fit`,
 //! so datasets match them bit for bit.
 
-use dgmn_degrade::{DgmnParams, Model, ParamRanges, RenderOptions, RenderScratch, Renderer};
+use dgmn_degrade::{
+    DgmnParams, Model, NoiseModel, ParamRanges, RenderOptions, RenderScratch, Renderer,
+};
 use ndarray::{Array2, ArrayView2};
 
 use crate::SynthError;
@@ -83,6 +85,31 @@ impl SampleRenderer {
             .map_err(err)?;
         self.renderer
             .render(p, model, Some(noise_seed), &mut self.scratch, out)
+            .map_err(err)
+    }
+
+    /// [`SampleRenderer::render`] with an explicit noise model (`None` = the options' noise
+    /// for `model`).
+    ///
+    /// # Errors
+    /// As [`SampleRenderer::render`]; invalid noise σ.
+    pub fn render_with_noise(
+        &mut self,
+        ideal: ArrayView2<'_, f32>,
+        p: &DgmnParams,
+        model: Model,
+        noise: Option<NoiseModel>,
+        noise_seed: u64,
+        out: &mut Array2<f32>,
+    ) -> Result<(), SynthError> {
+        let Some(n) = noise else {
+            return self.render(ideal, p, model, noise_seed, out);
+        };
+        self.renderer
+            .set_ideal(ideal, &mut self.scratch)
+            .map_err(err)?;
+        self.renderer
+            .render_with_noise(p, model, Some((n, noise_seed)), &mut self.scratch, out)
             .map_err(err)
     }
 }

@@ -6,9 +6,9 @@ use dgmn_droplet::{RandomDropletConfig, Shape};
 use dgmn_synth::{Centre, Generator, Planner, SampleRenderer, SynthConfig};
 
 fn centre(name: &str, na: f64, kd: usize, gk: usize) -> Centre {
-    Centre {
-        name: name.into(),
-        params: DgmnParams {
+    Centre::new(
+        name,
+        DgmnParams {
             na,
             kd,
             ks: 0.5,
@@ -17,7 +17,7 @@ fn centre(name: &str, na: f64, kd: usize, gk: usize) -> Centre {
             kv: 40.0,
             theta: 90.0,
         },
-    }
+    )
 }
 
 fn config(centres: Vec<Centre>) -> SynthConfig {

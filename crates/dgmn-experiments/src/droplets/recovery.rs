@@ -14,7 +14,7 @@
 //! share of coordinates within 5 of a face). A separate profile measures
 //! the score along `NA·k_s = const` through the truth (the degeneracy).
 
-use crate::droplets::fitio;
+use crate::droplets::inputs::{self, fit_err};
 use crate::droplets::fixtures::{HiddenParams, read_hidden};
 use crate::droplets::study::{DropletProtocol, ImageSet, parse_algo};
 use crate::runner::{Job, RunOptions, RunStats, run_study};
@@ -192,14 +192,18 @@ pub fn recovery(
         }
     }
     let raw = results.join("droplets").join("recovery_raw.jsonl");
-    let space = ParamSpace::new(Model::Dgmn, set.ranges).map_err(inv)?;
+    let ranges = set
+        .images
+        .first()
+        .map_or_else(dgmn_degrade::ParamRanges::table3, |c| c.ranges);
+    let space = ParamSpace::new(Model::Dgmn, ranges).map_err(inv)?;
     let (records, stats) = run_study(&raw, &jobs, opts, |job| {
         let s = &job.spec;
         let case = &set.images[s.image];
         let t = truth_of(&case.name).ok_or_else(|| inv("fixture without truth"))?;
         let ns = stream_seed(proto.base_seed, "noise", &case.name, s.run);
         let problem: FitProblem =
-            fitio::prepare(&case.inputs, Model::Dgmn, &set.ranges, &s.metric, None, ns)?;
+            inputs::prepare(&case.inputs, Model::Dgmn, &case.ranges, &s.metric, None, ns, case.noise)?;
         let seed = run_seed(
             proto.base_seed,
             s.algo.cli_name(),
@@ -215,21 +219,21 @@ pub fn recovery(
             mode,
             &mut NoObserver,
         )
-        .map_err(fitio::fit_err)?;
+        .map_err(fit_err)?;
         let truth: DgmnParams = t.params;
         let floor_img = problem
             .render_seeded(&truth, Some(ns ^ 0x00F1_00F1_00F1_00F1))
-            .map_err(fitio::fit_err)?;
-        let floor = problem.distance(&floor_img).map_err(fitio::fit_err)?;
-        let truth_same_noise = problem.score(&truth).map_err(fitio::fit_err)?;
-        let psf_t = problem.psf(&truth).map_err(fitio::fit_err)?;
-        let psf_f = problem.psf(&r.params).map_err(fitio::fit_err)?;
+            .map_err(fit_err)?;
+        let floor = problem.distance(&floor_img).map_err(fit_err)?;
+        let truth_same_noise = problem.score(&truth).map_err(fit_err)?;
+        let psf_t = problem.psf(&truth).map_err(fit_err)?;
+        let psf_f = problem.psf(&r.params).map_err(fit_err)?;
         let clean_t = problem
             .render_seeded(&truth, None)
-            .map_err(fitio::fit_err)?;
+            .map_err(fit_err)?;
         let clean_f = problem
             .render_seeded(&r.params, None)
-            .map_err(fitio::fit_err)?;
+            .map_err(fit_err)?;
         Ok(RecoveryRecord {
             key: job.key.clone(),
             fixture: case.name.clone(),
@@ -285,12 +289,12 @@ pub fn degeneracy_profile(
         let ks = c / na;
         let on_curve = if ks >= ks_range[0] && ks <= ks_range[1] {
             let p = DgmnParams { na, ks, ..*truth };
-            Some(problem.score(&p).map_err(fitio::fit_err)?)
+            Some(problem.score(&p).map_err(fit_err)?)
         } else {
             None
         };
         let p = DgmnParams { na, ..*truth };
-        let off = problem.score(&p).map_err(fitio::fit_err)?;
+        let off = problem.score(&p).map_err(fit_err)?;
         out.push((na, on_curve, off));
     }
     Ok(out)
@@ -534,15 +538,16 @@ fn report(
     }) && let Some(t) = hidden.fixture.iter().find(|f| f.name == case.name)
     {
         let ns = stream_seed(proto.base_seed, "noise", &case.name, 0);
-        let problem = fitio::prepare(
+        let problem = inputs::prepare(
             &case.inputs,
             Model::Dgmn,
-            &set.ranges,
+            &case.ranges,
             &best_metric.1,
             None,
             ns,
+            case.noise,
         )?;
-        let prof = degeneracy_profile(&problem, &t.params, set.ranges.na, set.ranges.ks, 9)?;
+        let prof = degeneracy_profile(&problem, &t.params, case.ranges.na, case.ranges.ks, 9)?;
         let _ = writeln!(
             md,
             "\n## Degeneracy: score along NA·k_s = const through the truth of {} (metric `{}`)\n\nIn pixel units the Airy pattern depends on NA and k_s only through NA·k_s; on the curve the score should stay flat (up to the sampling of the kernel), while moving NA alone changes it.\n\n| NA | k_s on curve | score on curve | score, k_s fixed |\n|---|---|---|---|",

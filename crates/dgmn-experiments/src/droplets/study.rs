@@ -3,12 +3,12 @@
 //! records in one raw store shared by every study (so Table 4, Figure 8,
 //! Table 5 and Table 6 reuse each other's runs), and the manual baseline.
 
-use crate::droplets::fitio::{self, FitInputs};
+use crate::droplets::inputs::{self, FitInputs, fit_err};
 use crate::runner::{Job, RunOptions, RunStats, run_study};
 use crate::seed::{run_seed, stream_seed};
 use crate::store::Keyed;
 use crate::{ExpError, Result};
-use dgmn_degrade::{DgmnParams, Model, ParamRanges};
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges};
 use dgmn_optim::algorithms::AlgoSpec;
 use dgmn_optim::{EvalMode, NoObserver};
 use serde::{Deserialize, Serialize};
@@ -169,6 +169,10 @@ pub struct ImageCase {
     pub name: String,
     /// The images.
     pub inputs: FitInputs,
+    /// The parameter ranges of its fits.
+    pub ranges: ParamRanges,
+    /// Its noise (`None`: the model's paper noise).
+    pub noise: Option<NoiseModel>,
 }
 
 /// A set of droplet images and the ranges to fit them in.
@@ -184,10 +188,10 @@ pub struct ImageSet {
     pub is_fixture: bool,
     /// The images.
     pub images: Vec<ImageCase>,
-    /// The parameter ranges of the fits.
-    pub ranges: ParamRanges,
-    /// Where the ranges came from.
+    /// Where the ranges (and the noise and ideal) came from.
     pub ranges_source: String,
+    /// Whether the images are set up as `dgmn fit` does by default ([`ImageSet::load_camera`]).
+    pub camera: bool,
 }
 
 impl ImageSet {
@@ -229,21 +233,24 @@ impl ImageSet {
                 reason: format!("no x*.png / X*.png images in {}", dir.display()),
             });
         }
+        let (ranges, ranges_source) = match ranges {
+            Some(p) => (inputs::load_ranges(p)?, p.display().to_string()),
+            None => (ParamRanges::default(), "Table 3 (paper)".to_string()),
+        };
         let mut images = Vec::new();
         for n in &names {
             let real = dir.join(n);
             let ideal = dir.join("ideal").join(n);
             let ideal = if ideal.is_file() { Some(ideal) } else { None };
-            let inputs = fitio::load_inputs(&real, ideal.as_deref())?;
+            let inputs =
+                inputs::load_inputs(&real, ideal.as_deref(), &dgmn_droplet::SegmentOptions::paper())?;
             images.push(ImageCase {
                 name: n[..n.len() - 4].to_string(),
                 inputs,
+                ranges,
+                noise: None,
             });
         }
-        let (ranges, ranges_source) = match ranges {
-            Some(p) => (fitio::load_ranges(p)?, p.display().to_string()),
-            None => (ParamRanges::default(), "Table 3 (paper)".to_string()),
-        };
         let readme = std::fs::read_to_string(dir.join("README.md")).unwrap_or_default();
         let citation = if readme.contains("InkJetDroplet") {
             Some(REAL_PHOTOS_CITATION.to_string())
@@ -260,9 +267,39 @@ impl ImageSet {
             citation,
             is_fixture,
             images,
-            ranges,
             ranges_source,
+            camera: false,
         })
+    }
+
+    /// Load a folder as [`ImageSet::load`] does, but set every image up as `dgmn fit` does by
+    /// default (`dgmn_fit::prepare` with [`dgmn_fit::FitSettings::default`]): camera ranges
+    /// from the image's own blur, measured noise, and for photographs the photo ideal
+    /// (backlight field, spot, rim). Given ideals (the fixtures') are kept. The label gets a
+    /// `-camera` suffix, so these runs never mix with the paper-protocol runs.
+    ///
+    /// # Errors
+    /// As [`ImageSet::load`], and images `dgmn fit` cannot set up.
+    pub fn load_camera(dir: &Path, max_images: usize) -> Result<Self> {
+        let mut set = Self::load(dir, None, max_images)?;
+        for case in &mut set.images {
+            let input = dgmn_fit::FitInput {
+                real: case.inputs.real.clone(),
+                ideal: case.inputs.ideal_path.as_ref().map(|_| case.inputs.ideal.clone()),
+                real_name: case.inputs.real_path.display().to_string(),
+                ideal_name: case.inputs.ideal_path.as_ref().map(|p| p.display().to_string()),
+            };
+            let prep = dgmn_fit::prepare(&input, &dgmn_fit::FitSettings::default(), None)
+                .map_err(fit_err)?;
+            case.inputs.ideal = prep.ideal.clone();
+            case.ranges = prep.ranges;
+            case.noise = Some(prep.noise);
+        }
+        set.label.push_str("-camera");
+        set.camera = true;
+        set.ranges_source =
+            "camera-adaptive defaults of `dgmn fit` (ranges from each image's edge width, measured noise, photo ideal)".into();
+        Ok(set)
     }
 
     /// Markdown lines describing the source (with the citation).
@@ -388,9 +425,10 @@ pub fn run_key(set: &ImageSet, proto: &DropletProtocol, spec: &RunSpec) -> Strin
 
 /// The manual baseline ("manually configured parameters"): the paper's
 /// values are not published, so this is a documented hand-picked set — the
-/// centre of every range of the box (normalised 50), rendered with the same
+/// centre of every range of Table 3 (normalised 50), rendered with the same
 /// noise seed as the fits. It is what a user would choose knowing only the
-/// ranges of Table 3.
+/// paper. (Paper-protocol sets with another ranges file use that file's centre; camera sets,
+/// whose ranges differ per image, use Table 3's.)
 pub const MANUAL_X: f64 = 50.0;
 
 /// The manual parameters for a model and ranges.
@@ -438,7 +476,15 @@ pub fn run_fits(
         let s = &job.spec;
         let case = &set.images[s.image];
         let ns = noise_seed(proto, &case.name, s.run);
-        let problem = fitio::prepare(&case.inputs, s.model, &set.ranges, &s.metric, None, ns)?;
+        let problem = inputs::prepare(
+            &case.inputs,
+            s.model,
+            &case.ranges,
+            &s.metric,
+            None,
+            ns,
+            case.noise,
+        )?;
         match s.method {
             Method::Fit(algo) => {
                 let seed = run_seed(
@@ -456,7 +502,7 @@ pub fn run_fits(
                     mode,
                     &mut NoObserver,
                 )
-                .map_err(fitio::fit_err)?;
+                .map_err(fit_err)?;
                 Ok(FitRecord {
                     key: job.key.clone(),
                     image: case.name.clone(),
@@ -477,9 +523,14 @@ pub fn run_fits(
                 })
             }
             Method::Manual => {
-                let params = manual_params(s.model, &set.ranges)?;
+                let base = if set.camera {
+                    ParamRanges::table3()
+                } else {
+                    case.ranges
+                };
+                let params = manual_params(s.model, &base)?;
                 let t = std::time::Instant::now();
-                let score = problem.score(&params).map_err(fitio::fit_err)?;
+                let score = problem.score(&params).map_err(fit_err)?;
                 Ok(FitRecord {
                     key: job.key.clone(),
                     image: case.name.clone(),

@@ -1,7 +1,7 @@
 //! Table 4, Figure 8, Table 5, Table 6 and Figure 9 of the paper, on the
 //! fixtures or on the real photographs, with several seeds per cell.
 
-use crate::droplets::fitio;
+use crate::droplets::inputs::{self, fit_err};
 use crate::droplets::plot::{self, ConvergencePanel, Curve, Tile};
 use crate::droplets::study::{
     DropletProtocol, FitRecord, ImageSet, Method, RunSpec, raw_path, run_fits, scores,
@@ -577,15 +577,16 @@ pub fn fig9(
                     name: "fig9",
                     reason: format!("no {label} run of {model} on {}", case.name),
                 })?;
-            let problem = fitio::prepare(
+            let problem = inputs::prepare(
                 &case.inputs,
                 model,
-                &set.ranges,
+                &case.ranges,
                 &proto.metric,
                 None,
                 best.noise_seed,
+                case.noise,
             )?;
-            let img = problem.render(&best.params).map_err(fitio::fit_err)?;
+            let img = problem.render(&best.params).map_err(fit_err)?;
             row.push((img, best.score));
         }
         synth.push(row);

@@ -1,0 +1,310 @@
+//! One fit of a photograph, as the product runs it (`dgmn fit`, the Python package, the
+//! photo studies): measure the camera, derive the sharp scene, choose ranges and noise,
+//! prepare the problem, run the optimizer. [`crate::report`] turns the result into the
+//! output files. Pure: images come in as arrays, files go out as bytes.
+
+use crate::camera::{NoiseChoice, camera_ranges, noise_model};
+use crate::error::FitError;
+use crate::settings::{FitSettings, NoiseSetting, RangesName, RangesSetting};
+use crate::{FitProblem, FitResult};
+use dgmn_degrade::{Model, NoiseModel, ParamRanges, RenderOptions};
+use dgmn_droplet::{IdealFromReal, ideal_from_real};
+use dgmn_measure::{
+    BlurEllipse, EdgeOptions, EdgeStats, NoiseEstimate, NoiseOptions, edge_frame, edge_stats,
+    estimate_noise,
+};
+use dgmn_optim::algorithms::AlgoSpec;
+use dgmn_optim::{EvalMode, Observer};
+use ndarray::Array2;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The images of a fit.
+#[derive(Debug, Clone)]
+pub struct FitInput {
+    /// The photograph.
+    pub real: Array2<f32>,
+    /// A sharp ideal image of the same size, or `None` to derive it from the photograph.
+    pub ideal: Option<Array2<f32>>,
+    /// A name of the photograph for titles and reports (its path).
+    pub real_name: String,
+    /// A name of the ideal image, if given.
+    pub ideal_name: Option<String>,
+}
+
+/// What was measured of the camera in the photograph.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CameraReport {
+    /// The noise level function.
+    pub noise: Option<NoiseEstimate>,
+    /// Why the noise could not be measured, if it could not.
+    pub noise_error: Option<String>,
+    /// Edge measurements of the photograph at its own outline.
+    pub edges: Option<EdgeStats>,
+    /// Why the edges could not be measured, if they could not.
+    pub edges_error: Option<String>,
+}
+
+impl CameraReport {
+    /// The 10–90 % edge width (px), if measured.
+    pub fn edge_width_px(&self) -> Option<f64> {
+        self.edges
+            .as_ref()
+            .map(|e| e.width_px)
+            .filter(|w| w.is_finite())
+    }
+
+    /// The blur ellipse, if measured.
+    pub fn blur(&self) -> Option<&BlurEllipse> {
+        self.edges.as_ref().and_then(|e| e.blur.as_ref())
+    }
+}
+
+/// A fit ready to run: the problem and everything that went into it.
+pub struct PreparedFit {
+    /// The optimisation problem.
+    pub problem: FitProblem,
+    /// The settings as given.
+    pub settings: FitSettings,
+    /// The settings with ranges and noise resolved to explicit values: rerunning these on the
+    /// same images reproduces the fit.
+    pub resolved: FitSettings,
+    /// The optimizer.
+    pub algo: AlgoSpec,
+    /// The model.
+    pub model: Model,
+    /// The evaluation mode.
+    pub mode: EvalMode,
+    /// The ranges used.
+    pub ranges: ParamRanges,
+    /// The noise model every render of the fit uses.
+    pub noise: NoiseModel,
+    /// The photograph.
+    pub real: Array2<f32>,
+    /// The ideal image used (quantised to 16 bits, so that its PNG is exact).
+    pub ideal: Array2<f32>,
+    /// Whether the ideal was derived from the photograph.
+    pub ideal_derived: bool,
+    /// The photograph's sharp scene (for the measurements), when it could be segmented.
+    pub scene: Option<IdealFromReal>,
+    /// What was measured of the camera.
+    pub camera: CameraReport,
+    /// The names of the inputs.
+    pub real_name: String,
+    /// The ideal's name, if given.
+    pub ideal_name: Option<String>,
+}
+
+fn invalid(name: &'static str, reason: impl std::fmt::Display) -> FitError {
+    FitError::Invalid {
+        name,
+        reason: reason.to_string(),
+    }
+}
+
+/// Parse the evaluation mode.
+///
+/// # Errors
+/// Anything but `parallel` or `faithful` (`sequential`).
+pub fn parse_mode(s: &str) -> Result<EvalMode, FitError> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "parallel" => Ok(EvalMode::Parallel),
+        "faithful" | "sequential" => Ok(EvalMode::Faithful),
+        other => Err(invalid(
+            "mode",
+            format!("`{other}` (expected parallel or faithful)"),
+        )),
+    }
+}
+
+/// Round every value to the 16-bit grid (`k / 65535`), clamped to `[0, 1]`.
+pub fn quantise16(img: &Array2<f32>) -> Array2<f32> {
+    img.mapv(|v| ((v.clamp(0.0, 1.0) * 65535.0 + 0.5).floor()) / 65535.0)
+}
+
+fn check_image(img: &Array2<f32>, what: &'static str) -> Result<(), FitError> {
+    let (h, w) = img.dim();
+    if h == 0 || w == 0 {
+        return Err(invalid(what, format!("is empty ({h}×{w})")));
+    }
+    if h < 16 || w < 16 {
+        return Err(invalid(
+            what,
+            format!("is {h}×{w}; a fit needs at least 16×16 pixels"),
+        ));
+    }
+    if let Some((i, v)) = img.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(invalid(
+            what,
+            format!("has a non-finite value {v} at [{}, {}]", i / w, i % w),
+        ));
+    }
+    Ok(())
+}
+
+/// Prepare the fit of `input` with `settings` (see the module docs).
+///
+/// # Errors
+/// Invalid settings; images that are empty, tiny, non-finite or of different sizes; a
+/// photograph in which no droplet can be segmented when the ideal must be derived from it or
+/// its blur must be measured (camera ranges); noise that cannot be measured when it must be;
+/// an unknown metric or missing DISTS weights.
+pub fn prepare(
+    input: &FitInput,
+    settings: &FitSettings,
+    dists_weights: Option<&Path>,
+) -> Result<PreparedFit, FitError> {
+    settings.validate()?;
+    let algo: AlgoSpec = settings
+        .algo
+        .parse()
+        .map_err(|e| invalid("algorithm", e))?;
+    let model: Model = settings.model.parse().map_err(|e| invalid("model", e))?;
+    let mode = parse_mode(&settings.mode)?;
+    check_image(&input.real, "real image")?;
+    if let Some(ideal) = &input.ideal {
+        check_image(ideal, "ideal image")?;
+        if ideal.dim() != input.real.dim() {
+            return Err(FitError::ShapeMismatch {
+                ideal_h: ideal.nrows(),
+                ideal_w: ideal.ncols(),
+                real_h: input.real.nrows(),
+                real_w: input.real.ncols(),
+            });
+        }
+    }
+    let real = &input.real;
+    let scene = ideal_from_real(real, &settings.ideal);
+    let (scene, scene_error) = match scene {
+        Ok(s) => (Some(s), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    if input.ideal.is_none()
+        && let Some(e) = &scene_error
+    {
+        return Err(invalid(
+            "real image",
+            format!("{}: cannot derive the ideal image: {e}", input.real_name),
+        ));
+    }
+    // Camera measurements.
+    let (noise, noise_error) = match estimate_noise(real, None, &NoiseOptions::default()) {
+        Ok(n) => (Some(n), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let (edges, edges_error) = match &scene {
+        Some(s) => match edge_frame(s, &EdgeOptions::default()).and_then(|f| edge_stats(real, &f)) {
+            Ok(e) => (Some(e), None),
+            Err(e) => (None, Some(e.to_string())),
+        },
+        None => (None, scene_error.clone()),
+    };
+    let camera = CameraReport {
+        noise,
+        noise_error,
+        edges,
+        edges_error,
+    };
+    // Ranges.
+    let ranges = match &settings.ranges {
+        RangesSetting::Named(RangesName::Paper) => ParamRanges::table3(),
+        RangesSetting::Explicit(r) => *r,
+        RangesSetting::Named(RangesName::Camera) => {
+            let Some(w) = camera.edge_width_px() else {
+                return Err(invalid(
+                    "ranges",
+                    format!(
+                        "camera ranges need the photograph's edge width, which could not be \
+                         measured ({}); give `--ranges paper` or a ranges file",
+                        camera.edges_error.as_deref().unwrap_or("no crossing of both levels")
+                    ),
+                ));
+            };
+            camera_ranges(w, camera.blur(), real.dim())
+        }
+    };
+    ranges.validate().map_err(|e| invalid("ranges", e))?;
+    // The ideal.
+    let (ideal, ideal_derived) = match (&input.ideal, &scene) {
+        (Some(i), _) => (quantise16(i), false),
+        (None, Some(s)) => (quantise16(&s.ideal), true),
+        (None, None) => unreachable!("checked above"),
+    };
+    // Noise.
+    let (imin, imax) = ideal
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let noise_override = match &settings.noise {
+        NoiseSetting::Explicit(n) => Some(*n),
+        NoiseSetting::Named(NoiseChoice::Paper) => None,
+        NoiseSetting::Named(choice) => {
+            let Some(est) = &camera.noise else {
+                return Err(invalid(
+                    "noise",
+                    format!(
+                        "the photograph's noise could not be measured ({}); give `--noise paper` \
+                         or an explicit noise model",
+                        camera.noise_error.as_deref().unwrap_or("unknown reason")
+                    ),
+                ));
+            };
+            noise_model(*choice, est, imin, imax)
+        }
+    };
+    let options = RenderOptions {
+        noise: noise_override,
+        ..RenderOptions::default()
+    };
+    let noise = options.noise_for(model);
+    noise.validate().map_err(|e| invalid("noise", e))?;
+    let metric = dgmn_iqa::metric_by_name(&settings.metric, dists_weights)
+        .map_err(|e| invalid("metric", e))?;
+    let problem = FitProblem::with_options(
+        &ideal,
+        real,
+        model,
+        &ranges,
+        metric.as_ref(),
+        settings.noise_seed,
+        options,
+    )?;
+    let resolved = FitSettings {
+        ranges: RangesSetting::Explicit(ranges),
+        noise: NoiseSetting::Explicit(noise),
+        ..settings.clone()
+    };
+    Ok(PreparedFit {
+        problem,
+        settings: settings.clone(),
+        resolved,
+        algo,
+        model,
+        mode,
+        ranges,
+        noise,
+        real: real.clone(),
+        ideal,
+        ideal_derived,
+        scene,
+        camera,
+        real_name: input.real_name.clone(),
+        ideal_name: input.ideal_name.clone(),
+    })
+}
+
+/// Run a prepared fit, reporting every iteration to `observer` (which may stop it; the best
+/// point so far is still returned).
+///
+/// # Errors
+/// Invalid algorithm parameters or a run without a finite score.
+pub fn run(prep: &PreparedFit, observer: &mut dyn Observer) -> Result<FitResult, FitError> {
+    crate::fit(
+        &prep.problem,
+        prep.algo,
+        prep.settings.agents,
+        prep.settings.iters,
+        prep.settings.seed,
+        prep.mode,
+        observer,
+    )
+}

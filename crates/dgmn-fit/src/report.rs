@@ -1,0 +1,610 @@
+//! What a fit writes: parameters that reproduce its synthetic image, the settings that rerun
+//! it, a report, figures and the realism report — built in memory as named files.
+//!
+//! | file | content |
+//! |---|---|
+//! | `params.toml` | the fitted parameters with model, noise model, noise seed and ranges ([`dgmn_degrade::ParamsFile`]): `dgmn degrade --ideal ideal.png --params params.toml --out s.png` reproduces `synthetic.png` |
+//! | `fit.toml` | the settings with ranges and noise resolved: `dgmn fit --config fit.toml --real …` reruns the fit |
+//! | `synthetic.png`, `ideal.png`, `real.png` | 16-bit PNG |
+//! | `convergence.csv/.svg/.png` | best score after every iteration |
+//! | `panel.png` | ideal / synthetic / real with the score |
+//! | `report.json` | everything above plus the camera measurements, the sharp scene, parameters at a range end |
+//! | `realism.json`, `realism.png` | [`dgmn_measure::RealismReport`] and its panel |
+
+use crate::error::FitError;
+use crate::job::{CameraReport, PreparedFit};
+use crate::settings::{FitSettings, score_label};
+use crate::FitResult;
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges, ParamsFile};
+use dgmn_droplet::{Component, RimInfo, SegmentOptions, SpotInfo};
+use dgmn_measure::{RealismOptions, RealismReport, compare};
+use dgmn_plot::realism::{RealismPanel, Series};
+use dgmn_plot::{ConvergencePanel, Curve, Tile};
+use serde::{Deserialize, Serialize};
+
+/// Bounds closer than this fraction of the range's width count as hit.
+pub const BOUND_TOLERANCE: f64 = 0.01;
+
+/// A fitted parameter at (within 1 % of) an end of its range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundHit {
+    /// The parameter.
+    pub name: String,
+    /// Its fitted value.
+    pub value: f64,
+    /// `"lower"` or `"upper"`.
+    pub end: String,
+    /// The range.
+    pub range: [f64; 2],
+    /// Whether the end is a physical limit that widening cannot move (no motion, no
+    /// diffraction or defocus kernel).
+    pub physical_limit: bool,
+    /// What to do about it.
+    pub hint: String,
+}
+
+fn fmt_end(v: f64, integer: bool) -> String {
+    if integer {
+        format!("{}", v.round() as i64)
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// The fitted parameters of `model` that lie within [`BOUND_TOLERANCE`] of an end of
+/// `ranges`. θ is skipped when its range spans the whole half-circle (a line kernel at θ and θ
+/// + 180° is the same: its ends are not bounds).
+pub fn bound_hits(ranges: &ParamRanges, p: &DgmnParams, model: Model) -> Vec<BoundHit> {
+    let mut items: Vec<(&str, f64, [f64; 2], bool)> = vec![
+        ("na", p.na, ranges.na, false),
+        ("kd", p.kd as f64, [ranges.kd[0] as f64, ranges.kd[1] as f64], true),
+        ("ks", p.ks, ranges.ks, false),
+        ("gk", p.gk as f64, [ranges.gk[0] as f64, ranges.gk[1] as f64], true),
+        ("gs", p.gs, ranges.gs, false),
+    ];
+    if model.has_motion() {
+        items.push(("kv", p.kv, ranges.kv, false));
+        if ranges.theta[1] - ranges.theta[0] < 180.0 - 1e-9 {
+            items.push(("theta", p.theta, ranges.theta, false));
+        }
+    }
+    let mut out = Vec::new();
+    for (name, v, [lo, hi], integer) in items {
+        let tol = BOUND_TOLERANCE * (hi - lo);
+        let end = if hi <= lo {
+            continue;
+        } else if v <= lo + tol {
+            "lower"
+        } else if v >= hi - tol {
+            "upper"
+        } else {
+            continue;
+        };
+        let physical = matches!(
+            (name, end),
+            ("kv", "lower") | ("kd", "lower") | ("gk", "lower")
+        ) && lo <= 1.0;
+        let span = hi - lo;
+        let (nlo, nhi) = if end == "lower" {
+            (lo - span, hi)
+        } else {
+            (lo, hi + span)
+        };
+        let (nlo, nhi) = match name {
+            "kd" | "gk" => {
+                let odd = |x: f64| {
+                    let n = x.round().max(1.0) as i64;
+                    (if n % 2 == 0 { n + 1 } else { n }) as f64
+                };
+                (odd(nlo), odd(nhi))
+            }
+            "na" => (nlo.max(0.001), nhi.min(1.0)),
+            "ks" | "gs" => (nlo.max(lo * 0.25).max(1e-3), nhi),
+            "kv" => (nlo.max(0.0), nhi),
+            _ => (nlo, nhi),
+        };
+        let hint = if physical {
+            format!("{name} = {} is \"none of this blur\": no range can go lower", fmt_end(v, integer))
+        } else {
+            format!(
+                "widen it with --set-range {name}={}:{}",
+                fmt_end(nlo, integer),
+                fmt_end(nhi, integer)
+            )
+        };
+        out.push(BoundHit {
+            name: name.to_string(),
+            value: v,
+            end: end.to_string(),
+            range: [lo, hi],
+            physical_limit: physical,
+            hint,
+        });
+    }
+    out
+}
+
+/// The sharp scene of the photograph, in the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneReport {
+    /// Whether the fit's ideal image is this scene (`false`: an ideal image was given).
+    pub used_as_ideal: bool,
+    /// The options that derived it.
+    pub options: SegmentOptions,
+    /// Threshold of the segmentation.
+    pub threshold: f32,
+    /// Median backlight.
+    pub background: f32,
+    /// Droplet level relative to the backlight.
+    pub transmission: f32,
+    /// Degree of the fitted backlight polynomial (0 = flat).
+    pub backlight_degree: u8,
+    /// `max B / min B − 1` of the backlight field.
+    pub backlight_unevenness: f64,
+    /// The bright spot kept, if any.
+    pub spot: Option<SpotInfo>,
+    /// The rim ring kept, if any.
+    pub rim: Option<RimInfo>,
+    /// The droplets.
+    pub components: Vec<Component>,
+    /// Remarks (a droplet cut by the border, …).
+    pub notes: Vec<String>,
+}
+
+/// `report.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Toolkit version.
+    pub version: String,
+    /// The photograph.
+    pub real: String,
+    /// The ideal image, or `"derived from the real image"`.
+    pub ideal: String,
+    /// The settings as given.
+    pub settings: FitSettings,
+    /// Optimizer label.
+    pub algorithm: String,
+    /// What the score is (`"1 − MS-SSIM"`); lower is better.
+    pub score_name: String,
+    /// The best score (a distance: lower is better, 0 = identical).
+    pub score: f64,
+    /// The fitted parameters.
+    pub params: DgmnParams,
+    /// The ranges of the fit.
+    pub ranges: ParamRanges,
+    /// The noise model of every render.
+    pub noise: NoiseModel,
+    /// Fitted parameters at an end of their range.
+    pub at_bounds: Vec<BoundHit>,
+    /// The camera measured in the photograph.
+    pub camera: CameraReport,
+    /// The photograph's sharp scene, if it could be derived.
+    pub scene: Option<SceneReport>,
+    /// The realism summary, if the scene could be measured: synthetic/real background noise
+    /// σ, synthetic/real edge width, low-pass structure error (see `realism.json`).
+    pub realism: Option<RealismSummary>,
+    /// Evaluations spent.
+    pub evaluations: u64,
+    /// Iterations completed.
+    pub iterations: usize,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// Wall time of the optimisation, seconds.
+    pub wall_s: f64,
+    /// Seconds inside rendering (summed over threads).
+    pub render_s: f64,
+    /// Seconds inside scoring (summed over threads).
+    pub score_s: f64,
+    /// Rayon threads.
+    pub threads: usize,
+    /// Fitted point in the normalised box `(0, 100)^d`, over `ranges`.
+    pub x_normalised: Vec<f64>,
+    /// Names of the normalised coordinates.
+    pub names: Vec<String>,
+}
+
+/// The headline numbers of a realism report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RealismSummary {
+    /// Synthetic / real background noise σ.
+    pub noise_ratio: f64,
+    /// Synthetic / real 10–90 % edge width.
+    pub edge_width_ratio: f64,
+    /// Low-pass structure error over the droplet region, relative to the contrast.
+    pub lowpass_error: f64,
+    /// Real background noise σ.
+    pub real_sigma: f64,
+    /// Synthetic background noise σ.
+    pub synthetic_sigma: f64,
+    /// Real edge width (px).
+    pub real_edge_px: f64,
+    /// Synthetic edge width (px).
+    pub synthetic_edge_px: f64,
+}
+
+impl From<&RealismReport> for RealismSummary {
+    fn from(r: &RealismReport) -> Self {
+        Self {
+            noise_ratio: r.noise_ratio,
+            edge_width_ratio: r.edge_width_ratio,
+            lowpass_error: r.lowpass_error,
+            real_sigma: r.real.background_sigma,
+            synthetic_sigma: r.synthetic.background_sigma,
+            real_edge_px: r.real.edge.width_px,
+            synthetic_edge_px: r.synthetic.edge.width_px,
+        }
+    }
+}
+
+/// Everything a fit produces, before it is written.
+pub struct FitOutputs {
+    /// `(file name, bytes)` in writing order (`report.json` last).
+    pub files: Vec<(String, Vec<u8>)>,
+    /// The report.
+    pub report: FitReport,
+    /// The synthetic image.
+    pub synthetic: ndarray::Array2<f32>,
+    /// The realism report, if the scene could be measured.
+    pub realism: Option<RealismReport>,
+    /// Why there is no realism report, if there is none.
+    pub realism_error: Option<String>,
+}
+
+fn out_err(what: &str, e: impl std::fmt::Display) -> FitError {
+    FitError::Invalid {
+        name: "output",
+        reason: format!("{what}: {e}"),
+    }
+}
+
+fn png16(img: &ndarray::Array2<f32>, what: &str) -> Result<Vec<u8>, FitError> {
+    dgmn_io::encode_png(img, dgmn_io::BitDepth::Sixteen).map_err(|e| out_err(what, e))
+}
+
+fn rgb_png(rgb: &dgmn_plot::Rgb, what: &str) -> Result<Vec<u8>, FitError> {
+    dgmn_io::encode_rgb_png(rgb.width, rgb.height, &rgb.data).map_err(|e| out_err(what, e))
+}
+
+/// The realism report of the fit's synthetic image (its own noise seed) against the photograph.
+///
+/// # Errors
+/// Rendering failures; no scene to measure; measurement failures.
+pub fn realism_of(
+    prep: &PreparedFit,
+    synthetic: &ndarray::Array2<f32>,
+) -> Result<RealismReport, FitError> {
+    let scene = prep.scene.as_ref().ok_or_else(|| {
+        out_err("realism", "the photograph's droplet could not be segmented")
+    })?;
+    compare(&prep.real, synthetic, scene, &RealismOptions::default())
+        .map_err(|e| out_err("realism", e))
+}
+
+/// The realism panel of a report.
+///
+/// # Errors
+/// Drawing failures.
+pub fn realism_panel(
+    real: &ndarray::Array2<f32>,
+    synthetic: &ndarray::Array2<f32>,
+    r: &RealismReport,
+    title: &str,
+) -> Result<dgmn_plot::Rgb, FitError> {
+    let nlf_pts = |s: &dgmn_measure::ImageStats| -> Vec<(f64, f64)> {
+        s.nlf.bins.iter().map(|b| (b.intensity, b.sigma)).collect()
+    };
+    let pg = |s: &dgmn_measure::ImageStats| -> Vec<(f64, f64)> {
+        let (lo, hi) = s.nlf.intensity_range().unwrap_or((0.0, 1.0));
+        (0..=40)
+            .map(|k| {
+                let i = lo + (hi - lo) * k as f64 / 40.0;
+                (i, s.nlf.sigma_at(i))
+            })
+            .collect()
+    };
+    let prof = |s: &dgmn_measure::ImageStats| -> Vec<(f64, f64)> {
+        s.edge
+            .profile
+            .offsets
+            .iter()
+            .zip(&s.edge.profile.values)
+            .map(|(&a, &b)| (a, b))
+            .filter(|p| p.0.abs() <= (4.0 * r.real.edge.width_px).clamp(8.0, 60.0))
+            .collect()
+    };
+    let panel = RealismPanel {
+        real,
+        synthetic,
+        contrast: r.contrast as f32,
+        nlf: vec![
+            Series {
+                label: "real (bins)".into(),
+                points: nlf_pts(&r.real),
+                line: false,
+                colour: 0,
+            },
+            Series {
+                label: "real σ²=aI+b".into(),
+                points: pg(&r.real),
+                line: true,
+                colour: 0,
+            },
+            Series {
+                label: "synthetic (bins)".into(),
+                points: nlf_pts(&r.synthetic),
+                line: false,
+                colour: 1,
+            },
+            Series {
+                label: "synthetic σ²=aI+b".into(),
+                points: pg(&r.synthetic),
+                line: true,
+                colour: 1,
+            },
+        ],
+        edge: vec![
+            Series {
+                label: "real".into(),
+                points: prof(&r.real),
+                line: true,
+                colour: 0,
+            },
+            Series {
+                label: "synthetic".into(),
+                points: prof(&r.synthetic),
+                line: true,
+                colour: 1,
+            },
+        ],
+        caption: vec![
+            title.to_string(),
+            format!(
+                "background noise σ: real {:.4}, synthetic {:.4} (ratio {:.2}); lag-1 noise correlation: real {:.2}, synthetic {:.2}",
+                r.real.background_sigma,
+                r.synthetic.background_sigma,
+                r.noise_ratio,
+                r.real.noise_correlation,
+                r.synthetic.noise_correlation
+            ),
+            format!(
+                "edge width 10–90 %: real {:.2} px, synthetic {:.2} px (ratio {:.2}); low-pass structure error {:.3} of the contrast (σ = {} px)",
+                r.real.edge.width_px,
+                r.synthetic.edge.width_px,
+                r.edge_width_ratio,
+                r.lowpass_error,
+                r.lowpass_sigma
+            ),
+        ],
+    };
+    dgmn_plot::realism::realism_panel(&panel).map_err(|e| out_err("realism.png", e))
+}
+
+fn file_name(p: &str) -> String {
+    std::path::Path::new(p)
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| p.to_string())
+}
+
+/// Build every output of a fit (see the module docs).
+///
+/// # Errors
+/// Rendering, measuring or drawing failures.
+pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutputs, FitError> {
+    let label = score_label(&prep.settings.metric);
+    let synthetic = prep.problem.render(&result.params)?;
+    let at_bounds = bound_hits(&prep.ranges, &result.params, prep.model);
+    let (realism, realism_error) = match realism_of(prep, &synthetic) {
+        Ok(r) => (Some(r), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    // params.toml
+    let pf = ParamsFile {
+        params: result.params,
+        model: Some(prep.model),
+        noise: Some(prep.noise),
+        noise_seed: Some(prep.settings.noise_seed),
+        ranges: Some(prep.ranges),
+    };
+    let mut text = format!(
+        "# DGMN parameters fitted by `dgmn fit` ({} on {}, {label} = {:.6}).\n\
+         # `dgmn degrade --ideal ideal.png --params params.toml --out s.png` reproduces synthetic.png;\n\
+         # `dgmn synth --fits DIR` generates training pairs with them.\n",
+        prep.algo.label(),
+        prep.real_name,
+        result.score,
+    );
+    for b in &at_bounds {
+        text.push_str(&format!(
+            "# {} = {} is at the {} end of its range [{}, {}]: {}\n",
+            b.name, b.value, b.end, b.range[0], b.range[1], b.hint
+        ));
+    }
+    text.push_str(&pf.to_toml_string());
+    files.push(("params.toml".into(), text.into_bytes()));
+    // fit.toml
+    let fit_text = format!(
+        "# The settings of this fit with ranges and noise resolved. Rerun it with\n\
+         # `dgmn fit --config fit.toml --real {} --out DIR`.\n{}",
+        prep.real_name,
+        prep.resolved.to_toml_string()
+    );
+    files.push(("fit.toml".into(), fit_text.into_bytes()));
+    // images
+    files.push(("synthetic.png".into(), png16(&synthetic, "synthetic.png")?));
+    files.push(("ideal.png".into(), png16(&prep.ideal, "ideal.png")?));
+    files.push(("real.png".into(), png16(&prep.real, "real.png")?));
+    // convergence
+    let mut csv = String::from("iteration,evaluations,best_score\n");
+    for (i, (f, e)) in result.history.iter().zip(&result.history_evals).enumerate() {
+        csv.push_str(&format!("{},{},{:.8}\n", i + 1, e, f));
+    }
+    files.push(("convergence.csv".into(), csv.into_bytes()));
+    let panel = ConvergencePanel {
+        title: format!(
+            "{} on {}: best {label} so far",
+            prep.algo.label(),
+            file_name(&prep.real_name)
+        ),
+        curves: vec![Curve {
+            label: String::new(),
+            points: result
+                .history
+                .iter()
+                .enumerate()
+                .map(|(i, &f)| ((i + 1) as f64, f))
+                .collect(),
+        }],
+    };
+    let y_label = format!("best {label} (lower is better)");
+    let svg = dgmn_plot::convergence_svg(std::slice::from_ref(&panel), 1, (720, 440), "iteration", &y_label)
+        .map_err(|e| out_err("convergence.svg", e))?;
+    files.push(("convergence.svg".into(), svg.into_bytes()));
+    let rgb = dgmn_plot::convergence_rgb(std::slice::from_ref(&panel), 1, (720, 440), "iteration", &y_label)
+        .map_err(|e| out_err("convergence.png", e))?;
+    files.push(("convergence.png".into(), rgb_png(&rgb, "convergence.png")?));
+    // panel.png
+    let tiles = vec![vec![
+        Tile {
+            image: &prep.ideal,
+            title: if prep.ideal_derived {
+                "ideal (from real)".into()
+            } else {
+                "ideal".into()
+            },
+            badge: None,
+        },
+        Tile {
+            image: &synthetic,
+            title: format!("synthetic ({}-{})", prep.model.to_string().to_uppercase(), prep.algo.label()),
+            badge: Some(format!("{label} {:.4}", result.score)),
+        },
+        Tile {
+            image: &prep.real,
+            title: format!("real: {}", file_name(&prep.real_name)),
+            badge: None,
+        },
+    ]];
+    let caption = format!(
+        "{} evaluations, {:.1} s; score {label}: 0 = identical, lower is better",
+        result.evaluations, result.wall_s
+    );
+    let rgb = dgmn_plot::tile_grid(&tiles, &[], Some(&caption), 2)
+        .map_err(|e| out_err("panel.png", e))?;
+    files.push(("panel.png".into(), rgb_png(&rgb, "panel.png")?));
+    // realism
+    if let Some(r) = &realism {
+        let json = serde_json::to_string_pretty(r).map_err(|e| out_err("realism.json", e))?;
+        files.push(("realism.json".into(), json.into_bytes()));
+        let title = format!(
+            "{}: {} fit with {label} {:.4}",
+            file_name(&prep.real_name),
+            prep.algo.label(),
+            result.score
+        );
+        let rgb = realism_panel(&prep.real, &synthetic, r, &title)?;
+        files.push(("realism.png".into(), rgb_png(&rgb, "realism.png")?));
+    }
+    // report.json
+    let scene = prep.scene.as_ref().map(|s| SceneReport {
+        used_as_ideal: prep.ideal_derived,
+        options: prep.settings.ideal.clone(),
+        threshold: s.threshold,
+        background: s.background,
+        transmission: s.transmission,
+        backlight_degree: s.backlight.degree,
+        backlight_unevenness: s.backlight.unevenness(),
+        spot: s.spot.clone(),
+        rim: s.rim.clone(),
+        components: s.components.clone(),
+        notes: s.notes.clone(),
+    });
+    let report = FitReport {
+        version: env!("CARGO_PKG_VERSION").into(),
+        real: prep.real_name.clone(),
+        ideal: prep
+            .ideal_name
+            .clone()
+            .unwrap_or_else(|| "derived from the real image".into()),
+        settings: prep.settings.clone(),
+        algorithm: prep.algo.label().into(),
+        score_name: label.clone(),
+        score: result.score,
+        params: result.params,
+        ranges: prep.ranges,
+        noise: prep.noise,
+        at_bounds,
+        camera: prep.camera.clone(),
+        scene,
+        realism: realism.as_ref().map(RealismSummary::from),
+        evaluations: result.evaluations,
+        iterations: result.iterations,
+        stop_reason: format!("{:?}", result.stop_reason),
+        wall_s: result.wall_s,
+        render_s: result.time.render_s,
+        score_s: result.time.score_s,
+        threads: rayon::current_num_threads(),
+        x_normalised: result.x.clone(),
+        names: prep.problem.names(),
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(|e| out_err("report.json", e))?;
+    files.push(("report.json".into(), json.into_bytes()));
+    Ok(FitOutputs {
+        files,
+        report,
+        synthetic,
+        realism,
+        realism_error,
+    })
+}
+
+/// The lines a fit prints: score, measured camera, parameters at bounds, realism.
+pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
+    let r = &out.report;
+    let mut lines = vec![format!(
+        "{} {} = {:.5} after {} evaluations in {:.2} s (lower is better)",
+        r.algorithm, r.score_name, r.score, r.evaluations, r.wall_s
+    )];
+    match &prep.camera.noise {
+        Some(n) => lines.push(format!(
+            "noise measured: σ {:.4} (σ² = {:.3e}·I + {:.3e}, lag-1 correlation {:.2}); rendered as {}",
+            n.sigma,
+            n.a,
+            n.b,
+            n.lag1_correlation,
+            prep.noise.describe()
+        )),
+        None => lines.push(format!("noise: {}", prep.noise.describe())),
+    }
+    if let Some(w) = prep.camera.edge_width_px() {
+        let dir = prep
+            .camera
+            .blur()
+            .map(|b| {
+                format!(
+                    ", largest blur along {:.0}°{}",
+                    b.direction_deg,
+                    if b.significant { "" } else { " (weak)" }
+                )
+            })
+            .unwrap_or_default();
+        lines.push(format!("edge width measured: {w:.2} px (10–90 %){dir}"));
+    }
+    for b in &r.at_bounds {
+        lines.push(format!(
+            "at a range end: {} = {} ({} end of [{}, {}]); {}",
+            b.name, b.value, b.end, b.range[0], b.range[1], b.hint
+        ));
+    }
+    match (&r.realism, &out.realism_error) {
+        (Some(s), _) => lines.push(format!(
+            "realism: noise σ ratio {:.2}, edge width ratio {:.2}, low-pass structure error {:.3} (synthetic/real; see realism.png)",
+            s.noise_ratio, s.edge_width_ratio, s.lowpass_error
+        )),
+        (None, Some(e)) => lines.push(format!("realism: not measured ({e})")),
+        (None, None) => {}
+    }
+    lines
+}

@@ -1,0 +1,257 @@
+//! The settings of one fit: everything that decides its result, loadable from TOML (a `[fit]`
+//! table or top-level keys) and written back by every fit as `fit.toml`, so a fit can be rerun
+//! from its own outputs.
+
+use crate::camera::NoiseChoice;
+use crate::error::FitError;
+use dgmn_degrade::{NoiseModel, ParamRanges};
+use dgmn_droplet::SegmentOptions;
+use serde::{Deserialize, Serialize};
+
+/// The default optimizer of a fit: L-SHADE, chosen on the evidence of the droplet studies
+/// (`cargo xtask table4`, `cargo xtask recovery`; see the README, "Which metric, which
+/// algorithm"). At the paper's 15 agents × 50 iterations it spends about 500 evaluations,
+/// against MISABO's 2,265, and reaches scores at least as good (paired by noise seed, better on
+/// the fixtures, no different on the photographs); at equal evaluations it beats MISABO's
+/// best-so-far on both image sets; its recovery of hidden parameters does not differ
+/// significantly; and it shows no centre bias on the shifted benchmark functions, where MISABO
+/// does. MISABO stays available as `--algo misabo`.
+pub const DEFAULT_ALGO: &str = "lshade";
+
+/// The default metric of a fit: MS-SSIM (as the distance 1 − MS-SSIM), chosen by the recovery
+/// study (`cargo xtask recovery`): on the fixtures with hidden parameters it gave the lowest
+/// noise-free render error of the fitted parameters (median RMSE 0.56 gray levels of 255,
+/// against 1.09 for SSIM and 1.31 for the weight-free `sdists`), with every algorithm. Like
+/// `sdists` it needs no download. The droplet tables (Tables 4–6) keep `sdists`, the
+/// weight-free stand-in for the paper's DISTS.
+pub const DEFAULT_FIT_METRIC: &str = "ms-ssim";
+
+/// How the parameter ranges of a fit are chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RangesSetting {
+    /// `"camera"` (default: sized by the photograph's own blur, see [`crate::camera`]) or
+    /// `"paper"` (Table 3).
+    Named(RangesName),
+    /// Explicit ranges (Table 3 layout; keys left out keep Table 3's values).
+    Explicit(ParamRanges),
+}
+
+/// The named range choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RangesName {
+    /// Sized by the photograph's blur.
+    Camera,
+    /// The paper's Table 3.
+    Paper,
+}
+
+impl Default for RangesSetting {
+    fn default() -> Self {
+        Self::Named(RangesName::Camera)
+    }
+}
+
+/// How the noise of a fit is chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum NoiseSetting {
+    /// `"measured"` (default), `"measured-eq1"` or `"paper"` (see [`NoiseChoice`]).
+    Named(NoiseChoice),
+    /// An explicit noise model (`kind = "poisson_gaussian"`, `a`, `b`; `kind =
+    /// "intensity_dependent"`, `sigma_min`, `sigma_max`; `kind = "fixed"`, `sigma`; `kind =
+    /// "none"`).
+    Explicit(NoiseModel),
+}
+
+impl Default for NoiseSetting {
+    fn default() -> Self {
+        Self::Named(NoiseChoice::Measured)
+    }
+}
+
+/// Everything that decides a fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitSettings {
+    /// Optimizer name (see `dgmn_optim::algorithms::AlgoSpec`).
+    pub algo: String,
+    /// Population size.
+    pub agents: usize,
+    /// Iterations.
+    pub iters: usize,
+    /// Metric name (see `dgmn_iqa::metric_by_name`).
+    pub metric: String,
+    /// Degradation model name (`m1`, `m2`, `m3`, `dgmn`).
+    pub model: String,
+    /// Optimizer seed.
+    pub seed: u64,
+    /// Noise seed, fixed during the fit (common random numbers).
+    pub noise_seed: u64,
+    /// `parallel` or `faithful`.
+    pub mode: String,
+    /// The parameter ranges.
+    pub ranges: RangesSetting,
+    /// The noise.
+    pub noise: NoiseSetting,
+    /// How the ideal image is derived from the photograph (when none is given).
+    pub ideal: SegmentOptions,
+}
+
+impl Default for FitSettings {
+    fn default() -> Self {
+        Self {
+            algo: DEFAULT_ALGO.into(),
+            agents: 15,
+            iters: 50,
+            metric: DEFAULT_FIT_METRIC.into(),
+            model: "dgmn".into(),
+            seed: 1,
+            noise_seed: 0,
+            mode: "parallel".into(),
+            ranges: RangesSetting::default(),
+            noise: NoiseSetting::default(),
+            ideal: SegmentOptions::default(),
+        }
+    }
+}
+
+impl FitSettings {
+    /// The settings of the paper's protocol: Table 3, the paper's noise, the paper's ideal
+    /// (one background level, the spot filled dark).
+    pub fn paper() -> Self {
+        Self {
+            ranges: RangesSetting::Named(RangesName::Paper),
+            noise: NoiseSetting::Named(NoiseChoice::Paper),
+            ideal: SegmentOptions::paper(),
+            ..Self::default()
+        }
+    }
+
+    /// Parse TOML: either a `[fit]` table (other top-level tables are ignored, so a fit's
+    /// `fit.toml` and a study's protocol can share a file) or the keys at the top level.
+    ///
+    /// # Errors
+    /// TOML syntax, unknown keys and wrong types, naming them.
+    pub fn from_toml_str(text: &str) -> Result<Self, FitError> {
+        let bad = |reason: String| FitError::Invalid {
+            name: "fit settings",
+            reason,
+        };
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.to_string()))?;
+        let body = match table.remove("fit") {
+            Some(toml::Value::Table(t)) => t,
+            Some(other) => {
+                return Err(bad(format!(
+                    "`fit` must be a table ([fit]), found a {}",
+                    other.type_str()
+                )));
+            }
+            None => table,
+        };
+        let s: Self = body
+            .try_into()
+            .map_err(|e: toml::de::Error| bad(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The settings as a `[fit]` table.
+    pub fn to_toml_string(&self) -> String {
+        #[derive(Serialize)]
+        struct Wrap<'a> {
+            fit: &'a FitSettings,
+        }
+        toml::to_string(&Wrap { fit: self }).unwrap_or_default()
+    }
+
+    /// Check what can be checked without the images.
+    ///
+    /// # Errors
+    /// Zero agents or iterations, invalid explicit ranges, noise or ideal options.
+    pub fn validate(&self) -> Result<(), FitError> {
+        if self.agents == 0 {
+            return Err(FitError::Invalid {
+                name: "agents",
+                reason: "must be at least 1 (the default is 15)".into(),
+            });
+        }
+        if self.iters == 0 {
+            return Err(FitError::Invalid {
+                name: "iterations",
+                reason: "must be at least 1 (the default is 50)".into(),
+            });
+        }
+        if let RangesSetting::Explicit(r) = &self.ranges {
+            r.validate().map_err(|e| FitError::Invalid {
+                name: "ranges",
+                reason: e.to_string(),
+            })?;
+        }
+        if let NoiseSetting::Explicit(n) = &self.noise {
+            n.validate().map_err(|e| FitError::Invalid {
+                name: "noise",
+                reason: e.to_string(),
+            })?;
+        }
+        self.ideal.validate().map_err(|e| FitError::Invalid {
+            name: "ideal",
+            reason: e.to_string(),
+        })?;
+        Ok(())
+    }
+}
+
+/// What a fit's score means, for people: `"1 − MS-SSIM"` for the similarity metrics (the fit
+/// minimises the distance), the metric's name for the distances. Lower is better for all.
+pub fn score_label(metric: &str) -> String {
+    match metric.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+        "ms-ssim" | "msssim" => "1 − MS-SSIM".into(),
+        "ssim" => "1 − SSIM".into(),
+        "dists" => "DISTS".into(),
+        "sdists" => "sDISTS".into(),
+        other => other.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_both_layouts() {
+        let s = FitSettings {
+            ranges: RangesSetting::Explicit(ParamRanges::table3()),
+            noise: NoiseSetting::Explicit(NoiseModel::PoissonGaussian { a: 1e-4, b: 1e-6 }),
+            ..FitSettings::default()
+        };
+        let text = s.to_toml_string();
+        assert_eq!(FitSettings::from_toml_str(&text).unwrap(), s, "{text}");
+        let top = FitSettings::from_toml_str("algo = \"misabo\"\nranges = \"paper\"\n").unwrap();
+        assert_eq!(top.algo, "misabo");
+        assert_eq!(top.ranges, RangesSetting::Named(RangesName::Paper));
+        assert_eq!(FitSettings::from_toml_str("").unwrap(), FitSettings::default());
+        let paper = FitSettings::paper();
+        assert_eq!(FitSettings::from_toml_str(&paper.to_toml_string()).unwrap(), paper);
+    }
+
+    #[test]
+    fn bad_settings_name_the_key() {
+        let e = FitSettings::from_toml_str("agnets = 3").unwrap_err().to_string();
+        assert!(e.contains("agnets"), "{e}");
+        let e = FitSettings::from_toml_str("agents = 0").unwrap_err().to_string();
+        assert!(e.contains("agents"), "{e}");
+        let e = FitSettings::from_toml_str("ranges = \"wide\"").unwrap_err().to_string();
+        assert!(e.contains("ranges") || e.contains("wide"), "{e}");
+        let e = FitSettings::from_toml_str("fit = 3").unwrap_err().to_string();
+        assert!(e.contains("table"), "{e}");
+    }
+
+    #[test]
+    fn score_labels() {
+        assert_eq!(score_label("ms-ssim"), "1 − MS-SSIM");
+        assert_eq!(score_label("SSIM"), "1 − SSIM");
+        assert_eq!(score_label("dists"), "DISTS");
+    }
+}

@@ -141,8 +141,23 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
         options.validate().context("--fixed-sigma")?;
     }
     let ideal = dgmn_io::read_gray(&args.ideal).context("--ideal")?;
-    let out = dgmn_degrade::degrade(ideal.view(), &params, model, &options, seed)
-        .context("degradation failed")?;
+    // A fit's params.toml records the ranges it was planned for: planning the same FFT grid
+    // reproduces its synthetic image exactly (another padding changes the last bits).
+    let out = match &file.ranges {
+        Some(r) => {
+            let renderer =
+                dgmn_degrade::Renderer::new(ideal.view(), &r.including(&params), options.clone())
+                    .context("degradation failed")?;
+            let mut scratch = renderer.scratch();
+            let mut out = ndarray::Array2::zeros(renderer.dim());
+            renderer
+                .render(&params, model, seed, &mut scratch, &mut out)
+                .context("degradation failed")?;
+            out
+        }
+        None => dgmn_degrade::degrade(ideal.view(), &params, model, &options, seed)
+            .context("degradation failed")?,
+    };
     dgmn_io::write_gray(&args.out, &out, bits)?;
     let noise = match seed {
         Some(_) => options.noise_for(model),

@@ -78,8 +78,9 @@ pub struct Args {
     /// the half-circle), `paper` (Table 3), or a TOML file in Table 3's layout.
     #[arg(long)]
     pub ranges: Option<String>,
-    /// Override one range, e.g. `--set-range kv=0:80` (repeatable). Names: na, kd, ks, gk,
-    /// gs, kv, theta.
+    /// Override one range after the ranges are chosen (camera ranges too), e.g.
+    /// `--set-range kv=0:80` (repeatable, once per name). Names: na, kd, ks, gk, gs, kv,
+    /// theta.
     #[arg(long = "set-range", value_name = "NAME=LO:HI")]
     pub set_range: Vec<String>,
     /// Noise: `measured` (default: the photograph's Poisson–Gaussian noise level function),
@@ -180,27 +181,7 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
             }
         };
     }
-    if !args.set_range.is_empty() {
-        let mut base = match &s.ranges {
-            RangesSetting::Explicit(r) => *r,
-            RangesSetting::Named(RangesName::Paper) => ParamRanges::table3(),
-            RangesSetting::Named(RangesName::Camera) => {
-                return Err(anyhow!(
-                    "--set-range needs explicit ranges: combine it with `--ranges paper` or a \
-                     ranges file (or copy the camera ranges from a fit's fit.toml)"
-                ));
-            }
-        };
-        let mut seen = std::collections::HashSet::new();
-        for spec in &args.set_range {
-            let name = spec.split('=').next().unwrap_or("").trim().to_ascii_lowercase();
-            if !seen.insert(name.clone()) {
-                return Err(anyhow!("--set-range {name} is given twice"));
-            }
-            base.apply_set_range(spec)?;
-        }
-        s.ranges = RangesSetting::Explicit(base);
-    }
+    s.set_range.extend(args.set_range.iter().cloned());
     if let Some(n) = &args.noise {
         s.noise = NoiseSetting::Named(n.parse().map_err(|e: String| anyhow!("--noise: {e}"))?);
     }
@@ -305,8 +286,16 @@ pub fn run(args: Args) -> Result<()> {
         writeln!(out, "{l}")?;
     }
     writeln!(out, "panel:      {}", args.out.join("panel.png").display())?;
-    writeln!(out, "realism:    {}", args.out.join("realism.png").display())?;
-    writeln!(out, "parameters: {}", args.out.join("params.toml").display())?;
+    writeln!(
+        out,
+        "realism:    {}",
+        args.out.join("realism.png").display()
+    )?;
+    writeln!(
+        out,
+        "parameters: {}",
+        args.out.join("params.toml").display()
+    )?;
     writeln!(out, "all outputs in {}", args.out.display())?;
     out.flush()?;
     if interrupted {

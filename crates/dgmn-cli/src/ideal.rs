@@ -76,6 +76,21 @@ pub struct Args {
     /// With --from: do not anti-alias the painted outline.
     #[arg(long, requires = "from")]
     pub no_antialias: bool,
+    /// With --from: the backlight of the ideal: poly2 (default: a field fitted to the
+    /// background), poly1–poly4, or flat (the paper's one level).
+    #[arg(long, requires = "from")]
+    pub backlight: Option<String>,
+    /// With --from: the bright central spot: copy (default: the photograph's own), level, or
+    /// none (filled dark, as the paper).
+    #[arg(long, requires = "from")]
+    pub keep_spot: Option<String>,
+    /// With --from: the bright rim ring outside the outline: auto (default) or none.
+    #[arg(long, requires = "from")]
+    pub rim: Option<String>,
+    /// With --from: the paper's ideal (flat backlight, spot filled dark, no rim); the three
+    /// options above override it.
+    #[arg(long, requires = "from")]
+    pub paper: bool,
     /// Bits per sample of PNG/TIFF output: 8 or 16 (.npy is float32).
     #[arg(long, default_value = "16")]
     pub bits: String,
@@ -211,14 +226,28 @@ fn from_real(
         dgmn_io::FileKind::from_path(m).context("--mask-out")?;
     }
     let img = dgmn_io::read_gray(real)?;
-    let opts = SegmentOptions {
+    let base = if args.paper {
+        SegmentOptions::paper()
+    } else {
+        SegmentOptions::default()
+    };
+    let mut opts = SegmentOptions {
         smooth_sigma: args.sigma,
         threshold: args.threshold,
         min_area_px: args.min_area,
         antialias: !args.no_antialias,
         droplet_quantile: args.droplet_quantile,
-        ..Default::default()
+        ..base
     };
+    if let Some(b) = &args.backlight {
+        opts.backlight = b.parse().context("--backlight")?;
+    }
+    if let Some(v) = &args.keep_spot {
+        opts.spot = v.parse().context("--keep-spot")?;
+    }
+    if let Some(v) = &args.rim {
+        opts.rim = v.parse().context("--rim")?;
+    }
     let res = ideal_from_real(&img, &opts)
         .with_context(|| format!("{}: cannot derive an ideal image", real.display()))?;
     dgmn_io::write_gray(&args.out, &res.ideal, bits)?;
@@ -237,6 +266,13 @@ fn from_real(
         "droplet": res.droplet,
         "filled_px": res.filled_px,
         "components": res.components,
+        "options": opts,
+        "transmission": res.transmission,
+        "backlight_degree": res.backlight.degree,
+        "backlight_unevenness": res.backlight.unevenness(),
+        "spot": res.spot,
+        "rim": res.rim,
+        "notes": res.notes,
     }))
 }
 

@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod compare;
 mod degrade;
 mod fit;
 mod ideal;
@@ -34,6 +35,8 @@ enum Command {
     Metric(metric::Args),
     /// Fit DGMN parameters so that a synthetic image matches a real one.
     Fit(fit::Args),
+    /// Realism report of a synthetic image against a photograph (noise, edges, structure).
+    Compare(compare::Args),
     /// Generate a paired (sharp, degraded) dataset for restoration training.
     Synth(synth::Args),
 }
@@ -62,5 +65,6 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Metric(a) => metric::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }

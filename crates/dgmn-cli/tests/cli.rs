@@ -54,15 +54,21 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         .unwrap();
     let stdout = ok(&o);
     assert!(stdout.contains("panel.png"), "{stdout}");
+    assert!(stdout.contains("1 − MS-SSIM"), "{stdout}");
+    assert!(stdout.contains("noise measured"), "{stdout}");
     for f in [
         "params.toml",
+        "fit.toml",
         "synthetic.png",
         "ideal.png",
         "real.png",
         "convergence.csv",
         "convergence.svg",
+        "convergence.png",
         "report.json",
         "panel.png",
+        "realism.json",
+        "realism.png",
     ] {
         assert!(out.join(f).is_file(), "missing {f}");
     }
@@ -75,11 +81,13 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         .collect();
     assert!(!best.is_empty());
     assert!(best.windows(2).all(|w| w[1] <= w[0]), "{best:?}");
-    // report.json names the default metric; its score is the last row's (CSV rounds).
+    // report.json names the default metric and the score's meaning; its score is the last
+    // row's (CSV rounds); it records ranges, noise and the measured camera.
     let report: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    assert_eq!(report["metric"], "ms-ssim");
-    assert_eq!(report["seed"], 5);
+    assert_eq!(report["settings"]["metric"], "ms-ssim");
+    assert_eq!(report["settings"]["seed"], 5);
+    assert_eq!(report["score_name"], "1 − MS-SSIM");
     let score = report["score"].as_f64().unwrap();
     let last = *best.last().unwrap();
     assert!(
@@ -87,8 +95,12 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         "{score} vs {last}"
     );
     assert!(report["evaluations"].as_u64().unwrap() > 4);
+    assert!(report["ranges"]["kd"].is_array(), "{}", report["ranges"]);
+    assert_eq!(report["noise"]["kind"], "poisson_gaussian");
+    assert!(report["camera"]["noise"]["sigma"].as_f64().unwrap() > 0.0);
+    assert!(report["realism"]["noise_ratio"].as_f64().unwrap() > 0.0);
 
-    // The fitted parameters load in `dgmn degrade`.
+    // The fitted parameters reproduce synthetic.png through `dgmn degrade`, byte for byte.
     let degraded = dir.path().join("degraded.png");
     ok(&dgmn()
         .arg("degrade")
@@ -100,14 +112,17 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         .arg(&degraded)
         .output()
         .unwrap());
-    assert!(degraded.is_file());
+    let same = |a: &Path, b: &Path| fs::read(a).unwrap() == fs::read(b).unwrap();
+    assert!(
+        same(&degraded, &out.join("synthetic.png")),
+        "dgmn degrade --params params.toml does not reproduce synthetic.png"
+    );
 
-    // Same seed, same result.
+    // Same seed, same result; and a rerun from the fit's own fit.toml gives the same fit.
     let out2 = dir.path().join("fit2");
     ok(&dgmn()
-        .args([
-            "fit", "--quiet", "--agents", "4", "--iters", "3", "--seed", "5",
-        ])
+        .args(["fit", "--quiet", "--config"])
+        .arg(out.join("fit.toml"))
         .arg("--real")
         .arg(fixture("X1.png"))
         .arg("--out")
@@ -118,6 +133,26 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         serde_json::from_str(&fs::read_to_string(out2.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["x_normalised"], report2["x_normalised"]);
     assert_eq!(report["score"], report2["score"]);
+    assert!(same(
+        &out.join("synthetic.png"),
+        &out2.join("synthetic.png")
+    ));
+
+    // An earlier fit's extra files do not survive a new fit into the same directory.
+    fs::write(out2.join("realism.json"), "stale").unwrap();
+    ok(&dgmn()
+        .args(["fit", "--quiet", "--agents", "4", "--iters", "2", "--ideal"])
+        .arg(fixture("ideal/X1.png"))
+        .arg("--real")
+        .arg(fixture("X1.png"))
+        .arg("--out")
+        .arg(&out2)
+        .output()
+        .unwrap());
+    assert_ne!(
+        fs::read_to_string(out2.join("realism.json")).unwrap(),
+        "stale"
+    );
 }
 
 #[test]
@@ -145,6 +180,45 @@ fn fit_bad_inputs_are_clear_errors() {
     fails_with(&run(&["--model", "m9"], &x1), "m9");
     fails_with(&run(&["--metric", "dists"], &x1), "dists");
     fails_with(&run(&["--set-range", "theta=10:-10"], &x1), "theta");
+    fails_with(
+        &run(&["--ranges", "paper", "--set-range", "kd=12:40"], &x1),
+        "odd",
+    );
+    fails_with(
+        &run(&["--set-range", "kv=0:9", "--set-range", "kv=0:8"], &x1),
+        "twice",
+    );
+    fails_with(&run(&["--agents", "0"], &x1), "agents");
+    fails_with(&run(&["--noise", "loud"], &x1), "loud");
+    fails_with(&run(&["--ranges", "wide"], &x1), "wide");
+    // A uniform image: no droplet.
+    let flat = dir.path().join("flat.png");
+    ok(&dgmn()
+        .args([
+            "ideal",
+            "--shape",
+            "round",
+            "--size",
+            "64",
+            "--diameter",
+            "1",
+            "--out",
+        ])
+        .arg(&flat)
+        .output()
+        .unwrap());
+    fails_with(&run(&[], &flat), "droplet");
+    // An unwritable --out is found before the optimisation.
+    let file = dir.path().join("a-file");
+    fs::write(&file, "x").unwrap();
+    let o = dgmn()
+        .args(["fit", "--quiet", "--real"])
+        .arg(&x1)
+        .arg("--out")
+        .arg(file.join("sub"))
+        .output()
+        .unwrap();
+    fails_with(&o, "output directory");
 }
 
 #[test]

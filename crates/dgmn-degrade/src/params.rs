@@ -385,7 +385,12 @@ impl ParamRanges {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| bad(format!("the {which} end `{}` is not a finite number", t.trim())))
+                .ok_or_else(|| {
+                    bad(format!(
+                        "the {which} end `{}` is not a finite number",
+                        t.trim()
+                    ))
+                })
         };
         let (lo, hi) = (num(lo, "lower")?, num(hi, "upper")?);
         let odd = |v: f64, which: &str| -> Result<usize> {

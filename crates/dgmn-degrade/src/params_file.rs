@@ -88,9 +88,9 @@ impl ParamsFile {
     /// [`DgmnParams::validate`], [`NoiseModel::validate`] and
     /// [`ParamRanges::validate`] reject.
     pub fn from_toml_str(s: &str) -> Result<Self> {
-        let mut table: toml::Table = s.parse().map_err(|e: toml::de::Error| {
-            DegradeError::Toml(e.to_string())
-        })?;
+        let mut table: toml::Table = s
+            .parse()
+            .map_err(|e: toml::de::Error| DegradeError::Toml(e.to_string()))?;
         let mut extras = toml::Table::new();
         for key in ["model", "noise_seed", "noise", "ranges"] {
             if let Some(v) = table.remove(key) {
@@ -172,8 +172,8 @@ mod tests {
         ))
         .unwrap_err();
         assert!(e.to_string().contains("poisson_gaussian"), "{e}");
-        let e = ParamsFile::from_toml_str(&format!("{base}\n[noise]\nkind = \"loud\"\n"))
-            .unwrap_err();
+        let e =
+            ParamsFile::from_toml_str(&format!("{base}\n[noise]\nkind = \"loud\"\n")).unwrap_err();
         assert!(e.to_string().contains("loud"), "{e}");
     }
 }

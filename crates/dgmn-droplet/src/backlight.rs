@@ -106,7 +106,11 @@ impl BacklightField {
             lo = lo.min(f64::from(v));
             hi = hi.max(f64::from(v));
         }
-        if lo > 0.0 { hi / lo - 1.0 } else { f64::INFINITY }
+        if lo > 0.0 {
+            hi / lo - 1.0
+        } else {
+            f64::INFINITY
+        }
     }
 }
 
@@ -322,7 +326,9 @@ mod tests {
         }
         let f = fit_backlight(&img, &bg, Backlight::Polynomial { degree: 2 }).unwrap();
         assert_eq!(f.degree, 2);
-        let err = (&f.field - &truth).mapv(f32::abs).fold(0f32, |a, &b| a.max(b));
+        let err = (&f.field - &truth)
+            .mapv(f32::abs)
+            .fold(0f32, |a, &b| a.max(b));
         assert!(err < 1e-4, "max error {err}");
         let flat = fit_backlight(&img, &bg, Backlight::Flat).unwrap();
         assert!(flat.coefficients.is_empty());

@@ -28,9 +28,9 @@ pub mod scene;
 mod segment;
 mod spec;
 
+pub use backlight::{Backlight, BacklightField, fit_backlight};
 pub use random::{RandomDropletConfig, sample_seed, splitmix64};
 pub use render::{render_ideal, render_ideal_into};
-pub use backlight::{Backlight, BacklightField, fit_backlight};
 pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};
 pub use segment::{
     Component, IdealFromReal, SegmentOptions, gaussian_smooth, ideal_from_real, otsu_threshold,

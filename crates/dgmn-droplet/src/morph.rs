@@ -168,7 +168,6 @@ pub(crate) fn bilinear(img: &Array2<f32>, y: f64, x: f64) -> f32 {
     top * (1.0 - fy) + bot * fy
 }
 
-
 /// Exact Euclidean distance (px) from every pixel to the nearest `true` pixel of `mask`
 /// (0 on the mask; `f32::INFINITY` everywhere when the mask is empty): the separable
 /// lower-envelope algorithm of Felzenszwalb & Huttenlocher (2012), "Distance transforms of
@@ -178,8 +177,12 @@ pub(crate) fn distance_to(mask: &Array2<bool>) -> Array2<f32> {
     const BIG: f64 = 1e20;
     let mut f = Array2::<f64>::from_shape_fn((h, w), |(r, c)| if mask[[r, c]] { 0.0 } else { BIG });
     let n = h.max(w);
-    let (mut v, mut z, mut d, mut line) =
-        (vec![0usize; n], vec![0f64; n + 1], vec![0f64; n], vec![0f64; n]);
+    let (mut v, mut z, mut d, mut line) = (
+        vec![0usize; n],
+        vec![0f64; n + 1],
+        vec![0f64; n],
+        vec![0f64; n],
+    );
     let mut pass = |line: &mut [f64], d: &mut [f64]| {
         let len = line.len();
         let mut k = 0usize;
@@ -230,7 +233,13 @@ pub(crate) fn distance_to(mask: &Array2<bool>) -> Array2<f32> {
             f[[r, c]] = line[r];
         }
     }
-    f.mapv(|v| if v >= BIG * 0.5 { f32::INFINITY } else { v.sqrt() as f32 })
+    f.mapv(|v| {
+        if v >= BIG * 0.5 {
+            f32::INFINITY
+        } else {
+            v.sqrt() as f32
+        }
+    })
 }
 
 #[cfg(test)]

@@ -181,7 +181,11 @@ pub(crate) fn detect_rim(
             v += var[j] * counts[j] as f64;
             c += counts[j] as f64;
         }
-        if c > 1.0 { (v / c / c).sqrt() } else { f64::INFINITY }
+        if c > 1.0 {
+            (v / c / c).sqrt()
+        } else {
+            f64::INFINITY
+        }
     };
     // Significant, at least 0.5 % of the backlight, and a bump: it falls back below half its
     // peak beyond it within the search reach (a plateau is a backlight misfit, not a ring).

@@ -4,7 +4,9 @@ use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
 use crate::backlight::{Backlight, BacklightField, fit_backlight};
-use crate::morph::{bilinear, components, dilate, distance_to, erode, median, quantile, reach_from_border};
+use crate::morph::{
+    bilinear, components, dilate, distance_to, erode, median, quantile, reach_from_border,
+};
 use crate::scene::{RimInfo, RimMode, SpotInfo, SpotMode, detect_rim};
 use crate::{DropletError, Result};
 
@@ -426,14 +428,15 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
 
     // Flat levels (the paper's ideal, and the reported `background`/`droplet`).
     let near = dilate(&mask, opts.level_band_px);
-    let mut bg_vals: Vec<f32> = ndarray::Zip::from(img)
-        .and(&near)
-        .fold(Vec::new(), |mut v, &x, &n| {
-            if !n {
-                v.push(x);
-            }
-            v
-        });
+    let mut bg_vals: Vec<f32> =
+        ndarray::Zip::from(img)
+            .and(&near)
+            .fold(Vec::new(), |mut v, &x, &n| {
+                if !n {
+                    v.push(x);
+                }
+                v
+            });
     if bg_vals.is_empty() {
         bg_vals = ndarray::Zip::from(img)
             .and(&mask)
@@ -549,7 +552,15 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let prelim = fit_backlight(img, &samples_beyond(band + 7.0), opts.backlight)
         .or_else(|_| fit_backlight(img, &samples_beyond(band), opts.backlight))?;
     let tau0 = droplet / background;
-    let edge_width = quick_edge_width(&smooth, &mask, &dark, &dist_out, &dist_in, &prelim.field, tau0);
+    let edge_width = quick_edge_width(
+        &smooth,
+        &mask,
+        &dark,
+        &dist_out,
+        &dist_in,
+        &prelim.field,
+        tau0,
+    );
     let margin = band + (1.5 * edge_width).max(3.0);
     let backlight = match fit_backlight(img, &samples_beyond(margin), opts.backlight) {
         Ok(f) if f.samples >= 200 => f,
@@ -575,15 +586,15 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         .map_collect(|&m, &d, &di| m && !d && di >= 2.0);
     let spot_px = spot_region.iter().filter(|v| **v).count();
     let spot = if opts.spot != SpotMode::None && spot_px >= 4 {
-        let ratios: Vec<f32> = ndarray::Zip::from(&smooth)
-            .and(b)
-            .and(&spot_region)
-            .fold(Vec::new(), |mut v, &x, &bb, &s| {
+        let ratios: Vec<f32> = ndarray::Zip::from(&smooth).and(b).and(&spot_region).fold(
+            Vec::new(),
+            |mut v, &x, &bb, &s| {
                 if s {
                     v.push(x / bb.max(1e-6));
                 }
                 v
-            });
+            },
+        );
         let peak = ratios.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         Some(SpotInfo {
             area_px: spot_px,
@@ -611,7 +622,8 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let rim = if opts.rim == RimMode::Auto {
         let reach = (3.0 * edge_width + 6.0).clamp(8.0, 40.0);
         let nbins = ((reach + 10.0) / 0.5) as usize;
-        let (mut sum, mut sum2, mut cnt) = (vec![0f64; nbins], vec![0f64; nbins], vec![0usize; nbins]);
+        let (mut sum, mut sum2, mut cnt) =
+            (vec![0f64; nbins], vec![0f64; nbins], vec![0usize; nbins]);
         for ((idx, &d), &x) in dist_out.indexed_iter().zip(img.iter()) {
             if d <= 0.0 || !d.is_finite() {
                 continue;
@@ -626,7 +638,13 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
             cnt[k] += 1;
         }
         let mean: Vec<f64> = (0..nbins)
-            .map(|k| if cnt[k] > 0 { sum[k] / cnt[k] as f64 } else { 0.0 })
+            .map(|k| {
+                if cnt[k] > 0 {
+                    sum[k] / cnt[k] as f64
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let var: Vec<f64> = (0..nbins)
             .map(|k| {
@@ -675,7 +693,10 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         for c in 0..w {
             let m = mask[[r, c]];
             let cov = coverage(r, c, m);
-            let outside = 1.0 + rim.as_ref().map_or(0.0, |ri| ri.excess_at(dist_out[[r, c]]));
+            let outside = 1.0
+                + rim
+                    .as_ref()
+                    .map_or(0.0, |ri| ri.excess_at(dist_out[[r, c]]));
             let inside = match &spot {
                 Some(s) if s.mode == SpotMode::Copy && spot_zone[[r, c]] => {
                     transmission.max(smooth[[r, c]] / b[[r, c]].max(1e-6))
@@ -722,10 +743,19 @@ fn quick_edge_width(
     tau_d: f32,
 ) -> f32 {
     let (h, w) = mask.dim();
-    let spot_near = dilate(&ndarray::Zip::from(mask).and(dark).map_collect(|&m, &d| m && !d), 3);
+    let spot_near = dilate(
+        &ndarray::Zip::from(mask)
+            .and(dark)
+            .map_collect(|&m, &d| m && !d),
+        3,
+    );
     let mut between = 0usize;
     for ((idx, &s), &b) in smooth.indexed_iter().zip(backlight.iter()) {
-        let near = if mask[idx] { dist_in[idx] <= 40.0 } else { dist_out[idx] <= 40.0 };
+        let near = if mask[idx] {
+            dist_in[idx] <= 40.0
+        } else {
+            dist_out[idx] <= 40.0
+        };
         if !near || spot_near[idx] {
             continue;
         }

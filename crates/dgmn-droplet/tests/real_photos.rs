@@ -173,8 +173,12 @@ fn photo_ideal_keeps_backlight_spot_and_rim() {
             res.backlight.residual_sigma,
             res.transmission,
             res.edge_width_px,
-            res.spot.as_ref().map(|s| (s.area_px, s.transmission, s.peak)),
-            res.rim.as_ref().map(|r| (r.peak_excess, r.peak_offset_px, r.width_px))
+            res.spot
+                .as_ref()
+                .map(|s| (s.area_px, s.transmission, s.peak)),
+            res.rim
+                .as_ref()
+                .map(|r| (r.peak_excess, r.peak_offset_px, r.width_px))
         );
         assert_eq!(res.backlight.degree, 2, "{name}");
         // The photographs' backlight changes by 10-40 % across the frame (measured by eye on
@@ -182,7 +186,10 @@ fn photo_ideal_keeps_backlight_spot_and_rim() {
         assert!((0.08..0.5).contains(&un), "{name}: unevenness {un}");
         // Residual of the field ≈ the photographs' noise (≈ 0.009-0.010).
         assert!(res.backlight.residual_sigma < 0.02, "{name}");
-        assert!(res.edge_width_px > 1.0 && res.edge_width_px < 12.0, "{name}");
+        assert!(
+            res.edge_width_px > 1.0 && res.edge_width_px < 12.0,
+            "{name}"
+        );
         if i != 2 {
             let spot = res.spot.as_ref().expect("the large drops have a spot");
             assert!(spot.peak > 1.2, "{name}: spot peak {}", spot.peak);
@@ -199,7 +206,10 @@ fn photo_ideal_keeps_backlight_spot_and_rim() {
         if let Some(rim) = &res.rim {
             rims += 1;
             assert!(rim.peak_excess > 0.005 && rim.peak_excess < 0.2, "{name}");
-            assert!(rim.peak_offset_px > 1.0 && rim.peak_offset_px < 20.0, "{name}");
+            assert!(
+                rim.peak_offset_px > 1.0 && rim.peak_offset_px < 20.0,
+                "{name}"
+            );
         }
     }
     assert!(rims >= 5, "a rim on only {rims} of 9 photographs");

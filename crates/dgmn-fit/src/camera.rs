@@ -108,7 +108,11 @@ pub fn paper_noise() -> NoiseModel {
 
 fn odd_at_least(v: f64, floor: usize, cap: usize) -> usize {
     let n = (v.ceil() as usize).max(floor).min(cap.max(1));
-    if n % 2 == 0 { n.saturating_sub(1).max(1) } else { n }
+    if n % 2 == 0 {
+        n.saturating_sub(1).max(1)
+    } else {
+        n
+    }
 }
 
 /// The camera-adaptive ranges (see the module docs) for a photograph of `shape` whose outline
@@ -145,7 +149,12 @@ mod tests {
 
     #[test]
     fn ranges_scale_with_the_blur_and_stay_valid() {
-        for (w, shape) in [(4.5, (230, 230)), (30.0, (230, 230)), (f64::NAN, (64, 80)), (500.0, (40, 40))] {
+        for (w, shape) in [
+            (4.5, (230, 230)),
+            (30.0, (230, 230)),
+            (f64::NAN, (64, 80)),
+            (500.0, (40, 40)),
+        ] {
             let r = camera_ranges(w, None, shape);
             r.validate().unwrap();
             let cap = shape.0.min(shape.1) / 2;
@@ -164,7 +173,11 @@ mod tests {
 
     #[test]
     fn noise_choice_names() {
-        for c in [NoiseChoice::Measured, NoiseChoice::MeasuredEq1, NoiseChoice::Paper] {
+        for c in [
+            NoiseChoice::Measured,
+            NoiseChoice::MeasuredEq1,
+            NoiseChoice::Paper,
+        ] {
             assert_eq!(c.to_string().parse::<NoiseChoice>().unwrap(), c);
         }
         assert!("loud".parse::<NoiseChoice>().is_err());

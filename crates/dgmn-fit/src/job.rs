@@ -155,10 +155,7 @@ pub fn prepare(
     dists_weights: Option<&Path>,
 ) -> Result<PreparedFit, FitError> {
     settings.validate()?;
-    let algo: AlgoSpec = settings
-        .algo
-        .parse()
-        .map_err(|e| invalid("algorithm", e))?;
+    let algo: AlgoSpec = settings.algo.parse().map_err(|e| invalid("algorithm", e))?;
     let model: Model = settings.model.parse().map_err(|e| invalid("model", e))?;
     let mode = parse_mode(&settings.mode)?;
     check_image(&input.real, "real image")?;
@@ -193,10 +190,12 @@ pub fn prepare(
         Err(e) => (None, Some(e.to_string())),
     };
     let (edges, edges_error) = match &scene {
-        Some(s) => match edge_frame(s, &EdgeOptions::default()).and_then(|f| edge_stats(real, &f)) {
-            Ok(e) => (Some(e), None),
-            Err(e) => (None, Some(e.to_string())),
-        },
+        Some(s) => {
+            match edge_frame(s, &EdgeOptions::default()).and_then(|f| edge_stats(real, &f)) {
+                Ok(e) => (Some(e), None),
+                Err(e) => (None, Some(e.to_string())),
+            }
+        }
         None => (None, scene_error.clone()),
     };
     let camera = CameraReport {
@@ -216,13 +215,22 @@ pub fn prepare(
                     format!(
                         "camera ranges need the photograph's edge width, which could not be \
                          measured ({}); give `--ranges paper` or a ranges file",
-                        camera.edges_error.as_deref().unwrap_or("no crossing of both levels")
+                        camera
+                            .edges_error
+                            .as_deref()
+                            .unwrap_or("no crossing of both levels")
                     ),
                 ));
             };
             camera_ranges(w, camera.blur(), real.dim())
         }
     };
+    let mut ranges = ranges;
+    for spec in &settings.set_range {
+        ranges
+            .apply_set_range(spec)
+            .map_err(|e| invalid("set_range", e))?;
+    }
     ranges.validate().map_err(|e| invalid("ranges", e))?;
     // The ideal.
     let (ideal, ideal_derived) = match (&input.ideal, &scene) {
@@ -233,7 +241,9 @@ pub fn prepare(
     // Noise.
     let (imin, imax) = ideal
         .iter()
-        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
     let noise_override = match &settings.noise {
         NoiseSetting::Explicit(n) => Some(*n),
         NoiseSetting::Named(NoiseChoice::Paper) => None,
@@ -270,6 +280,7 @@ pub fn prepare(
     )?;
     let resolved = FitSettings {
         ranges: RangesSetting::Explicit(ranges),
+        set_range: Vec::new(),
         noise: NoiseSetting::Explicit(noise),
         ..settings.clone()
     };

@@ -40,10 +40,15 @@ pub mod job;
 pub mod report;
 pub mod settings;
 
+pub use camera::{NoiseChoice, camera_ranges};
 pub use dgmn::{DgmnForward, FitProblem, FitResult, MetricDistance, fit, render_once};
 pub use engine::{BOX_HI, BOX_LO, Distance, FitObjective, FitOutcome, Forward, TimeSplit, run_fit};
-pub use camera::{NoiseChoice, camera_ranges};
 pub use error::FitError;
 pub use job::{CameraReport, FitInput, PreparedFit, prepare, run};
-pub use report::{BoundHit, FitOutputs, FitReport, RealismSummary, bound_hits, build_outputs, summary_lines};
-pub use settings::{DEFAULT_ALGO, DEFAULT_FIT_METRIC, FitSettings, NoiseSetting, RangesName, RangesSetting, score_label};
+pub use report::{
+    BoundHit, FitOutputs, FitReport, RealismSummary, bound_hits, build_outputs, summary_lines,
+};
+pub use settings::{
+    DEFAULT_ALGO, DEFAULT_FIT_METRIC, FitSettings, NoiseSetting, RangesName, RangesSetting,
+    score_label,
+};

@@ -11,10 +11,10 @@
 //! | `report.json` | everything above plus the camera measurements, the sharp scene, parameters at a range end |
 //! | `realism.json`, `realism.png` | [`dgmn_measure::RealismReport`] and its panel |
 
+use crate::FitResult;
 use crate::error::FitError;
 use crate::job::{CameraReport, PreparedFit};
 use crate::settings::{FitSettings, score_label};
-use crate::FitResult;
 use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges, ParamsFile};
 use dgmn_droplet::{Component, RimInfo, SegmentOptions, SpotInfo};
 use dgmn_measure::{RealismOptions, RealismReport, compare};
@@ -58,9 +58,19 @@ fn fmt_end(v: f64, integer: bool) -> String {
 pub fn bound_hits(ranges: &ParamRanges, p: &DgmnParams, model: Model) -> Vec<BoundHit> {
     let mut items: Vec<(&str, f64, [f64; 2], bool)> = vec![
         ("na", p.na, ranges.na, false),
-        ("kd", p.kd as f64, [ranges.kd[0] as f64, ranges.kd[1] as f64], true),
+        (
+            "kd",
+            p.kd as f64,
+            [ranges.kd[0] as f64, ranges.kd[1] as f64],
+            true,
+        ),
         ("ks", p.ks, ranges.ks, false),
-        ("gk", p.gk as f64, [ranges.gk[0] as f64, ranges.gk[1] as f64], true),
+        (
+            "gk",
+            p.gk as f64,
+            [ranges.gk[0] as f64, ranges.gk[1] as f64],
+            true,
+        ),
         ("gs", p.gs, ranges.gs, false),
     ];
     if model.has_motion() {
@@ -105,7 +115,10 @@ pub fn bound_hits(ranges: &ParamRanges, p: &DgmnParams, model: Model) -> Vec<Bou
             _ => (nlo, nhi),
         };
         let hint = if physical {
-            format!("{name} = {} is \"none of this blur\": no range can go lower", fmt_end(v, integer))
+            format!(
+                "{name} = {} is \"none of this blur\": no range can go lower",
+                fmt_end(v, integer)
+            )
         } else {
             format!(
                 "widen it with --set-range {name}={}:{}",
@@ -274,9 +287,10 @@ pub fn realism_of(
     prep: &PreparedFit,
     synthetic: &ndarray::Array2<f32>,
 ) -> Result<RealismReport, FitError> {
-    let scene = prep.scene.as_ref().ok_or_else(|| {
-        out_err("realism", "the photograph's droplet could not be segmented")
-    })?;
+    let scene = prep
+        .scene
+        .as_ref()
+        .ok_or_else(|| out_err("realism", "the photograph's droplet could not be segmented"))?;
     compare(&prep.real, synthetic, scene, &RealismOptions::default())
         .map_err(|e| out_err("realism", e))
 }
@@ -459,11 +473,23 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         }],
     };
     let y_label = format!("best {label} (lower is better)");
-    let svg = dgmn_plot::convergence_svg(std::slice::from_ref(&panel), 1, (720, 440), "iteration", &y_label)
-        .map_err(|e| out_err("convergence.svg", e))?;
+    let svg = dgmn_plot::convergence_svg(
+        std::slice::from_ref(&panel),
+        1,
+        (720, 440),
+        "iteration",
+        &y_label,
+    )
+    .map_err(|e| out_err("convergence.svg", e))?;
     files.push(("convergence.svg".into(), svg.into_bytes()));
-    let rgb = dgmn_plot::convergence_rgb(std::slice::from_ref(&panel), 1, (720, 440), "iteration", &y_label)
-        .map_err(|e| out_err("convergence.png", e))?;
+    let rgb = dgmn_plot::convergence_rgb(
+        std::slice::from_ref(&panel),
+        1,
+        (720, 440),
+        "iteration",
+        &y_label,
+    )
+    .map_err(|e| out_err("convergence.png", e))?;
     files.push(("convergence.png".into(), rgb_png(&rgb, "convergence.png")?));
     // panel.png
     let tiles = vec![vec![
@@ -478,7 +504,11 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         },
         Tile {
             image: &synthetic,
-            title: format!("synthetic ({}-{})", prep.model.to_string().to_uppercase(), prep.algo.label()),
+            title: format!(
+                "synthetic ({}-{})",
+                prep.model.to_string().to_uppercase(),
+                prep.algo.label()
+            ),
             badge: Some(format!("{label} {:.4}", result.score)),
         },
         Tile {

@@ -93,6 +93,9 @@ pub struct FitSettings {
     pub mode: String,
     /// The parameter ranges.
     pub ranges: RangesSetting,
+    /// `NAME=LO:HI` overrides applied to the ranges once they are resolved (so they work on
+    /// camera ranges too), e.g. `["kd=1:33"]`.
+    pub set_range: Vec<String>,
     /// The noise.
     pub noise: NoiseSetting,
     /// How the ideal image is derived from the photograph (when none is given).
@@ -111,6 +114,7 @@ impl Default for FitSettings {
             noise_seed: 0,
             mode: "parallel".into(),
             ranges: RangesSetting::default(),
+            set_range: Vec::new(),
             noise: NoiseSetting::default(),
             ideal: SegmentOptions::default(),
         }
@@ -139,7 +143,9 @@ impl FitSettings {
             name: "fit settings",
             reason,
         };
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| bad(e.to_string()))?;
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| bad(e.to_string()))?;
         let body = match table.remove("fit") {
             Some(toml::Value::Table(t)) => t,
             Some(other) => {
@@ -189,6 +195,32 @@ impl FitSettings {
                 reason: e.to_string(),
             })?;
         }
+        let mut seen = std::collections::HashSet::new();
+        for spec in &self.set_range {
+            let name = spec
+                .split('=')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase();
+            if !seen.insert(name.clone()) {
+                return Err(FitError::Invalid {
+                    name: "set_range",
+                    reason: format!("`{name}` is overridden twice ({:?})", self.set_range),
+                });
+            }
+            // Syntax and names now; the values against the resolved ranges in `prepare`.
+            ParamRanges::table3()
+                .apply_set_range(spec)
+                .or_else(|e| match e {
+                    dgmn_degrade::DegradeError::InvalidOverride { .. } => Err(e),
+                    _ => Ok(()),
+                })
+                .map_err(|e| FitError::Invalid {
+                    name: "set_range",
+                    reason: e.to_string(),
+                })?;
+        }
         if let NoiseSetting::Explicit(n) = &self.noise {
             n.validate().map_err(|e| FitError::Invalid {
                 name: "noise",
@@ -206,7 +238,12 @@ impl FitSettings {
 /// What a fit's score means, for people: `"1 − MS-SSIM"` for the similarity metrics (the fit
 /// minimises the distance), the metric's name for the distances. Lower is better for all.
 pub fn score_label(metric: &str) -> String {
-    match metric.trim().to_ascii_lowercase().replace('_', "-").as_str() {
+    match metric
+        .trim()
+        .to_ascii_lowercase()
+        .replace('_', "-")
+        .as_str()
+    {
         "ms-ssim" | "msssim" => "1 − MS-SSIM".into(),
         "ssim" => "1 − SSIM".into(),
         "dists" => "DISTS".into(),
@@ -231,20 +268,34 @@ mod tests {
         let top = FitSettings::from_toml_str("algo = \"misabo\"\nranges = \"paper\"\n").unwrap();
         assert_eq!(top.algo, "misabo");
         assert_eq!(top.ranges, RangesSetting::Named(RangesName::Paper));
-        assert_eq!(FitSettings::from_toml_str("").unwrap(), FitSettings::default());
+        assert_eq!(
+            FitSettings::from_toml_str("").unwrap(),
+            FitSettings::default()
+        );
         let paper = FitSettings::paper();
-        assert_eq!(FitSettings::from_toml_str(&paper.to_toml_string()).unwrap(), paper);
+        assert_eq!(
+            FitSettings::from_toml_str(&paper.to_toml_string()).unwrap(),
+            paper
+        );
     }
 
     #[test]
     fn bad_settings_name_the_key() {
-        let e = FitSettings::from_toml_str("agnets = 3").unwrap_err().to_string();
+        let e = FitSettings::from_toml_str("agnets = 3")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("agnets"), "{e}");
-        let e = FitSettings::from_toml_str("agents = 0").unwrap_err().to_string();
+        let e = FitSettings::from_toml_str("agents = 0")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("agents"), "{e}");
-        let e = FitSettings::from_toml_str("ranges = \"wide\"").unwrap_err().to_string();
+        let e = FitSettings::from_toml_str("ranges = \"wide\"")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("ranges") || e.contains("wide"), "{e}");
-        let e = FitSettings::from_toml_str("fit = 3").unwrap_err().to_string();
+        let e = FitSettings::from_toml_str("fit = 3")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("table"), "{e}");
     }
 

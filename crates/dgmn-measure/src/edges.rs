@@ -139,7 +139,10 @@ pub fn edge_frame(scene: &IdealFromReal, opts: &EdgeOptions) -> Result<EdgeFrame
     for r in 2..h.saturating_sub(2) {
         for c in 2..w.saturating_sub(2) {
             if mask[[r, c]]
-                && (!mask[[r - 1, c]] || !mask[[r + 1, c]] || !mask[[r, c - 1]] || !mask[[r, c + 1]])
+                && (!mask[[r - 1, c]]
+                    || !mask[[r + 1, c]]
+                    || !mask[[r, c - 1]]
+                    || !mask[[r, c + 1]])
             {
                 cand.push((r, c));
             }
@@ -450,7 +453,9 @@ pub fn fit_blur_ellipse(sectors: &[SectorWidth]) -> Option<BlurEllipse> {
     let mean = 0.5 * (c11 + c22);
     let rad = (0.25 * (c11 - c22).powi(2) + c12 * c12).sqrt();
     let (l1, l2) = ((mean + rad).max(0.0), (mean - rad).max(0.0));
-    let direction = (0.5 * (2.0 * c12).atan2(c11 - c22)).to_degrees().rem_euclid(180.0);
+    let direction = (0.5 * (2.0 * c12).atan2(c11 - c22))
+        .to_degrees()
+        .rem_euclid(180.0);
     // Coverage of directions: the largest gap between sector centres on the half-circle.
     let mut angles: Vec<f64> = sectors.iter().map(|s| s.angle_deg).collect();
     angles.sort_by(f64::total_cmp);
@@ -477,7 +482,10 @@ mod tests {
     fn width_of_a_ramp_and_a_gaussian_edge() {
         let offsets: Vec<f64> = (-80..=80).map(|k| f64::from(k) * 0.25).collect();
         // A linear ramp of length 10 from 0 to 1: 10-90 width 8.
-        let values = offsets.iter().map(|t| ((t + 5.0) / 10.0).clamp(0.0, 1.0)).collect();
+        let values = offsets
+            .iter()
+            .map(|t| ((t + 5.0) / 10.0).clamp(0.0, 1.0))
+            .collect();
         let p = EdgeProfile {
             offsets: offsets.clone(),
             values,

@@ -22,9 +22,14 @@ pub mod noise;
 pub mod realism;
 mod stats;
 
-pub use edges::{BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame, edge_stats};
+pub use edges::{
+    BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame,
+    edge_stats,
+};
 pub use noise::{NlfBin, NoiseEstimate, NoiseOptions, estimate_noise};
-pub use realism::{ImageStats, RealismOptions, RealismReport, compare, compare_images, lowpass_error};
+pub use realism::{
+    ImageStats, RealismOptions, RealismReport, compare, compare_images, lowpass_error,
+};
 pub use stats::clipped_sigma;
 
 /// Errors of the measurements.

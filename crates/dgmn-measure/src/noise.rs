@@ -94,7 +94,10 @@ impl NoiseOptions {
         if !(1..=256).contains(&self.bins) || self.min_bin < 2 {
             return bad(
                 "bins / min_bin",
-                format!("{} / {} (1–256 bins of at least 2)", self.bins, self.min_bin),
+                format!(
+                    "{} / {} (1–256 bins of at least 2)",
+                    self.bins, self.min_bin
+                ),
             );
         }
         if !(self.clip_margin.is_finite() && (0.0..0.5).contains(&self.clip_margin)) {
@@ -245,13 +248,13 @@ pub fn estimate_noise(
             }
             let z = f64::from(img[[r, c]]);
             if c >= lag && c + lag < w && flat[[r, c - lag]] && flat[[r, c + lag]] {
-                let e = (f64::from(img[[r, c - lag]]) - 2.0 * z + f64::from(img[[r, c + lag]]))
-                    * inv6;
+                let e =
+                    (f64::from(img[[r, c - lag]]) - 2.0 * z + f64::from(img[[r, c + lag]])) * inv6;
                 res.push((local[[r, c]], e));
             }
             if r >= lag && r + lag < h && flat[[r - lag, c]] && flat[[r + lag, c]] {
-                let e = (f64::from(img[[r - lag, c]]) - 2.0 * z + f64::from(img[[r + lag, c]]))
-                    * inv6;
+                let e =
+                    (f64::from(img[[r - lag, c]]) - 2.0 * z + f64::from(img[[r + lag, c]])) * inv6;
                 res.push((local[[r, c]], e));
             }
             if c + 1 < w && flat[[r, c + 1]] {
@@ -350,12 +353,21 @@ pub fn fit_poisson_gaussian(bins: &[NlfBin]) -> (f64, f64) {
         let (sw, swx, swy, swxx, swxy) = obs.iter().zip(&wts).fold(
             (0.0, 0.0, 0.0, 0.0, 0.0),
             |(s, sx, sy, sxx, sxy), ((x, y, _), w)| {
-                (s + w, sx + w * x, sy + w * y, sxx + w * x * x, sxy + w * x * y)
+                (
+                    s + w,
+                    sx + w * x,
+                    sy + w * y,
+                    sxx + w * x * x,
+                    sxy + w * x * y,
+                )
             },
         );
         let det = sw * swxx - swx * swx;
         (a, b) = if obs.len() >= 2 && det.abs() > 1e-18 * sw * swxx.max(1e-30) {
-            ((sw * swxy - swx * swy) / det, (swxx * swy - swx * swxy) / det)
+            (
+                (sw * swxy - swx * swy) / det,
+                (swxx * swy - swx * swxy) / det,
+            )
         } else {
             (0.0, swy / sw)
         };
@@ -388,7 +400,10 @@ mod tests {
             })
             .collect();
         let (a, b) = fit_poisson_gaussian(&bins);
-        assert!((a - 2e-4).abs() < 1e-9 && (b - 1e-5).abs() < 1e-10, "{a} {b}");
+        assert!(
+            (a - 2e-4).abs() < 1e-9 && (b - 1e-5).abs() < 1e-10,
+            "{a} {b}"
+        );
         // One bin: constant σ.
         let (a, b) = fit_poisson_gaussian(&bins[..1]);
         assert_eq!(a, 0.0);

@@ -88,7 +88,13 @@ pub struct RealismReport {
 
 /// The background region of a scene: farther than `3 + 2 × edge width` px from any droplet.
 fn background_region(scene: &IdealFromReal, edge_width: f64) -> Array2<bool> {
-    let margin = 3.0 + 2.0 * if edge_width.is_finite() { edge_width } else { 5.0 };
+    let margin = 3.0
+        + 2.0
+            * if edge_width.is_finite() {
+                edge_width
+            } else {
+                5.0
+            };
     let (h, w) = scene.mask.dim();
     let r = margin.ceil() as usize;
     // Chebyshev dilation is enough for a margin.

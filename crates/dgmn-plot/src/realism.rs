@@ -62,7 +62,10 @@ fn chart<DB: DrawingBackend>(
     }
     let (dx, dy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
     let (x0, x1) = (x0 - 0.03 * dx, x1 + 0.03 * dx);
-    let (y0, y1) = ((y0 - 0.08 * dy).min(if y0 >= 0.0 { 0.0 } else { y0 }), y1 + 0.12 * dy);
+    let (y0, y1) = (
+        (y0 - 0.08 * dy).min(if y0 >= 0.0 { 0.0 } else { y0 }),
+        y1 + 0.12 * dy,
+    );
     let mut c = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 18))
         .margin(10)
@@ -128,10 +131,18 @@ pub fn realism_panel(p: &RealismPanel<'_>) -> Result<Rgb> {
     if p.real.dim() != p.synthetic.dim() {
         return Err(plot_err(
             "realism panel",
-            format!("images differ in size: {:?} and {:?}", p.real.dim(), p.synthetic.dim()),
+            format!(
+                "images differ in size: {:?} and {:?}",
+                p.real.dim(),
+                p.synthetic.dim()
+            ),
         ));
     }
-    let k = if p.contrast > 0.0 { 0.5 / p.contrast } else { 0.5 };
+    let k = if p.contrast > 0.0 {
+        0.5 / p.contrast
+    } else {
+        0.5
+    };
     let residual = ndarray::Zip::from(p.synthetic)
         .and(p.real)
         .map_collect(|&s, &r| (0.5 + k * (s - r)).clamp(0.0, 1.0));

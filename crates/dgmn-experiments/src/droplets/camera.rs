@@ -51,9 +51,11 @@ pub fn variants() -> Vec<Variant> {
     };
     vec![
         v("default", "the defaults of `dgmn fit`", &|_| {}),
-        v("noise-eq1", "noise: eq. 1 with measured σ_min/σ_max", &|s| {
-            s.noise = NoiseSetting::Named(NoiseChoice::MeasuredEq1)
-        }),
+        v(
+            "noise-eq1",
+            "noise: eq. 1 with measured σ_min/σ_max",
+            &|s| s.noise = NoiseSetting::Named(NoiseChoice::MeasuredEq1),
+        ),
         v("noise-paper", "noise: the paper's σ 0.009–0.031", &|s| {
             s.noise = NoiseSetting::Named(NoiseChoice::Paper)
         }),
@@ -63,17 +65,23 @@ pub fn variants() -> Vec<Variant> {
         v("backlight-poly3", "ideal: degree-3 backlight", &|s| {
             s.ideal.backlight = Backlight::Polynomial { degree: 3 }
         }),
-        v("spot-none", "ideal: spot filled dark", &|s| s.ideal.spot = SpotMode::None),
+        v("spot-none", "ideal: spot filled dark", &|s| {
+            s.ideal.spot = SpotMode::None
+        }),
         v("spot-level", "ideal: spot at its median level", &|s| {
             s.ideal.spot = SpotMode::Level
         }),
-        v("rim-none", "ideal: no rim ring", &|s| s.ideal.rim = RimMode::None),
+        v("rim-none", "ideal: no rim ring", &|s| {
+            s.ideal.rim = RimMode::None
+        }),
         v("ranges-paper", "ranges: Table 3", &|s| {
             s.ranges = RangesSetting::Named(RangesName::Paper)
         }),
-        v("paper", "the paper's protocol (Table 3, paper noise, paper ideal)", &|s| {
-            *s = FitSettings::paper()
-        }),
+        v(
+            "paper",
+            "the paper's protocol (Table 3, paper noise, paper ideal)",
+            &|s| *s = FitSettings::paper(),
+        ),
     ]
 }
 
@@ -180,7 +188,8 @@ pub fn run(
             .unwrap_or_default();
         let real = dgmn_io::read_gray(path).map_err(inv)?;
         // The measuring frame: the photograph's scene with the default options.
-        let scene = dgmn_droplet::ideal_from_real(&real, &SegmentOptions::default()).map_err(inv)?;
+        let scene =
+            dgmn_droplet::ideal_from_real(&real, &SegmentOptions::default()).map_err(inv)?;
         let base_img = baseline_render(&real)?;
         let base = compare(&real, &base_img, &scene, &ropts).map_err(inv)?;
         for v in variants {

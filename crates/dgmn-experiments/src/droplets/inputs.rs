@@ -30,7 +30,11 @@ pub struct FitInputs {
 ///
 /// # Errors
 /// Unreadable files, different sizes, or a failed segmentation, naming the file.
-pub fn load_inputs(real: &Path, ideal: Option<&Path>, segment: &SegmentOptions) -> Result<FitInputs> {
+pub fn load_inputs(
+    real: &Path,
+    ideal: Option<&Path>,
+    segment: &SegmentOptions,
+) -> Result<FitInputs> {
     let read = |p: &Path, what: &'static str| {
         dgmn_io::read_gray(p).map_err(|e| ExpError::Invalid {
             name: what,

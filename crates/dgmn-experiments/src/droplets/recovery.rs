@@ -14,8 +14,8 @@
 //! share of coordinates within 5 of a face). A separate profile measures
 //! the score along `NA·k_s = const` through the truth (the degeneracy).
 
-use crate::droplets::inputs::{self, fit_err};
 use crate::droplets::fixtures::{HiddenParams, read_hidden};
+use crate::droplets::inputs::{self, fit_err};
 use crate::droplets::study::{DropletProtocol, ImageSet, parse_algo};
 use crate::runner::{Job, RunOptions, RunStats, run_study};
 use crate::seed::{run_seed, stream_seed};
@@ -202,8 +202,15 @@ pub fn recovery(
         let case = &set.images[s.image];
         let t = truth_of(&case.name).ok_or_else(|| inv("fixture without truth"))?;
         let ns = stream_seed(proto.base_seed, "noise", &case.name, s.run);
-        let problem: FitProblem =
-            inputs::prepare(&case.inputs, Model::Dgmn, &case.ranges, &s.metric, None, ns, case.noise)?;
+        let problem: FitProblem = inputs::prepare(
+            &case.inputs,
+            Model::Dgmn,
+            &case.ranges,
+            &s.metric,
+            None,
+            ns,
+            case.noise,
+        )?;
         let seed = run_seed(
             proto.base_seed,
             s.algo.cli_name(),
@@ -228,12 +235,8 @@ pub fn recovery(
         let truth_same_noise = problem.score(&truth).map_err(fit_err)?;
         let psf_t = problem.psf(&truth).map_err(fit_err)?;
         let psf_f = problem.psf(&r.params).map_err(fit_err)?;
-        let clean_t = problem
-            .render_seeded(&truth, None)
-            .map_err(fit_err)?;
-        let clean_f = problem
-            .render_seeded(&r.params, None)
-            .map_err(fit_err)?;
+        let clean_t = problem.render_seeded(&truth, None).map_err(fit_err)?;
+        let clean_f = problem.render_seeded(&r.params, None).map_err(fit_err)?;
         Ok(RecoveryRecord {
             key: job.key.clone(),
             fixture: case.name.clone(),

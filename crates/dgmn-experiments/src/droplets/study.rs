@@ -242,8 +242,11 @@ impl ImageSet {
             let real = dir.join(n);
             let ideal = dir.join("ideal").join(n);
             let ideal = if ideal.is_file() { Some(ideal) } else { None };
-            let inputs =
-                inputs::load_inputs(&real, ideal.as_deref(), &dgmn_droplet::SegmentOptions::paper())?;
+            let inputs = inputs::load_inputs(
+                &real,
+                ideal.as_deref(),
+                &dgmn_droplet::SegmentOptions::paper(),
+            )?;
             images.push(ImageCase {
                 name: n[..n.len() - 4].to_string(),
                 inputs,
@@ -285,9 +288,17 @@ impl ImageSet {
         for case in &mut set.images {
             let input = dgmn_fit::FitInput {
                 real: case.inputs.real.clone(),
-                ideal: case.inputs.ideal_path.as_ref().map(|_| case.inputs.ideal.clone()),
+                ideal: case
+                    .inputs
+                    .ideal_path
+                    .as_ref()
+                    .map(|_| case.inputs.ideal.clone()),
                 real_name: case.inputs.real_path.display().to_string(),
-                ideal_name: case.inputs.ideal_path.as_ref().map(|p| p.display().to_string()),
+                ideal_name: case
+                    .inputs
+                    .ideal_path
+                    .as_ref()
+                    .map(|p| p.display().to_string()),
             };
             let prep = dgmn_fit::prepare(&input, &dgmn_fit::FitSettings::default(), None)
                 .map_err(fit_err)?;

@@ -178,8 +178,10 @@ pub(crate) fn detect_rim(
     let se = {
         let (mut v, mut c) = (0.0, 0.0);
         for j in kp.saturating_sub(1)..=(kp + 1).min(n - 1) {
-            v += var[j] * counts[j] as f64;
-            c += counts[j] as f64;
+            if counts[j] > 1 && var[j].is_finite() {
+                v += var[j] * counts[j] as f64;
+                c += counts[j] as f64;
+            }
         }
         if c > 1.0 {
             (v / c / c).sqrt()
@@ -221,7 +223,18 @@ mod tests {
 
     fn bins(f: impl Fn(f64) -> f64, n: usize) -> (Vec<f64>, Vec<usize>, Vec<f64>) {
         let e: Vec<f64> = (0..n).map(|k| f((k as f64 + 0.5) * 0.5)).collect();
-        (e, vec![400; n], vec![1e-4; n])
+        // Every third bin empty, as the distances of a pixel grid leave some 0.5-px bins.
+        let c: Vec<usize> = (0..n).map(|k| if k % 3 == 1 { 0 } else { 400 }).collect();
+        let v: Vec<f64> = c
+            .iter()
+            .map(|&c| if c > 1 { 1e-4 } else { f64::INFINITY })
+            .collect();
+        let e = e
+            .iter()
+            .zip(&c)
+            .map(|(e, &c)| if c > 0 { *e } else { 0.0 })
+            .collect();
+        (e, c, v)
     }
 
     #[test]

@@ -26,6 +26,9 @@
 //!    residuals gives σ by 3σ-clipped standard deviation ([`crate::clipped_sigma`], robust to
 //!    the few structure pixels the flatness test lets through and not quantised on 8-bit
 //!    data, as the MAD is).
+//!    Bins within 2.5 σ of 0 or 1 are dropped: the clipped pixels they lose would bias them
+//!    low (Foi et al. model the clipping instead; dropping is simpler and the droplet
+//!    photographs have no such bins).
 //! 4. **Poisson–Gaussian fit.** `σ²(I) = a·I + b` (Foi, Trimeche, Katkovnik & Egiazarian 2008,
 //!    *IEEE TIP* 17:1737) is fitted to the bins by iteratively reweighted least squares (weights
 //!    `n_k / σ̂⁴(I_k)`, the inverse variance of a variance estimate), with `a, b >= 0`.
@@ -301,8 +304,13 @@ pub fn estimate_noise(
     let mut bins = Vec::new();
     for k in 0..nb {
         let n = per_bin[k].len();
+        // A bin within 2.5 σ of 0 or 1 has lost the tail its clipped pixels carried (they are
+        // excluded), so its σ is biased low: it is dropped rather than reported wrong.
+        let mean_i = per_int[k] / n.max(1) as f64;
         if n >= opts.min_bin
             && let Some(s) = clipped_sigma(&per_bin[k])
+            && mean_i - 2.5 * s > 0.0
+            && mean_i + 2.5 * s < 1.0
         {
             bins.push(NlfBin {
                 intensity: per_int[k] / n as f64,

@@ -228,7 +228,8 @@ pub fn run(args: Args) -> Result<()> {
         real_name: args.real.display().to_string(),
         ideal_name: args.ideal.as_ref().map(|p| p.display().to_string()),
     };
-    let prep = dgmn_fit::prepare(&input, &settings, args.dists_weights.as_deref())?;
+    let mut prep = dgmn_fit::prepare(&input, &settings, args.dists_weights.as_deref())?;
+    let passes = dgmn_fit::job::passes(&prep);
     let label = score_label(&settings.metric);
 
     // Ctrl-C → stop after the current iteration, keep the best.
@@ -240,7 +241,7 @@ pub fn run(args: Args) -> Result<()> {
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
-        let b = ProgressBar::new(settings.iters as u64);
+        let b = ProgressBar::new((settings.iters * passes) as u64);
         b.set_style(
             ProgressStyle::with_template(
                 "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} it  {msg}",
@@ -250,8 +251,14 @@ pub fn run(args: Args) -> Result<()> {
         b.set_message(format!("{} on {label}", prep.algo.label()));
         b
     };
+    let mut done = 0u64;
+    let mut last = 0u64;
     let mut observer = |info: &IterationInfo<'_>| {
-        bar.set_position(info.iteration as u64);
+        if (info.iteration as u64) < last {
+            done += last;
+        }
+        last = info.iteration as u64;
+        bar.set_position(done + last);
         bar.set_message(format!(
             "best {label} {:.5}  ({} evals)",
             info.best_f, info.evaluations
@@ -262,7 +269,7 @@ pub fn run(args: Args) -> Result<()> {
             Control::Continue
         }
     };
-    let result = dgmn_fit::run(&prep, &mut observer)?;
+    let result = dgmn_fit::run(&mut prep, &mut observer)?;
     bar.finish_and_clear();
     let interrupted = stop.load(Ordering::SeqCst);
     let outputs = dgmn_fit::build_outputs(&prep, &result)?;

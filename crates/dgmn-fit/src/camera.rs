@@ -12,7 +12,7 @@
 //! |---|---|---|
 //! | `na` | 0.02 – 0.30 | numerical apertures of droplet-inspection optics: long-working-distance objectives and telecentric lenses of 1×–10× have NA 0.02–0.3 |
 //! | `ks` | 0.05 – 5 µm/px | object-plane pixel size = pixel pitch / magnification: 2–7 µm pixels at 1×–50× (the diffraction blur depends only on `na · ks`: Airy radius `0.61 λ/(na·ks)` from 0.2 px to 335 px) |
-//! | `kd` | 1 – odd(3 W) (≥ 15) | the truncation of the Airy kernel; 1 = no diffraction blur; a kernel three edge widths wide holds any blur the photograph can show |
+//! | `kd` | 1 – odd(6 W) (≥ 21) | the truncation of the Airy kernel; 1 = no diffraction blur; six edge widths hold the Airy core and its first rings for any blur the photograph can show (with 3 W the fits of sharp photographs ended at the upper end) |
 //! | `gs` | 0.2 – max(2, 0.6 W) px | σ of the defocus mixture; its 10–90 width is ≈ 2.6 σ, so σ ≈ 0.4 W explains the whole edge by defocus, ×1.5 for margin |
 //! | `gk` | 1 – odd(8 · 4/3 · gs_max) (≥ 15) | holds ±4σ of the widest mixture component (4/3 gs) |
 //! | `kv` | 0 – max(10, 2.5 W) px | a line motion of length L has a 10–90 width 0.8 L, so L ≈ 1.25 W explains the edge by motion, ×2 for margin; 0 = no motion |
@@ -134,7 +134,7 @@ pub fn camera_ranges(
     let theta0 = blur.map_or(90.0, |b| b.direction_deg);
     ParamRanges {
         na: [0.02, 0.30],
-        kd: [1, odd_at_least(3.0 * w, 15, cap)],
+        kd: [1, odd_at_least(6.0 * w, 21, cap)],
         ks: [0.05, 5.0],
         gk: [1, odd_at_least(8.0 * 4.0 / 3.0 * gs_max, 15, cap)],
         gs: [0.2, gs_max],

@@ -93,7 +93,30 @@ pub struct PreparedFit {
     pub real_name: String,
     /// The ideal's name, if given.
     pub ideal_name: Option<String>,
+    /// The render options of every render (the noise model among them).
+    pub options: RenderOptions,
+    /// The DISTS weights file, if given (to prepare the refined problem's metric).
+    pub dists_weights: Option<std::path::PathBuf>,
+    /// The passes of the fit, once run: `(score, evaluations, whether the ideal was the
+    /// refined one)`.
+    pub passes: Vec<PassSummary>,
 }
+
+/// One pass of a fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PassSummary {
+    /// Best score of the pass.
+    pub score: f64,
+    /// Evaluations it spent.
+    pub evaluations: u64,
+    /// Whether its ideal was derived from the deconvolved photograph.
+    pub refined: bool,
+    /// Whether this pass's result was kept.
+    pub kept: bool,
+}
+
+/// Richardson–Lucy iterations of the refinement.
+pub const REFINE_ITERATIONS: usize = 30;
 
 fn invalid(name: &'static str, reason: impl std::fmt::Display) -> FitError {
     FitError::Invalid {
@@ -276,7 +299,7 @@ pub fn prepare(
         &ranges,
         metric.as_ref(),
         settings.noise_seed,
-        options,
+        options.clone(),
     )?;
     let resolved = FitSettings {
         ranges: RangesSetting::Explicit(ranges),
@@ -300,17 +323,69 @@ pub fn prepare(
         camera,
         real_name: input.real_name.clone(),
         ideal_name: input.ideal_name.clone(),
+        options,
+        dists_weights: dists_weights.map(Path::to_path_buf),
+        passes: Vec::new(),
     })
 }
 
 /// Run a prepared fit, reporting every iteration to `observer` (which may stop it; the best
-/// point so far is still returned).
+/// point so far is still returned). With [`FitSettings::refine_ideal`] and a derived ideal, a
+/// second pass fits the ideal derived from the photograph deconvolved with the first pass's
+/// PSF, and the better-scoring pass is kept (its ideal and problem replace `prep`'s);
+/// [`PreparedFit::passes`] records both.
 ///
 /// # Errors
 /// Invalid algorithm parameters or a run without a finite score.
-pub fn run(prep: &PreparedFit, observer: &mut dyn Observer) -> Result<FitResult, FitError> {
+pub fn run(prep: &mut PreparedFit, observer: &mut dyn Observer) -> Result<FitResult, FitError> {
+    let first = run_once(prep, &prep.problem, observer)?;
+    prep.passes = vec![PassSummary {
+        score: first.score,
+        evaluations: first.evaluations,
+        refined: false,
+        kept: true,
+    }];
+    let stopped = matches!(first.stop_reason, dgmn_optim::StopReason::Observer);
+    if stopped || !prep.ideal_derived || !prep.settings.refine_ideal {
+        return Ok(first);
+    }
+    let Some((ideal, problem)) = refined_problem(prep, &first.params)? else {
+        return Ok(first);
+    };
+    let second = run_once(prep, &problem, observer)?;
+    let better = second.score < first.score;
+    prep.passes[0].kept = !better;
+    prep.passes.push(PassSummary {
+        score: second.score,
+        evaluations: second.evaluations,
+        refined: true,
+        kept: better,
+    });
+    if better {
+        prep.ideal = ideal;
+        prep.problem = problem;
+        Ok(second)
+    } else {
+        Ok(first)
+    }
+}
+
+/// How many passes [`run`] makes with these settings (for progress bars).
+pub fn passes(prep: &PreparedFit) -> usize {
+    if prep.ideal_derived && prep.settings.refine_ideal {
+        2
+    } else {
+        1
+    }
+}
+
+fn run_once(
+    prep: &PreparedFit,
+    problem: &FitProblem,
+    observer: &mut dyn Observer,
+) -> Result<FitResult, FitError> {
     crate::fit(
-        &prep.problem,
+        problem,
         prep.algo,
         prep.settings.agents,
         prep.settings.iters,
@@ -318,4 +393,41 @@ pub fn run(prep: &PreparedFit, observer: &mut dyn Observer) -> Result<FitResult,
         prep.mode,
         observer,
     )
+}
+
+/// The ideal derived from the photograph deconvolved with the PSF of `params`, and its
+/// problem; `None` when the sharpened photograph cannot be segmented (the first pass stands).
+fn refined_problem(
+    prep: &PreparedFit,
+    params: &dgmn_degrade::DgmnParams,
+) -> Result<Option<(Array2<f32>, FitProblem)>, FitError> {
+    let Some(scene) = &prep.scene else {
+        return Ok(None);
+    };
+    let psf = prep.problem.psf(params)?;
+    let b = &scene.backlight.field;
+    let ratio = ndarray::Zip::from(&prep.real)
+        .and(b)
+        .map_collect(|&v, &bb| v / bb.max(1e-6));
+    let sharp = dgmn_optics::richardson_lucy(ratio.view(), &psf, REFINE_ITERATIONS)
+        .map_err(|e| FitError::Render(e.to_string()))?;
+    let photo = ndarray::Zip::from(&sharp)
+        .and(b)
+        .map_collect(|&t, &bb| (t * bb).clamp(0.0, 1.0));
+    let Ok(scene2) = ideal_from_real(&photo, &prep.settings.ideal) else {
+        return Ok(None);
+    };
+    let ideal = quantise16(&scene2.ideal);
+    let metric = dgmn_iqa::metric_by_name(&prep.settings.metric, prep.dists_weights.as_deref())
+        .map_err(|e| invalid("metric", e))?;
+    let problem = FitProblem::with_options(
+        &ideal,
+        &prep.real,
+        prep.model,
+        &prep.ranges,
+        metric.as_ref(),
+        prep.settings.noise_seed,
+        prep.options.clone(),
+    )?;
+    Ok(Some((ideal, problem)))
 }

@@ -197,8 +197,10 @@ pub struct FitReport {
     /// The realism summary, if the scene could be measured: synthetic/real background noise
     /// σ, synthetic/real edge width, low-pass structure error (see `realism.json`).
     pub realism: Option<RealismSummary>,
-    /// Evaluations spent.
+    /// Evaluations spent by the kept pass.
     pub evaluations: u64,
+    /// The passes (a second one fits the ideal refined by deconvolution; the better is kept).
+    pub passes: Vec<crate::job::PassSummary>,
     /// Iterations completed.
     pub iterations: usize,
     /// Why the run stopped.
@@ -570,6 +572,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         scene,
         realism: realism.as_ref().map(RealismSummary::from),
         evaluations: result.evaluations,
+        passes: prep.passes.clone(),
         iterations: result.iterations,
         stop_reason: format!("{:?}", result.stop_reason),
         wall_s: result.wall_s,
@@ -597,6 +600,25 @@ pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
         "{} {} = {:.5} after {} evaluations in {:.2} s (lower is better)",
         r.algorithm, r.score_name, r.score, r.evaluations, r.wall_s
     )];
+    if r.passes.len() > 1 {
+        let p: Vec<String> = r
+            .passes
+            .iter()
+            .map(|p| {
+                format!(
+                    "{} {:.5}{}",
+                    if p.refined {
+                        "refined ideal"
+                    } else {
+                        "first ideal"
+                    },
+                    p.score,
+                    if p.kept { " (kept)" } else { "" }
+                )
+            })
+            .collect();
+        lines.push(format!("passes: {}", p.join(", ")));
+    }
     match &prep.camera.noise {
         Some(n) => lines.push(format!(
             "noise measured: σ {:.4} (σ² = {:.3e}·I + {:.3e}, lag-1 correlation {:.2}); rendered as {}",
@@ -637,4 +659,76 @@ pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
         (None, None) => {}
     }
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ranges() -> ParamRanges {
+        ParamRanges {
+            na: [0.02, 0.3],
+            kd: [1, 17],
+            ks: [0.05, 5.0],
+            gk: [1, 35],
+            gs: [0.2, 3.3],
+            kv: [0.0, 13.7],
+            theta: [20.0, 200.0],
+        }
+    }
+
+    #[test]
+    fn bounds_within_one_percent_are_named_with_the_flag() {
+        let p = DgmnParams {
+            na: 0.2999,
+            kd: 17,
+            ks: 1.0,
+            gk: 9,
+            gs: 0.2,
+            kv: 0.05,
+            theta: 20.1,
+        };
+        let hits = bound_hits(&ranges(), &p, Model::Dgmn);
+        let names: Vec<&str> = hits.iter().map(|h| h.name.as_str()).collect();
+        assert_eq!(names, ["na", "kd", "gs", "kv"], "{hits:?}");
+        let kd = &hits[1];
+        assert_eq!(kd.end, "upper");
+        assert!(kd.hint.contains("--set-range kd=1:33"), "{}", kd.hint);
+        assert!(!kd.physical_limit);
+        // kv = 0 is "no motion": a physical limit, no flag to widen it.
+        let kv = &hits[3];
+        assert!(
+            kv.physical_limit && !kv.hint.contains("--set-range"),
+            "{kv:?}"
+        );
+        // θ over the half-circle is periodic: never a bound.
+        assert!(!names.contains(&"theta"));
+        // The same θ in a narrow range is.
+        let narrow = ParamRanges {
+            theta: [20.0, 40.0],
+            ..ranges()
+        };
+        assert!(
+            bound_hits(&narrow, &p, Model::Dgmn)
+                .iter()
+                .any(|h| h.name == "theta")
+        );
+        // Models without motion ignore kv and θ.
+        assert!(
+            bound_hits(&ranges(), &p, Model::M1)
+                .iter()
+                .all(|h| h.name != "kv")
+        );
+        // Inside: nothing.
+        let mid = DgmnParams {
+            na: 0.1,
+            kd: 9,
+            ks: 1.0,
+            gk: 9,
+            gs: 1.0,
+            kv: 5.0,
+            theta: 90.0,
+        };
+        assert!(bound_hits(&ranges(), &mid, Model::Dgmn).is_empty());
+    }
 }

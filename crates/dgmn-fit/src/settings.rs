@@ -100,6 +100,12 @@ pub struct FitSettings {
     pub noise: NoiseSetting,
     /// How the ideal image is derived from the photograph (when none is given).
     pub ideal: SegmentOptions,
+    /// Refine a derived ideal once (default true): deconvolve the photograph with the first
+    /// fit's PSF (Richardson–Lucy), derive the ideal again from the sharpened photograph, fit
+    /// again, and keep whichever fit scores better. A blurred photograph's half-way contour
+    /// is not its droplet's outline where the droplet is thinner than the blur (tails,
+    /// satellites); the sharpened photograph's is closer.
+    pub refine_ideal: bool,
 }
 
 impl Default for FitSettings {
@@ -117,6 +123,7 @@ impl Default for FitSettings {
             set_range: Vec::new(),
             noise: NoiseSetting::default(),
             ideal: SegmentOptions::default(),
+            refine_ideal: true,
         }
     }
 }
@@ -129,6 +136,7 @@ impl FitSettings {
             ranges: RangesSetting::Named(RangesName::Paper),
             noise: NoiseSetting::Named(NoiseChoice::Paper),
             ideal: SegmentOptions::paper(),
+            refine_ideal: false,
             ..Self::default()
         }
     }

@@ -2,7 +2,8 @@
 //! fitting metric optimises.
 //!
 //! * **Background noise σ**, real and synthetic, by [`estimate_noise`] over the background
-//!   (pixels farther than `3 + 2 ×` the edge width from any droplet), and their ratio; the
+//!   (pixels farther than `3 + 2 ×` the edge width from any droplet, less when that leaves
+//!   fewer than 3000 pixels), and their ratio; the
 //!   **noise level functions** of both over the whole frame; the **lag-1 correlation** of the
 //!   noise (DGMN's noise is white, a JPEG photograph's is not).
 //! * **Edge width** (10–90 %) across the outline, real and synthetic, measured at the same
@@ -86,15 +87,30 @@ pub struct RealismReport {
     pub region: [usize; 4],
 }
 
-/// The background region of a scene: farther than `3 + 2 × edge width` px from any droplet.
+/// The background region of a scene: farther than `3 + k × edge width` px from any droplet,
+/// with the largest `k` of 2, 1.5, 1, 0.5, 0 that leaves at least 3000 pixels (a heavily
+/// blurred droplet in a small frame leaves little background far from it).
 fn background_region(scene: &IdealFromReal, edge_width: f64) -> Array2<bool> {
-    let margin = 3.0
-        + 2.0
-            * if edge_width.is_finite() {
-                edge_width
-            } else {
-                5.0
-            };
+    let w = if edge_width.is_finite() {
+        edge_width
+    } else {
+        5.0
+    };
+    let (h, wd) = scene.mask.dim();
+    let need = 3000.min(h * wd / 4);
+    let mut last = None;
+    for k in [2.0, 1.5, 1.0, 0.5, 0.0] {
+        let region = beyond(scene, 3.0 + k * w);
+        let n = region.iter().filter(|v| **v).count();
+        if n >= need {
+            return region;
+        }
+        last = Some(region);
+    }
+    last.unwrap_or_else(|| Array2::from_elem((h, wd), true))
+}
+
+fn beyond(scene: &IdealFromReal, margin: f64) -> Array2<bool> {
     let (h, w) = scene.mask.dim();
     let r = margin.ceil() as usize;
     // Chebyshev dilation is enough for a margin.

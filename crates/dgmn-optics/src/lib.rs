@@ -20,6 +20,7 @@
 
 pub mod airy;
 pub mod compose;
+pub mod deconv;
 pub mod defocus;
 pub mod error;
 pub mod fft;
@@ -31,6 +32,7 @@ pub use airy::{
     airy_intensity, airy_kernel, airy_kernel_with, auto_supersample, fill_airy,
 };
 pub use compose::{compose, compose_cropped};
+pub use deconv::richardson_lucy;
 pub use defocus::{DefocusMixture, defocus_kernel, gaussian_kernel, gaussian_profile_into};
 pub use error::{OpticsError, Result};
 pub use fft::{

@@ -200,8 +200,8 @@ pub fn run(
                 real_name: path.display().to_string(),
                 ideal_name: None,
             };
-            let prep = dgmn_fit::prepare(&input, &v.settings, None).map_err(inv)?;
-            let res = dgmn_fit::run(&prep, &mut NoObserver).map_err(inv)?;
+            let mut prep = dgmn_fit::prepare(&input, &v.settings, None).map_err(inv)?;
+            let res = dgmn_fit::run(&mut prep, &mut NoObserver).map_err(inv)?;
             let wall_s = t.elapsed().as_secs_f64();
             let synth = prep.problem.render(&res.params).map_err(inv)?;
             let r = compare(&real, &synth, &scene, &ropts).map_err(inv)?;

@@ -12,9 +12,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 fn planner(jitter: f64) -> Planner {
-    let mut c = SynthConfig::new(vec![Centre {
-        name: "bench".into(),
-        params: DgmnParams {
+    let mut c = SynthConfig::new(vec![Centre::new(
+        "bench",
+        DgmnParams {
             na: 0.1,
             kd: 31,
             ks: 0.5,
@@ -23,7 +23,7 @@ fn planner(jitter: f64) -> Planner {
             kv: 40.0,
             theta: 90.0,
         },
-    }]);
+    )]);
     c.jitter = jitter;
     c.count = 1_000_000;
     Planner::new(c).expect("valid config")

@@ -395,7 +395,7 @@ impl ParamRanges {
         let (lo, hi) = (num(lo, "lower")?, num(hi, "upper")?);
         let odd = |v: f64, which: &str| -> Result<usize> {
             let r = v.round();
-            if (r - v).abs() > 1e-9 || r < 1.0 || r > 1e9 || (r as usize) % 2 == 0 {
+            if (r - v).abs() > 1e-9 || !(1.0..=1e9).contains(&r) || (r as usize) % 2 == 0 {
                 return Err(bad(format!(
                     "the {which} end of a kernel size must be an odd integer >= 1, got {v}"
                 )));

@@ -29,6 +29,7 @@ mod segment;
 mod spec;
 
 pub use backlight::{Backlight, BacklightField, fit_backlight};
+pub use morph::distance_to as distance_to_mask;
 pub use random::{RandomDropletConfig, sample_seed, splitmix64};
 pub use render::{render_ideal, render_ideal_into};
 pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};

@@ -172,7 +172,7 @@ pub(crate) fn bilinear(img: &Array2<f32>, y: f64, x: f64) -> f32 {
 /// (0 on the mask; `f32::INFINITY` everywhere when the mask is empty): the separable
 /// lower-envelope algorithm of Felzenszwalb & Huttenlocher (2012), "Distance transforms of
 /// sampled functions", on squared distances, rows then columns.
-pub(crate) fn distance_to(mask: &Array2<bool>) -> Array2<f32> {
+pub fn distance_to(mask: &Array2<bool>) -> Array2<f32> {
     let (h, w) = mask.dim();
     const BIG: f64 = 1e20;
     let mut f = Array2::<f64>::from_shape_fn((h, w), |(r, c)| if mask[[r, c]] { 0.0 } else { BIG });

@@ -314,3 +314,16 @@ mod tests {
         assert_eq!(score_label("dists"), "DISTS");
     }
 }
+
+#[cfg(test)]
+mod config_file {
+    /// `configs/fit.toml` says what the defaults are.
+    #[test]
+    fn configs_fit_toml_is_the_defaults() {
+        let text = include_str!("../../../configs/fit.toml");
+        assert_eq!(
+            super::FitSettings::from_toml_str(text).unwrap(),
+            super::FitSettings::default()
+        );
+    }
+}

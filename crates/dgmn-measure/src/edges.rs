@@ -116,11 +116,15 @@ fn bilinear(img: &Array2<f32>, y: f64, x: f64) -> Option<f64> {
 pub fn edge_frame(scene: &IdealFromReal, opts: &EdgeOptions) -> Result<EdgeFrame> {
     let mask = &scene.mask;
     let (h, w) = mask.dim();
-    if !(opts.spacing_px.is_finite() && opts.spacing_px > 0.0)
-        || !(opts.step_px.is_finite() && opts.step_px > 0.0 && opts.step_px <= 2.0)
-        || !(opts.max_half_length_px.is_finite() && opts.max_half_length_px >= 2.0)
-        || opts.sectors == 0
-    {
+    let ok = opts.spacing_px.is_finite()
+        && opts.spacing_px > 0.0
+        && opts.step_px.is_finite()
+        && opts.step_px > 0.0
+        && opts.step_px <= 2.0
+        && opts.max_half_length_px.is_finite()
+        && opts.max_half_length_px >= 2.0
+        && opts.sectors > 0;
+    if !ok {
         return Err(MeasureError::InvalidOption {
             name: "edge options",
             reason: format!("{opts:?}"),

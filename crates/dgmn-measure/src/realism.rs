@@ -98,33 +98,17 @@ fn background_region(scene: &IdealFromReal, edge_width: f64) -> Array2<bool> {
     };
     let (h, wd) = scene.mask.dim();
     let need = 3000.min(h * wd / 4);
+    let dist = dgmn_droplet::distance_to_mask(&scene.mask);
     let mut last = None;
     for k in [2.0, 1.5, 1.0, 0.5, 0.0] {
-        let region = beyond(scene, 3.0 + k * w);
-        let n = region.iter().filter(|v| **v).count();
-        if n >= need {
+        let margin = (3.0 + k * w) as f32;
+        let region = dist.mapv(|d| d > margin);
+        if region.iter().filter(|v| **v).count() >= need {
             return region;
         }
         last = Some(region);
     }
     last.unwrap_or_else(|| Array2::from_elem((h, wd), true))
-}
-
-fn beyond(scene: &IdealFromReal, margin: f64) -> Array2<bool> {
-    let (h, w) = scene.mask.dim();
-    let r = margin.ceil() as usize;
-    // Chebyshev dilation is enough for a margin.
-    let mut near = Array2::from_elem((h, w), false);
-    for ((y, x), &m) in scene.mask.indexed_iter() {
-        if m {
-            for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
-                for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
-                    near[[yy, xx]] = true;
-                }
-            }
-        }
-    }
-    near.mapv(|n| !n)
 }
 
 /// The droplet region of a scene: the bounding box of all kept droplets grown by half its

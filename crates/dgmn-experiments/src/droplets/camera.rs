@@ -115,7 +115,7 @@ pub struct CameraRow {
 impl CameraRow {
     /// Whether the row meets the three targets.
     pub fn passes(&self) -> [bool; 3] {
-        let inr = |v: f64| v >= RATIO_RANGE[0] && v <= RATIO_RANGE[1];
+        let inr = |v: f64| (RATIO_RANGE[0]..=RATIO_RANGE[1]).contains(&v);
         [
             inr(self.noise_ratio),
             inr(self.edge_ratio),

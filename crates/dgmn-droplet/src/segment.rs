@@ -7,7 +7,7 @@ use crate::backlight::{Backlight, BacklightField, fit_backlight};
 use crate::morph::{
     bilinear, components, dilate, distance_to, erode, median, quantile, reach_from_border,
 };
-use crate::scene::{RimInfo, RimMode, SpotInfo, SpotMode, detect_rim};
+use crate::scene::{RimInfo, RimMode, SpotInfo, SpotMode, measure_rim, quick_edge_width};
 use crate::{DropletError, Result};
 
 /// Options of [`ideal_from_real`].
@@ -620,42 +620,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
 
     // The rim: mean excess over the backlight against the distance outside the outline.
     let rim = if opts.rim == RimMode::Auto {
-        let reach = (3.0 * edge_width + 6.0).clamp(8.0, 40.0);
-        let nbins = ((reach + 10.0) / 0.5) as usize;
-        let (mut sum, mut sum2, mut cnt) =
-            (vec![0f64; nbins], vec![0f64; nbins], vec![0usize; nbins]);
-        for ((idx, &d), &x) in dist_out.indexed_iter().zip(img.iter()) {
-            if d <= 0.0 || !d.is_finite() {
-                continue;
-            }
-            let k = (d / 0.5) as usize;
-            if k >= nbins {
-                continue;
-            }
-            let e = f64::from(x / b[idx].max(1e-6) - 1.0);
-            sum[k] += e;
-            sum2[k] += e * e;
-            cnt[k] += 1;
-        }
-        let mean: Vec<f64> = (0..nbins)
-            .map(|k| {
-                if cnt[k] > 0 {
-                    sum[k] / cnt[k] as f64
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let var: Vec<f64> = (0..nbins)
-            .map(|k| {
-                if cnt[k] > 1 {
-                    (sum2[k] / cnt[k] as f64 - mean[k] * mean[k]).max(0.0)
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .collect();
-        detect_rim(&mean, &cnt, &var, reach)
+        measure_rim(img, &dist_out, b, edge_width)
     } else {
         None
     };
@@ -727,58 +692,6 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         edge_width_px: edge_width,
         notes,
     })
-}
-
-/// The outline's 10–90 % edge width from areas: the pixels whose level lies between 10 % and
-/// 90 % of the way from the droplet to the backlight, within 40 px of the outline (and away
-/// from the spot), divided by the outline length (pixel edges between mask and background
-/// × π/4, the mean projection factor of a randomly oriented unit edge).
-fn quick_edge_width(
-    smooth: &Array2<f32>,
-    mask: &Array2<bool>,
-    dark: &Array2<bool>,
-    dist_out: &Array2<f32>,
-    dist_in: &Array2<f32>,
-    backlight: &Array2<f32>,
-    tau_d: f32,
-) -> f32 {
-    let (h, w) = mask.dim();
-    let spot_near = dilate(
-        &ndarray::Zip::from(mask)
-            .and(dark)
-            .map_collect(|&m, &d| m && !d),
-        3,
-    );
-    let mut between = 0usize;
-    for ((idx, &s), &b) in smooth.indexed_iter().zip(backlight.iter()) {
-        let near = if mask[idx] {
-            dist_in[idx] <= 40.0
-        } else {
-            dist_out[idx] <= 40.0
-        };
-        if !near || spot_near[idx] {
-            continue;
-        }
-        let t = (s / b.max(1e-6) - tau_d) / (1.0 - tau_d);
-        if t > 0.1 && t < 0.9 {
-            between += 1;
-        }
-    }
-    let mut edges = 0usize;
-    for r in 0..h {
-        for c in 0..w {
-            if c + 1 < w && mask[[r, c]] != mask[[r, c + 1]] {
-                edges += 1;
-            }
-            if r + 1 < h && mask[[r, c]] != mask[[r + 1, c]] {
-                edges += 1;
-            }
-        }
-    }
-    if edges == 0 {
-        return 0.0;
-    }
-    between as f32 / (edges as f32 * std::f32::consts::FRAC_PI_4)
 }
 
 #[cfg(test)]

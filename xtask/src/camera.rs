@@ -15,6 +15,9 @@ pub struct Args {
     /// Only the defaults, no ablation variants.
     #[arg(long)]
     pub defaults_only: bool,
+    /// Only these variants (comma-separated names; `default` is always run).
+    #[arg(long, value_delimiter = ',')]
+    pub variants: Option<Vec<String>>,
     /// Results folder.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
@@ -31,6 +34,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut variants = camera::variants();
     if args.defaults_only {
         variants.truncate(1);
+    }
+    if let Some(names) = &args.variants {
+        variants.retain(|v| v.name == "default" || names.contains(&v.name));
     }
     let mut images = Vec::new();
     let mut sources = String::new();

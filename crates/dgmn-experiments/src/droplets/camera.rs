@@ -74,6 +74,9 @@ pub fn variants() -> Vec<Variant> {
         v("rim-none", "ideal: no rim ring", &|s| {
             s.ideal.rim = RimMode::None
         }),
+        v("no-refine", "one pass, no deconvolved ideal", &|s| {
+            s.refine_ideal = false
+        }),
         v("ranges-paper", "ranges: Table 3", &|s| {
             s.ranges = RangesSetting::Named(RangesName::Paper)
         }),

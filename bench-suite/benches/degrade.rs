@@ -116,5 +116,15 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The fixed reference workload, measured in this binary before and after its
+/// benches (`cargo xtask bench` reports every bench also as a ratio to it).
+fn reference(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "degrade");
+}
+
+fn reference_end(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "degrade.end");
+}
+
+criterion_group!(benches, reference, bench, reference_end);
 criterion_main!(benches);

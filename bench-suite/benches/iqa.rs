@@ -47,5 +47,21 @@ fn bench_dists(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_metrics, bench_dists);
+/// The fixed reference workload, measured in this binary before and after its
+/// benches (`cargo xtask bench` reports every bench also as a ratio to it).
+fn reference(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "iqa");
+}
+
+fn reference_end(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "iqa.end");
+}
+
+criterion_group!(
+    benches,
+    reference,
+    bench_metrics,
+    bench_dists,
+    reference_end
+);
 criterion_main!(benches);

@@ -54,5 +54,15 @@ fn iterations(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, iterations);
+/// The fixed reference workload, measured in this binary before and after its
+/// benches (`cargo xtask bench` reports every bench also as a ratio to it).
+fn reference(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "optim");
+}
+
+fn reference_end(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "optim.end");
+}
+
+criterion_group!(benches, reference, iterations, reference_end);
 criterion_main!(benches);

@@ -50,5 +50,15 @@ fn bench_peers(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_peers);
+/// The fixed reference workload, measured in this binary before and after its
+/// benches (`cargo xtask bench` reports every bench also as a ratio to it).
+fn reference(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "peers");
+}
+
+fn reference_end(c: &mut Criterion) {
+    bench_suite::bench_reference(c, "peers.end");
+}
+
+criterion_group!(benches, reference, bench_peers, reference_end);
 criterion_main!(benches);

@@ -7,6 +7,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod bias;
 mod common;
 mod fig5;
@@ -49,6 +50,9 @@ enum Task {
     Recovery(recovery::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
+    /// Criterion benches with baselines, a run record and a noise-robust
+    /// comparison (ratios to a reference workload measured in the same run).
+    Bench(bench::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -63,5 +67,6 @@ fn main() -> anyhow::Result<()> {
         Task::Fig9(a) => fig9::run(a),
         Task::Recovery(a) => recovery::run(a),
         Task::DropletFixtures(a) => recovery::run_fixtures(a),
+        Task::Bench(a) => bench::run(a),
     }
 }

@@ -3,7 +3,7 @@
 //! shapes (full VGG16 forward of the candidate; the reference's features are cached).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dgmn_iqa::{Dists, DistsWeights, Metric, MsSsim, Sdists, Ssim};
+use dgmn_iqa::{Dists, DistsWeights, Metric, MsSsim, PreparedMetric, Sdists, Ssim};
 use ndarray::Array2;
 use std::hint::black_box;
 
@@ -37,12 +37,26 @@ fn bench_dists(c: &mut Criterion) {
     let dists = Dists::new(DistsWeights::closed_form());
     let reference = droplet(1.5, 0.0);
     let candidate = droplet(3.0, 1.0);
-    let p = dists.prepare(&reference).unwrap();
+    let p = dists.prepare_dists(&reference).unwrap();
     let mut g = c.benchmark_group("iqa_230x230_prepared");
     g.sample_size(10);
     g.measurement_time(std::time::Duration::from_secs(5));
     g.bench_function("dists_closed_form_weights", |b| {
         b.iter(|| black_box(p.distance(black_box(&candidate)).unwrap()))
+    });
+    g.finish();
+    // A generation of 16 candidates in one batched pass; the reported time
+    // per element is the time per candidate.
+    let cands: Vec<Array2<f32>> = (0..16)
+        .map(|k| droplet(3.0, 0.5 + 0.1 * k as f64))
+        .collect();
+    let refs: Vec<&Array2<f32>> = cands.iter().collect();
+    let mut g = c.benchmark_group("iqa_230x230_prepared_batch16");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(20));
+    g.throughput(criterion::Throughput::Elements(16));
+    g.bench_function("dists_closed_form_weights", |b| {
+        b.iter(|| black_box(p.distance_many(black_box(&refs))))
     });
     g.finish();
 }

@@ -1,10 +1,16 @@
-//! `dgmn metric`: score two images with an image-quality metric.
+//! `dgmn metric`: score one or more candidate images against a reference.
 //!
-//! Prints the score in the metric's standard orientation: SSIM and MS-SSIM as similarities
+//! The reference is prepared once and the candidates are scored together (DISTS: batched forward
+//! passes, so the weights are loaded once and a generation costs less per image). One line per
+//! candidate, in the order given: the bare score for a single candidate, `score<TAB>path` for
+//! several (or one JSON object per line with `--json`). Scores are in the metric's standard
+//! orientation: SSIM and MS-SSIM as similarities
 //! (1 = identical), DISTS and the weight-free `sdists` as distances (0 = identical). Without
 //! `--metric` it uses the fitting default, MS-SSIM (chosen by the recovery study).
 
 use std::path::PathBuf;
+
+use std::io::Write;
 
 use anyhow::Context;
 
@@ -25,29 +31,43 @@ pub struct Args {
     pub json: bool,
     /// Reference image (PNG, TIFF or .npy).
     pub a: PathBuf,
-    /// Candidate image, the same size as the reference.
-    pub b: PathBuf,
+    /// Candidate image(s), the same size as the reference.
+    #[arg(required = true, num_args = 1..)]
+    pub b: Vec<PathBuf>,
 }
 
 /// Run `dgmn metric`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let metric = dgmn_iqa::metric_by_name(&args.metric, args.dists_weights.as_deref())?;
     let a = dgmn_io::read_gray(&args.a).with_context(|| format!("reading {}", args.a.display()))?;
-    let b = dgmn_io::read_gray(&args.b).with_context(|| format!("reading {}", args.b.display()))?;
+    let cands = args
+        .b
+        .iter()
+        .map(|p| dgmn_io::read_gray(p).with_context(|| format!("reading {}", p.display())))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let prepared = metric.prepare(&a)?;
-    let distance = prepared
-        .distance(&b)
-        .with_context(|| format!("scoring {} against {}", args.b.display(), args.a.display()))?;
+    let refs: Vec<&ndarray::Array2<f32>> = cands.iter().collect();
+    let distances = prepared.distance_batch(&refs);
     let similarity = dgmn_iqa::is_similarity(metric.name()) && !args.distance;
-    let value = if similarity { 1.0 - distance } else { distance };
-    if args.json {
-        let orientation = if similarity { "similarity" } else { "distance" };
-        println!(
-            "{}",
-            serde_json::json!({ "metric": metric.name(), "orientation": orientation, "value": value })
-        );
-    } else {
-        println!("{value:.6}");
+    let orientation = if similarity { "similarity" } else { "distance" };
+    let many = args.b.len() > 1;
+    let mut out = std::io::stdout().lock();
+    for (path, d) in args.b.iter().zip(distances) {
+        let distance =
+            d.with_context(|| format!("scoring {} against {}", path.display(), args.a.display()))?;
+        let value = if similarity { 1.0 - distance } else { distance };
+        let line = if args.json {
+            let mut j = serde_json::json!({ "metric": metric.name(), "orientation": orientation, "value": value });
+            if many {
+                j["candidate"] = serde_json::json!(path.display().to_string());
+            }
+            j.to_string()
+        } else if many {
+            format!("{value:.6}\t{}", path.display())
+        } else {
+            format!("{value:.6}")
+        };
+        writeln!(out, "{line}").context("writing to stdout")?;
     }
     Ok(())
 }
@@ -64,7 +84,7 @@ mod tests {
             distance: false,
             json: false,
             a,
-            b,
+            b: vec![b],
         }
     }
 
@@ -88,6 +108,13 @@ mod tests {
         for m in ["sdists", "ssim", "ms-ssim"] {
             run(args(m, pa.clone(), pb.clone())).unwrap();
         }
+        let mut several = args("ssim", pa.clone(), pb.clone());
+        several.b.push(pa.clone());
+        run(several).unwrap();
+        let mut bad = args("ssim", pa.clone(), pb.clone());
+        bad.b.push(dir.path().join("missing.png"));
+        let err = run(bad).unwrap_err();
+        assert!(format!("{err:#}").contains("missing.png"), "{err:#}");
         let err = run(args("ssim", pa.clone(), pc)).unwrap_err();
         assert!(format!("{err:#}").contains("sizes differ"), "{err:#}");
         let err = run(args("dists", pa.clone(), pb.clone())).unwrap_err();

@@ -88,6 +88,14 @@ impl Distance for MetricDistance {
             .distance(candidate)
             .map_err(|e| FitError::Metric(e.to_string()))
     }
+
+    fn distance_batch(&self, candidates: &[&Array2<f32>]) -> Vec<Result<f64, FitError>> {
+        self.0
+            .distance_batch(candidates)
+            .into_iter()
+            .map(|r| r.map_err(|e| FitError::Metric(e.to_string())))
+            .collect()
+    }
 }
 
 /// One DGMN fitting problem, prepared once from (ideal image, real image,

@@ -55,6 +55,14 @@ pub trait Distance: Send + Sync {
     /// # Errors
     /// A size mismatch or a metric failure.
     fn distance(&self, candidate: &Array2<f32>) -> Result<f64, FitError>;
+
+    /// The distances of many candidates (one generation), each equal to
+    /// [`Distance::distance`] of it. The default scores them in parallel;
+    /// a metric with a batched path (DISTS) overrides it.
+    fn distance_batch(&self, candidates: &[&Array2<f32>]) -> Vec<Result<f64, FitError>> {
+        use rayon::prelude::*;
+        candidates.par_iter().map(|c| self.distance(c)).collect()
+    }
 }
 
 /// One worker's buffers: the forward model's scratch and an output image.
@@ -103,6 +111,8 @@ pub struct FitObjective<F: Forward> {
     forward: F,
     distance: Box<dyn Distance>,
     pool: Mutex<Vec<Slot<F::Scratch>>>,
+    /// Candidate images of [`Objective::evaluate_batch`] (one per candidate).
+    images: Mutex<Vec<Array2<f32>>>,
     counters: Counters,
     first_error: Mutex<Option<FitError>>,
 }
@@ -114,6 +124,7 @@ impl<F: Forward> FitObjective<F> {
             forward,
             distance,
             pool: Mutex::new(Vec::new()),
+            images: Mutex::new(Vec::new()),
             counters: Counters::default(),
             first_error: Mutex::new(None),
         }
@@ -237,20 +248,95 @@ fn nanos(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 
+impl<F: Forward> FitObjective<F> {
+    fn failed(&self, e: FitError) -> f64 {
+        self.counters.failures.fetch_add(1, Ordering::Relaxed);
+        if let Ok(mut slot) = self.first_error.lock()
+            && slot.is_none()
+        {
+            *slot = Some(e);
+        }
+        f64::NAN
+    }
+}
+
 impl<F: Forward> Objective for FitObjective<F> {
     fn evaluate(&self, x: &[f64]) -> f64 {
-        match self.try_evaluate(x) {
-            Ok(v) => v,
-            Err(e) => {
-                self.counters.failures.fetch_add(1, Ordering::Relaxed);
-                if let Ok(mut slot) = self.first_error.lock()
-                    && slot.is_none()
-                {
-                    *slot = Some(e);
-                }
-                f64::NAN
-            }
+        self.try_evaluate(x).unwrap_or_else(|e| self.failed(e))
+    }
+
+    /// A generation at once: every candidate is rendered (in parallel when
+    /// asked), then all are scored with one [`Distance::distance_batch`]
+    /// call (DISTS: batched forward passes). Values equal those of
+    /// [`Objective::evaluate`].
+    fn evaluate_batch(&self, xs: &[f64], out: &mut [f64], parallel: bool) {
+        use rayon::prelude::*;
+        let n = out.len();
+        let Some(d) = xs.len().checked_div(n) else {
+            return;
+        };
+        // One image per candidate (pooled across generations), scratch per
+        // worker as in `evaluate`.
+        let (h, w) = self.forward.shape();
+        let mut images: Vec<Array2<f32>> = {
+            let mut pool = self
+                .images
+                .lock()
+                .map(|mut p| std::mem::take(&mut *p))
+                .unwrap_or_default();
+            pool.resize_with(n.max(pool.len()), || Array2::zeros((h, w)));
+            pool
+        };
+        let render = |(x, img): (&[f64], &mut Array2<f32>)| {
+            let t0 = Instant::now();
+            let mut slot = self.checkout();
+            let r = self
+                .forward
+                .decode(x)
+                .and_then(|p| self.forward.render(&p, &mut slot.scratch, img));
+            self.give_back(slot);
+            (r, nanos(t0.elapsed()))
+        };
+        let rendered: Vec<(Result<(), FitError>, u64)> = if parallel {
+            xs.par_chunks_exact(d)
+                .zip(images[..n].par_iter_mut())
+                .map(render)
+                .collect()
+        } else {
+            xs.chunks_exact(d)
+                .zip(images[..n].iter_mut())
+                .map(render)
+                .collect()
+        };
+        let ok: Vec<usize> = (0..n).filter(|&i| rendered[i].0.is_ok()).collect();
+        let imgs: Vec<&Array2<f32>> = ok.iter().map(|&i| &images[i]).collect();
+        let t1 = Instant::now();
+        let scores = self.distance.distance_batch(&imgs);
+        let score_ns = nanos(t1.elapsed());
+        let mut scores = scores.into_iter();
+        let mut render_ns = 0;
+        for (i, (r, ns)) in rendered.into_iter().enumerate() {
+            render_ns += ns;
+            out[i] = match r {
+                Ok(()) => match scores.next() {
+                    Some(Ok(v)) => v,
+                    Some(Err(e)) => self.failed(e),
+                    None => self.failed(FitError::NoFiniteScore),
+                },
+                Err(e) => self.failed(e),
+            };
         }
+        drop(imgs);
+        if let Ok(mut pool) = self.images.lock() {
+            *pool = images;
+        }
+        self.counters
+            .render_ns
+            .fetch_add(render_ns, Ordering::Relaxed);
+        self.counters
+            .score_ns
+            .fetch_add(score_ns, Ordering::Relaxed);
+        self.counters.evals.fetch_add(n as u64, Ordering::Relaxed);
     }
 
     fn dim(&self) -> Option<usize> {

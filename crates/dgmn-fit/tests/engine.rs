@@ -247,3 +247,23 @@ fn observer_stop_keeps_the_best() {
     assert_eq!(out.stop_reason, dgmn_optim::StopReason::Observer);
     assert!(out.score.is_finite());
 }
+
+#[test]
+fn a_generation_scored_at_once_equals_one_by_one() {
+    use dgmn_optim::Objective;
+    let truth = DiscParams {
+        radius: 9.0,
+        level: 0.4,
+    };
+    let obj = problem(&truth);
+    let xs: Vec<f64> = (0..12)
+        .flat_map(|i| [8.0 * i as f64, 95.0 - 7.0 * i as f64])
+        .collect();
+    let one: Vec<f64> = xs.chunks_exact(2).map(|x| obj.evaluate(x)).collect();
+    for parallel in [false, true] {
+        let mut out = vec![0.0; 12];
+        obj.evaluate_batch(&xs, &mut out, parallel);
+        assert_eq!(out, one, "parallel = {parallel}");
+    }
+    assert_eq!(obj.time_split().evaluations, 36);
+}

@@ -337,7 +337,7 @@ impl Dists {
         let x = img.as_slice().expect("standard");
         let mut feats = Vec::with_capacity(5);
         let mut stats = vec![channel_stats(x, None)];
-        net.forward(x, rows, cols, &mut ws, |_, f, c, _| {
+        net.forward(x, 1, rows, cols, &mut ws, |_, f, c, _| {
             let hw = f.len() / c;
             stats.extend(
                 f.par_chunks(hw)
@@ -438,11 +438,15 @@ struct Net<'a> {
 }
 
 impl Net<'_> {
-    /// Runs VGG16 on a grayscale image (repeated to 3 channels) and calls
-    /// `on_stage(stage 1..5, features [c·h·w], c, (h, w))` after each stage.
+    /// Runs VGG16 on `batch` grayscale images stored one after another in `x`
+    /// (each repeated to 3 channels) and calls `on_stage(stage 1..5, features, c, (h, w))` after
+    /// each stage. Features are laid out `[c][batch][h·w]`: the batch is processed as one tall
+    /// image of `batch·h` rows whose convolutions never reach across an image boundary, so every
+    /// layer is one im2col and one GEMM per band of rows over all images.
     fn forward(
         &self,
         x: &[f32],
+        batch: usize,
         rows: usize,
         cols: usize,
         ws: &mut Workspace,
@@ -459,27 +463,28 @@ impl Net<'_> {
         let mut conv_idx = 0;
         for (stage, &n_convs) in STAGE_CONVS.iter().enumerate() {
             if stage > 0 {
-                let (h2, w2) = l2pool(&a[..ch * h * w], ch, h, w, b);
+                let (h2, w2) = l2pool(&a[..ch * batch * h * w], ch * batch, h, w, b);
                 std::mem::swap(a, b);
                 (h, w) = (h2, w2);
             }
             for _ in 0..n_convs {
                 let conv = &self.w.convs[conv_idx];
                 debug_assert_eq!(conv.cin, ch);
-                conv3x3_relu(&a[..ch * h * w], h, w, conv, b, col);
+                conv3x3_relu(&a[..ch * batch * h * w], batch, h, w, conv, b, col);
                 std::mem::swap(a, b);
                 ch = conv.cout;
                 conv_idx += 1;
             }
-            on_stage(stage + 1, &a[..ch * h * w], ch, (h, w));
+            on_stage(stage + 1, &a[..ch * batch * h * w], ch, (h, w));
         }
     }
 }
 
-/// 3×3 convolution (zero padding 1) + bias + ReLU of `input` (`cin × h × w`) into `out`
-/// (`cout × h × w`), by im2col over bands of output rows and a GEMM per band.
+/// 3×3 convolution (zero padding 1) + bias + ReLU of `input` (`cin × batch × h × w`) into `out`
+/// (`cout × batch × h × w`), by im2col over bands of the `batch·h` output rows and a GEMM per band.
 fn conv3x3_relu(
     input: &[f32],
+    batch: usize,
     h: usize,
     w: usize,
     conv: &Conv,
@@ -487,16 +492,17 @@ fn conv3x3_relu(
     col: &mut Vec<f32>,
 ) {
     let (cin, cout) = (conv.cin, conv.cout);
-    let n = h * w;
+    let n = batch * h * w;
+    let total_rows = batch * h;
     let k = cin * 9;
     out.resize(cout * n, 0.0);
-    let band_rows = (BAND_ELEMS / (k * w)).clamp(1, h);
+    let band_rows = (BAND_ELEMS / (k * w)).clamp(1, total_rows);
     col.resize(k * band_rows * w, 0.0);
     let mut out_view = ArrayViewMut2::from_shape((cout, n), &mut out[..cout * n]).expect("sized");
-    let mut r0 = 0;
-    while r0 < h {
-        let r1 = (r0 + band_rows).min(h);
-        let np = (r1 - r0) * w;
+    let mut t0 = 0;
+    while t0 < total_rows {
+        let t1 = (t0 + band_rows).min(total_rows);
+        let np = (t1 - t0) * w;
         let colb = &mut col[..k * np];
         colb.par_chunks_mut(9 * np)
             .enumerate()
@@ -505,14 +511,17 @@ fn conv3x3_relu(
                 for ky in 0..3 {
                     for kx in 0..3 {
                         let d = &mut dst[(ky * 3 + kx) * np..(ky * 3 + kx + 1) * np];
-                        for r in r0..r1 {
-                            let drow = &mut d[(r - r0) * w..(r - r0 + 1) * w];
+                        for t in t0..t1 {
+                            let drow = &mut d[(t - t0) * w..(t - t0 + 1) * w];
+                            // Row r of image b; its source row must stay inside image b.
+                            let (img, r) = (t / h, t % h);
                             let sr = r as isize + ky as isize - 1;
                             if sr < 0 || sr >= h as isize {
                                 drow.fill(0.0);
                                 continue;
                             }
-                            let srow = &src[sr as usize * w..(sr as usize + 1) * w];
+                            let s0 = (img * h + sr as usize) * w;
+                            let srow = &src[s0..s0 + w];
                             match kx {
                                 0 => {
                                     drow[0] = 0.0;
@@ -529,9 +538,9 @@ fn conv3x3_relu(
                 }
             });
         let colv = ArrayView2::from_shape((k, np), &*colb).expect("sized");
-        let mut o = out_view.slice_axis_mut(Axis(1), Slice::from(r0 * w..r1 * w));
+        let mut o = out_view.slice_axis_mut(Axis(1), Slice::from(t0 * w..t1 * w));
         general_mat_mul(1.0, &conv.w, &colv, 0.0, &mut o);
-        r0 = r1;
+        t0 = t1;
     }
     out[..cout * n]
         .par_chunks_mut(n)
@@ -613,35 +622,30 @@ fn terms(x: &Stats, y: &Stats) -> (f64, f64) {
     (s1, s2)
 }
 
-impl PreparedMetric for PreparedDists {
-    fn distance(&self, candidate: &Array2<f32>) -> Result<f64, IqaError> {
-        check_candidate((self.rows, self.cols), candidate)?;
-        let cand = candidate.as_standard_layout();
-        let y = cand.as_slice().expect("standard");
+/// Candidates per batched forward pass of [`PreparedDists::distance_many`] (bounds the memory:
+/// about 30 MB of activations per 230×230 candidate).
+pub const MAX_BATCH: usize = 16;
+
+impl PreparedDists {
+    fn workspace(&self) -> Workspace {
         // A workspace from the pool (not thread-local: rayon may run another distance() on this
         // thread while this one waits inside a parallel section).
-        let mut ws = self
-            .pool
+        self.pool
             .lock()
             .map(|mut p| p.pop())
             .ok()
             .flatten()
-            .unwrap_or_default();
-        let mut cand_stats = Vec::with_capacity(N_CHANNELS - 2);
-        cand_stats.push(channel_stats(y, Some(&self.image)));
-        let net = Net { w: &self.weights };
-        net.forward(y, self.rows, self.cols, &mut ws, |stage, f, c, _| {
-            let hw = f.len() / c;
-            let r = &self.feats[stage - 1];
-            cand_stats.par_extend(
-                f.par_chunks(hw)
-                    .zip(r.par_chunks(hw))
-                    .map(|(yc, xc)| channel_stats(yc, Some(xc))),
-            );
-        });
+            .unwrap_or_default()
+    }
+
+    fn give_back(&self, ws: Workspace) {
         if let Ok(mut p) = self.pool.lock() {
             p.push(ws);
         }
+    }
+
+    /// `1 − Σ (α·S1 + β·S2)` from a candidate's channel statistics (stage 0 first).
+    fn score(&self, cand_stats: &[Stats]) -> f64 {
         let wsum: f64 = self
             .weights
             .alpha
@@ -660,7 +664,87 @@ impl PreparedMetric for PreparedDists {
             let (s1, s2) = terms(x, yv);
             sim += alpha[3 + i] as f64 / wsum * s1 + beta[3 + i] as f64 / wsum * s2;
         }
-        Ok(1.0 - sim)
+        1.0 - sim
+    }
+
+    /// Distances of many candidates, in batched forward passes of up to [`MAX_BATCH`] images
+    /// (one im2col and one GEMM per layer and band over the whole batch). Each result equals
+    /// [`PreparedMetric::distance`] of that candidate; a candidate of the wrong size or with a
+    /// non-finite pixel gets its own error and does not affect the others.
+    pub fn distance_many(&self, candidates: &[&Array2<f32>]) -> Vec<Result<f64, IqaError>> {
+        let mut out: Vec<Result<f64, IqaError>> = candidates
+            .iter()
+            .map(|c| check_candidate((self.rows, self.cols), c).map(|()| f64::NAN))
+            .collect();
+        let valid: Vec<usize> = (0..candidates.len()).filter(|&i| out[i].is_ok()).collect();
+        let hw0 = self.rows * self.cols;
+        let mut ws = self.workspace();
+        let mut x = Vec::new();
+        for chunk in valid.chunks(MAX_BATCH) {
+            let bsz = chunk.len();
+            x.clear();
+            for &i in chunk {
+                x.extend(candidates[i].iter().copied());
+            }
+            let mut per: Vec<Vec<Stats>> = chunk
+                .iter()
+                .enumerate()
+                .map(|(j, _)| {
+                    let mut v = Vec::with_capacity(N_CHANNELS - 2);
+                    v.push(channel_stats(&x[j * hw0..(j + 1) * hw0], Some(&self.image)));
+                    v
+                })
+                .collect();
+            let net = Net { w: &self.weights };
+            net.forward(&x, bsz, self.rows, self.cols, &mut ws, |stage, f, c, _| {
+                let hw = f.len() / (c * bsz);
+                let r = &self.feats[stage - 1];
+                // Feature maps in [c][batch] order; the reference has [c].
+                let stats: Vec<Stats> = f
+                    .par_chunks(hw)
+                    .enumerate()
+                    .map(|(k, yc)| {
+                        let ci = k / bsz;
+                        channel_stats(yc, Some(&r[ci * hw..(ci + 1) * hw]))
+                    })
+                    .collect();
+                for (k, st) in stats.into_iter().enumerate() {
+                    per[k % bsz].push(st);
+                }
+            });
+            for (&i, st) in chunk.iter().zip(&per) {
+                out[i] = Ok(self.score(st));
+            }
+        }
+        self.give_back(ws);
+        out
+    }
+}
+
+impl PreparedMetric for PreparedDists {
+    fn distance(&self, candidate: &Array2<f32>) -> Result<f64, IqaError> {
+        check_candidate((self.rows, self.cols), candidate)?;
+        let cand = candidate.as_standard_layout();
+        let y = cand.as_slice().expect("standard");
+        let mut ws = self.workspace();
+        let mut cand_stats = Vec::with_capacity(N_CHANNELS - 2);
+        cand_stats.push(channel_stats(y, Some(&self.image)));
+        let net = Net { w: &self.weights };
+        net.forward(y, 1, self.rows, self.cols, &mut ws, |stage, f, c, _| {
+            let hw = f.len() / c;
+            let r = &self.feats[stage - 1];
+            cand_stats.par_extend(
+                f.par_chunks(hw)
+                    .zip(r.par_chunks(hw))
+                    .map(|(yc, xc)| channel_stats(yc, Some(xc))),
+            );
+        });
+        self.give_back(ws);
+        Ok(self.score(&cand_stats))
+    }
+
+    fn distance_batch(&self, candidates: &[&Array2<f32>]) -> Vec<Result<f64, IqaError>> {
+        self.distance_many(candidates)
     }
 }
 
@@ -679,6 +763,38 @@ mod tests {
             let diff = d.distance(&a, &b).unwrap();
             assert!(diff.is_finite() && diff > 0.0, "{r}x{c}: {diff}");
         }
+    }
+
+    #[test]
+    fn batched_distances_equal_single_ones() {
+        let d = Dists::new(DistsWeights::closed_form());
+        let img = |k: usize| {
+            Array2::from_shape_fn((19, 23), |(i, j)| {
+                ((i * (5 + k) + j * 3) % 11) as f32 / 11.0
+            })
+        };
+        let p = d.prepare_dists(&img(0)).unwrap();
+        let cands: Vec<Array2<f32>> = (0..MAX_BATCH + 3).map(img).collect();
+        let wrong = Array2::<f32>::zeros((19, 22));
+        let mut refs: Vec<&Array2<f32>> = cands.iter().collect();
+        refs.insert(4, &wrong);
+        let got = p.distance_many(&refs);
+        assert_eq!(got.len(), cands.len() + 1);
+        assert!(
+            got[4].is_err(),
+            "the wrong-size candidate has its own error"
+        );
+        let got: Vec<f64> = got
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| *i != 4)
+            .map(|(_, r)| r.unwrap())
+            .collect();
+        for (c, g) in cands.iter().zip(&got) {
+            let single = p.distance(c).unwrap();
+            assert!((single - g).abs() <= 1e-9, "{single} vs {g}");
+        }
+        assert!(got[0].abs() < 1e-12 && got[1] > 0.0);
     }
 
     #[test]

@@ -128,6 +128,15 @@ pub trait Metric: Send + Sync {
 pub trait PreparedMetric: Send + Sync {
     /// Distance from the reference: 0 = identical, lower is better (SSIM and MS-SSIM: 1 − value).
     fn distance(&self, candidate: &Array2<f32>) -> Result<f64, IqaError>;
+
+    /// Distances of many candidates (a generation of a fit), each equal to
+    /// [`PreparedMetric::distance`] of that candidate. The default scores
+    /// them in parallel with rayon; DISTS overrides it with batched forward
+    /// passes.
+    fn distance_batch(&self, candidates: &[&Array2<f32>]) -> Vec<Result<f64, IqaError>> {
+        use rayon::prelude::*;
+        candidates.par_iter().map(|c| self.distance(c)).collect()
+    }
 }
 
 /// Builds a metric by name (see [`METRIC_NAMES`]). `dists` needs `dists_weights`, the safetensors

@@ -21,6 +21,27 @@ pub trait Objective: Sync {
     fn dim(&self) -> Option<usize> {
         None
     }
+
+    /// Evaluate the `out.len()` points stored row-major in `xs` (a
+    /// generation) into `out`, on rayon when `parallel`. The default calls
+    /// [`Objective::evaluate`] per row; an objective that can score many
+    /// points faster at once (a batched image metric) overrides it. It must
+    /// give each row the value `evaluate` would, whatever the thread count.
+    fn evaluate_batch(&self, xs: &[f64], out: &mut [f64], parallel: bool) {
+        let Some(d) = xs.len().checked_div(out.len()) else {
+            return;
+        };
+        if parallel && out.len() > 1 {
+            use rayon::prelude::*;
+            out.par_iter_mut()
+                .zip(xs.par_chunks_exact(d))
+                .for_each(|(o, x)| *o = self.evaluate(x));
+        } else {
+            for (o, x) in out.iter_mut().zip(xs.chunks_exact(d)) {
+                *o = self.evaluate(x);
+            }
+        }
+    }
 }
 
 impl<F> Objective for F

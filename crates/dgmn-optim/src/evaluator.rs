@@ -7,7 +7,6 @@ use crate::core::{
 };
 use crate::error::OptError;
 use rand::SeedableRng;
-use rayon::prelude::*;
 
 /// The random-number generator every algorithm uses (PCG 64-bit MCG).
 pub type Rng = rand_pcg::Pcg64Mcg;
@@ -168,8 +167,8 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Evaluate `n = out.len()` points stored row-major in `xs`
-    /// (`xs.len() == n * dim`). In [`EvalMode::Parallel`] the values are
-    /// computed with rayon; bookkeeping is always done in row order, so the
+    /// (`xs.len() == n * dim`) with one [`Objective::evaluate_batch`] call.
+    /// In [`EvalMode::Parallel`] the values are computed with rayon; bookkeeping is always done in row order, so the
     /// result does not depend on the thread count. If the cap leaves room
     /// for only `k < n` evaluations, the first `k` rows are evaluated and
     /// the others get `+inf`. Returns the number evaluated.
@@ -184,20 +183,8 @@ impl<'a> Evaluator<'a> {
             Some(r) => out.len().min(r as usize),
             None => out.len(),
         };
-        let obj = self.objective;
-        match self.mode {
-            EvalMode::Parallel if n > 1 => {
-                out[..n]
-                    .par_iter_mut()
-                    .zip(xs[..n * d].par_chunks_exact(d))
-                    .for_each(|(o, x)| *o = obj.evaluate(x));
-            }
-            _ => {
-                for (o, x) in out[..n].iter_mut().zip(xs.chunks_exact(d)) {
-                    *o = obj.evaluate(x);
-                }
-            }
-        }
+        self.objective
+            .evaluate_batch(&xs[..n * d], &mut out[..n], self.mode == EvalMode::Parallel);
         for i in 0..n {
             out[i] = self.record(&xs[i * d..(i + 1) * d], out[i]);
         }

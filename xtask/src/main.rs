@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod bias;
+mod camera;
 mod common;
 mod fig5;
 mod fig8;
@@ -48,6 +49,8 @@ enum Task {
     Fig9(fig9::Args),
     /// Recovery of the fixtures' hidden parameters per metric and algorithm.
     Recovery(recovery::Args),
+    /// Realism of `dgmn fit`'s camera-adaptive defaults, with ablations (fixtures + photos).
+    Camera(camera::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
     /// Criterion benches with baselines, a run record and a noise-robust
@@ -68,5 +71,6 @@ fn main() -> anyhow::Result<()> {
         Task::Recovery(a) => recovery::run(a),
         Task::DropletFixtures(a) => recovery::run_fixtures(a),
         Task::Bench(a) => bench::run(a),
+        Task::Camera(a) => camera::run(a),
     }
 }

@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod compare;
 mod degrade;
 mod fit;
 mod ideal;
@@ -34,12 +35,28 @@ enum Command {
     Metric(metric::Args),
     /// Fit DGMN parameters so that a synthetic image matches a real one.
     Fit(fit::Args),
+    /// Realism report of a synthetic image against a photograph (noise, edges, structure).
+    Compare(compare::Args),
     /// Generate a paired (sharp, degraded) dataset for restoration training.
     Synth(synth::Args),
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<fit::Interrupted>().is_some() => {
+            eprintln!("{e}");
+            std::process::ExitCode::from(130)
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Optimize(a) => optimize::run(a),
         Command::Ideal(a) => ideal::run(a),
@@ -48,5 +65,6 @@ fn main() -> anyhow::Result<()> {
         Command::Metric(a) => metric::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }

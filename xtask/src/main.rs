@@ -7,6 +7,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod bias;
 mod camera;
 mod common;
@@ -52,6 +53,9 @@ enum Task {
     Camera(camera::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
+    /// Criterion benches with baselines, a run record and a noise-robust
+    /// comparison (ratios to a reference workload measured in the same run).
+    Bench(bench::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -66,6 +70,7 @@ fn main() -> anyhow::Result<()> {
         Task::Fig9(a) => fig9::run(a),
         Task::Recovery(a) => recovery::run(a),
         Task::DropletFixtures(a) => recovery::run_fixtures(a),
+        Task::Bench(a) => bench::run(a),
         Task::Camera(a) => camera::run(a),
     }
 }

@@ -30,7 +30,9 @@ pub use error::{DegradeError, Result};
 pub use model::Model;
 pub use noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
 pub use params::{DgmnParams, PARAM_NAMES, ParamRanges};
-pub use render::{PsfParts, RenderOptions, RenderScratch, Renderer, degrade, psf, psf_parts};
+pub use render::{
+    PsfParts, RenderOptions, RenderScratch, Renderer, degrade, planning_ranges, psf, psf_parts,
+};
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
 
 #[cfg(test)]

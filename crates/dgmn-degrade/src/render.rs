@@ -509,6 +509,25 @@ pub fn psf(p: &DgmnParams, model: Model, options: &RenderOptions) -> Result<Kern
     })
 }
 
+/// The ranges [`degrade`] plans its renderer for: Table 3 widened to
+/// contain `p`, with kernel capacities exactly those `p` needs (no motion
+/// capacity without motion blur). A renderer planned with
+/// [`Renderer::planned`] for these ranges renders bit for bit what
+/// [`degrade`] returns (the Python `dgmn.Renderer` relies on it).
+pub fn planning_ranges(p: &DgmnParams, model: Model) -> ParamRanges {
+    let mut ranges = ParamRanges::table3().including(p);
+    ranges.kd[1] = p.kd;
+    ranges.gk[1] = p.gk;
+    ranges.kd[0] = ranges.kd[0].min(p.kd);
+    ranges.gk[0] = ranges.gk[0].min(p.gk);
+    ranges.kv = if model.has_motion() {
+        [p.kv.min(ranges.kv[0]), p.kv]
+    } else {
+        [0.0, 0.0]
+    };
+    ranges
+}
+
 /// One-off convenience (allocating, plans a renderer for exactly these
 /// parameters): degrade `ideal` with `p` under `model`; `seed = None` for
 /// noise-free.
@@ -523,17 +542,7 @@ pub fn degrade(
     seed: Option<u64>,
 ) -> Result<Array2<f32>> {
     p.validate()?;
-    let mut ranges = ParamRanges::table3().including(p);
-    // Plan only as large as needed.
-    ranges.kd[1] = p.kd;
-    ranges.gk[1] = p.gk;
-    ranges.kd[0] = ranges.kd[0].min(p.kd);
-    ranges.gk[0] = ranges.gk[0].min(p.gk);
-    ranges.kv = if model.has_motion() {
-        [p.kv.min(ranges.kv[0]), p.kv]
-    } else {
-        [0.0, 0.0]
-    };
+    let ranges = planning_ranges(p, model);
     let r = Renderer::new(ideal, &ranges, options.clone())?;
     let mut s = r.scratch();
     let mut out = Array2::zeros(r.dim());

@@ -7,6 +7,11 @@
 //! * **PNG and TIFF**, 8- or 16-bit, gray or colour, with or without alpha. Integer samples are
 //!   scaled to `[0, 1]` by dividing by `2^bits − 1` (255 or 65535). Float TIFFs are taken as
 //!   they are (non-finite values are rejected).
+//! * **JPEG** (`.jpg`, `.jpeg`; read only: the sharp photographs of public image sets), 8-bit
+//!   gray or colour, by the same rules.
+//! * [`read_planes`] keeps the colour channels apart (`C × H × W`, alpha dropped) instead of
+//!   converting to gray; [`list_images`] lists the readable images under a folder in a fixed
+//!   order and [`image_size`] reads an image's size from its header.
 //! * **Colour → gray** uses the Rec. 709 / sRGB luma weights on the stored (gamma-encoded)
 //!   values, `Y = 0.2126 R + 0.7152 G + 0.0722 B` ([`LUMA_WEIGHTS`]), the same weights as the
 //!   `image` crate and scikit-image's `rgb2gray` (to 1e-4). An alpha channel is ignored
@@ -34,7 +39,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::codecs::tiff::TiffEncoder;
 use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageError, ImageFormat};
-use ndarray::{Array2, ArrayD, Ix2};
+use ndarray::{Array2, Array3, ArrayD, Axis, Ix2};
 use ndarray_npy::{ReadNpyError, ReadNpyExt, WriteNpyExt};
 
 /// Luma weights (R, G, B) used to convert colour images to gray: Rec. 709 / sRGB primaries,
@@ -129,7 +134,7 @@ pub enum IoError {
         source: std::io::Error,
     },
     /// The extension is not one this crate reads or writes.
-    #[error("{}: unsupported file extension {ext:?} (expected .png, .tif, .tiff or .npy)", path.display())]
+    #[error("{}: unsupported file extension {ext:?} (reads .png, .tif, .tiff, .jpg, .jpeg, .npy; writes .png, .tif, .tiff, .npy)", path.display())]
     UnsupportedExtension {
         /// The file.
         path: PathBuf,
@@ -220,6 +225,8 @@ pub enum FileKind {
     Tiff,
     /// `.npy`
     Npy,
+    /// `.jpg` or `.jpeg` (read only).
+    Jpeg,
 }
 
 impl FileKind {
@@ -234,6 +241,7 @@ impl FileKind {
             "png" => Ok(FileKind::Png),
             "tif" | "tiff" => Ok(FileKind::Tiff),
             "npy" => Ok(FileKind::Npy),
+            "jpg" | "jpeg" => Ok(FileKind::Jpeg),
             _ => Err(IoError::UnsupportedExtension {
                 path: path.to_path_buf(),
                 ext,
@@ -259,6 +267,7 @@ pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let img = match kind {
         FileKind::Png => decode_image(path, &bytes, ImageFormat::Png)?,
         FileKind::Tiff => decode_image(path, &bytes, ImageFormat::Tiff)?,
+        FileKind::Jpeg => decode_image(path, &bytes, ImageFormat::Jpeg)?,
         FileKind::Npy => decode_npy_f32(path, &bytes)?,
     };
     check_nonempty(path, img.dim())?;
@@ -277,11 +286,113 @@ pub fn decode_gray(
     let img = match kind {
         FileKind::Png => decode_image(path, bytes, ImageFormat::Png)?,
         FileKind::Tiff => decode_image(path, bytes, ImageFormat::Tiff)?,
+        FileKind::Jpeg => decode_image(path, bytes, ImageFormat::Jpeg)?,
         FileKind::Npy => decode_npy_f32(path, bytes)?,
     };
     check_nonempty(path, img.dim())?;
     check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
     Ok(img)
+}
+
+/// Read an image keeping its colour channels apart: `C × H × W` values in `[0, 1]` (`C` = 1 for
+/// gray, 3 for colour; alpha dropped), integer samples scaled as in [`read_gray`]. A `.npy` file
+/// gives one plane. Channel 0 of a gray image equals [`read_gray`]'s result.
+///
+/// # Errors
+/// As [`read_gray`].
+pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
+    let path = path.as_ref();
+    let kind = FileKind::from_path(path)?;
+    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    let format = match kind {
+        FileKind::Png => ImageFormat::Png,
+        FileKind::Tiff => ImageFormat::Tiff,
+        FileKind::Jpeg => ImageFormat::Jpeg,
+        FileKind::Npy => {
+            let img = decode_npy_f32(path, &bytes)?;
+            check_nonempty(path, img.dim())?;
+            check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
+            return Ok(img.insert_axis(Axis(0)));
+        }
+    };
+    check_format(path, &bytes, format)?;
+    let dynimg =
+        image::load_from_memory_with_format(&bytes, format).map_err(|e| image_err(path, e))?;
+    let planes = dynamic_to_planes(path, dynimg)?;
+    check_finite(
+        path,
+        planes.iter().map(|&v| v as f64),
+        planes.len_of(Axis(2)) * planes.len_of(Axis(0)),
+    )?;
+    Ok(planes)
+}
+
+/// The size `(rows, cols)` of an image file, read from its header (the pixels are not decoded;
+/// a `.npy` file is read whole).
+///
+/// # Errors
+/// As [`read_gray`] for a missing, unsupported or unreadable file.
+pub fn image_size(path: impl AsRef<Path>) -> Result<(usize, usize), IoError> {
+    let path = path.as_ref();
+    let format = match FileKind::from_path(path)? {
+        FileKind::Png => ImageFormat::Png,
+        FileKind::Tiff => ImageFormat::Tiff,
+        FileKind::Jpeg => ImageFormat::Jpeg,
+        FileKind::Npy => return read_gray(path).map(|a| a.dim()),
+    };
+    let file = fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let reader = image::ImageReader::with_format(std::io::BufReader::new(file), format);
+    let (w, h) = reader.into_dimensions().map_err(|e| image_err(path, e))?;
+    check_nonempty(path, (h as usize, w as usize))?;
+    Ok((h as usize, w as usize))
+}
+
+/// The image files under `dir` (PNG, TIFF, JPEG by extension, case-insensitive; sub-folders
+/// included; hidden files and folders, such as [`write_atomic`]'s temporaries, skipped), as
+/// paths relative to `dir` sorted by their UTF-8 text: the same order on every machine.
+///
+/// # Errors
+/// [`IoError::NotFound`] when `dir` does not exist, [`IoError::Io`] when it cannot be listed,
+/// [`IoError::UnsupportedFormat`] for a non-UTF-8 file name.
+pub fn list_images(dir: impl AsRef<Path>) -> Result<Vec<PathBuf>, IoError> {
+    let dir = dir.as_ref();
+    let meta = fs::metadata(dir).map_err(|e| io_err(dir, e))?;
+    if !meta.is_dir() {
+        return Err(IoError::Io {
+            path: dir.to_path_buf(),
+            source: std::io::Error::other("not a directory"),
+        });
+    }
+    let mut out: Vec<PathBuf> = Vec::new();
+    let mut stack: Vec<PathBuf> = vec![PathBuf::new()];
+    while let Some(rel) = stack.pop() {
+        let here = dir.join(&rel);
+        for entry in fs::read_dir(&here).map_err(|e| io_err(&here, e))? {
+            let entry = entry.map_err(|e| io_err(&here, e))?;
+            let name = entry.file_name();
+            let Some(name) = name.to_str() else {
+                return Err(IoError::UnsupportedFormat {
+                    path: entry.path(),
+                    detail: "file name is not UTF-8".into(),
+                });
+            };
+            if name.starts_with('.') {
+                continue;
+            }
+            let path = entry.path();
+            let meta = fs::metadata(&path).map_err(|e| io_err(&path, e))?;
+            if meta.is_dir() {
+                stack.push(rel.join(name));
+            } else if matches!(
+                FileKind::from_path(Path::new(name)),
+                Ok(FileKind::Png | FileKind::Tiff | FileKind::Jpeg)
+            ) {
+                out.push(rel.join(name));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.to_string_lossy().cmp(&b.to_string_lossy()));
+    Ok(out)
 }
 
 /// Read a 2-D `float64` or `float32` `.npy` array as `f64` (e.g. a kernel written by
@@ -356,8 +467,8 @@ fn image_err(path: &Path, e: ImageError) -> IoError {
     }
 }
 
-fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2<f32>, IoError> {
-    // A clearer message when the content is another format than the extension says.
+/// A clearer message when the content is another format than the extension says.
+fn check_format(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<(), IoError> {
     if let Ok(found) = image::guess_format(bytes)
         && found != format
     {
@@ -370,6 +481,11 @@ fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2
             ),
         });
     }
+    Ok(())
+}
+
+fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2<f32>, IoError> {
+    check_format(path, bytes, format)?;
     let dynimg =
         image::load_from_memory_with_format(bytes, format).map_err(|e| image_err(path, e))?;
     dynamic_to_gray(path, dynimg)
@@ -417,6 +533,43 @@ fn dynamic_to_gray(path: &Path, img: DynamicImage) -> Result<Array2<f32>, IoErro
     Array2::from_shape_vec((h, w), vec).map_err(|e| IoError::Corrupt {
         path: path.to_path_buf(),
         detail: e.to_string(),
+    })
+}
+
+/// Convert a decoded image to `C × H × W` planes in `[0, 1]` (alpha dropped).
+fn dynamic_to_planes(path: &Path, img: DynamicImage) -> Result<Array3<f32>, IoError> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    check_nonempty(path, (h, w))?;
+    fn planes<T: Copy + Into<f64>>(
+        raw: &[T],
+        (h, w): (usize, usize),
+        stride: usize,
+        keep: usize,
+        max: f64,
+    ) -> Array3<f32> {
+        Array3::from_shape_fn((keep, h, w), |(c, r, col)| {
+            let v: f64 = raw[(r * w + col) * stride + c].into();
+            (v / max) as f32
+        })
+    }
+    let hw = (h, w);
+    Ok(match img {
+        DynamicImage::ImageLuma8(b) => planes(&b.into_raw(), hw, 1, 1, 255.0),
+        DynamicImage::ImageLumaA8(b) => planes(&b.into_raw(), hw, 2, 1, 255.0),
+        DynamicImage::ImageLuma16(b) => planes(&b.into_raw(), hw, 1, 1, 65535.0),
+        DynamicImage::ImageLumaA16(b) => planes(&b.into_raw(), hw, 2, 1, 65535.0),
+        DynamicImage::ImageRgb8(b) => planes(&b.into_raw(), hw, 3, 3, 255.0),
+        DynamicImage::ImageRgba8(b) => planes(&b.into_raw(), hw, 4, 3, 255.0),
+        DynamicImage::ImageRgb16(b) => planes(&b.into_raw(), hw, 3, 3, 65535.0),
+        DynamicImage::ImageRgba16(b) => planes(&b.into_raw(), hw, 4, 3, 65535.0),
+        DynamicImage::ImageRgb32F(b) => planes(&b.into_raw(), hw, 3, 3, 1.0),
+        DynamicImage::ImageRgba32F(b) => planes(&b.into_raw(), hw, 4, 3, 1.0),
+        other => {
+            return Err(IoError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                detail: format!("sample layout {:?}", other.color()),
+            });
+        }
     })
 }
 
@@ -728,6 +881,17 @@ pub fn write_gray(
         other => other,
     };
     let bytes = match kind {
+        FileKind::Jpeg => {
+            // Lossy: never written (the extension error lists what is).
+            return Err(IoError::UnsupportedExtension {
+                path: path.to_path_buf(),
+                ext: path
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .unwrap_or("")
+                    .to_ascii_lowercase(),
+            });
+        }
         FileKind::Png => encode_png(img, depth).map_err(with_path)?,
         FileKind::Tiff => encode_tiff(img, depth).map_err(with_path)?,
         FileKind::Npy => {

@@ -209,12 +209,24 @@ fn content_not_matching_extension_is_reported() {
 #[test]
 fn wrong_extension_and_missing_file() {
     let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("img.jpg");
+    let p = dir.path().join("img.bmp");
     std::fs::write(&p, b"whatever").unwrap();
     match read_gray(&p) {
-        Err(IoError::UnsupportedExtension { ext, .. }) => assert_eq!(ext, "jpg"),
+        Err(IoError::UnsupportedExtension { ext, .. }) => assert_eq!(ext, "bmp"),
         other => panic!("{other:?}"),
     }
+    // JPEG is read, never written; garbage under a .jpg name is a clear decode error.
+    let j = dir.path().join("img.jpg");
+    std::fs::write(&j, b"whatever").unwrap();
+    assert!(
+        matches!(read_gray(&j), Err(IoError::Corrupt { .. })),
+        "{:?}",
+        read_gray(&j)
+    );
+    assert!(matches!(
+        write_gray(dir.path().join("x.jpg"), &test_image(4, 4), BitDepth::Eight),
+        Err(IoError::UnsupportedExtension { .. })
+    ));
     assert!(matches!(
         write_gray(dir.path().join("x.bmp"), &test_image(4, 4), BitDepth::Eight),
         Err(IoError::UnsupportedExtension { .. })

@@ -15,6 +15,7 @@
 //! ([`manifest`]).
 
 pub mod config;
+pub mod folder;
 pub mod generate;
 pub mod jitter;
 pub mod manifest;
@@ -24,6 +25,7 @@ pub mod seed;
 pub mod shard;
 
 pub use config::{Centre, DatasetInfo, SynthConfig, parse_params, parse_ranges, parse_shapes};
+pub use folder::{CropMode, FolderGenerator, FolderPlan, FolderPlanner, SourceImage};
 pub use generate::Generator;
 pub use plan::{Planner, SamplePlan, file_name};
 pub use render::SampleRenderer;

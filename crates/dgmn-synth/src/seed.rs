@@ -45,6 +45,8 @@ pub enum Stream {
     Droplet = 4,
     /// The sensor noise of the degraded image.
     Noise = 5,
+    /// Which window of a sharp source image is cropped ([`crate::folder`]).
+    Crop = 6,
 }
 
 /// The seed of stream `stream` of a sample whose seed is `sample_seed`.
@@ -77,7 +79,13 @@ mod tests {
             for i in 0..256u64 {
                 let s = sample_seed(seed, i);
                 assert!(seen.insert(s), "collision at seed {seed} index {i}");
-                let streams = [Stream::Fit, Stream::Jitter, Stream::Droplet, Stream::Noise];
+                let streams = [
+                    Stream::Fit,
+                    Stream::Jitter,
+                    Stream::Droplet,
+                    Stream::Noise,
+                    Stream::Crop,
+                ];
                 let subs: std::collections::HashSet<u64> =
                     streams.iter().map(|&k| stream_seed(s, k)).collect();
                 assert_eq!(subs.len(), streams.len());

@@ -1,0 +1,353 @@
+//! The cores of `dgmn.synth.Pairs` and `dgmn.synth.DegradeFolder`: the
+//! planners and generators of `dgmn-synth` (the same code as `dgmn synth`),
+//! with a pool of per-thread generators. The Python classes around them
+//! hold only picklable settings and rebuild a core per process.
+
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use dgmn_synth::{
+    Centre, CropMode, DatasetInfo, FolderGenerator, FolderPlanner, Generator, Planner, SourceImage,
+    SynthConfig,
+};
+use ndarray::{Array3, Axis};
+use numpy::{IntoPyArray, PyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{detached, err, io_err, lock, synth_err};
+use crate::params::{params_arg, ranges_arg};
+use crate::render::rel_name;
+
+/// Manifest columns read back as integers (the others that are not text are floats).
+const INT_COLUMNS: [&str; 9] = [
+    "index",
+    "seed",
+    "fit",
+    "kd",
+    "gk",
+    "noise_seed",
+    "satellites",
+    "top",
+    "left",
+];
+/// Manifest columns that are text.
+const TEXT_COLUMNS: [&str; 5] = ["shape", "source", "sharp", "degraded", "name"];
+
+/// Split one CSV line (RFC 4180 quoting, as `dgmn_synth::manifest::csv_field` writes it).
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', true) => quoted = false,
+            ('"', false) if cur.is_empty() => quoted = true,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// A manifest row as a dict (ints, floats, text; empty fields are None).
+fn row_dict<'py>(py: Python<'py>, header: &str, row: &str) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (k, v) in header.split(',').zip(split_csv(row)) {
+        if v.is_empty() {
+            d.set_item(k, py.None())?;
+        } else if TEXT_COLUMNS.contains(&k) {
+            d.set_item(k, v)?;
+        } else if INT_COLUMNS.contains(&k) {
+            let n: u64 = v
+                .parse()
+                .map_err(|_| err(format!("manifest column {k}: {v:?} is not an integer")))?;
+            d.set_item(k, n)?;
+        } else {
+            let x: f64 = v
+                .parse()
+                .map_err(|_| err(format!("manifest column {k}: {v:?} is not a number")))?;
+            d.set_item(k, x)?;
+        }
+    }
+    Ok(d)
+}
+
+fn centres_arg(centres: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<Vec<Centre>> {
+    centres
+        .into_iter()
+        .map(|(name, p)| {
+            Ok(Centre {
+                name,
+                params: params_arg(&p)?,
+            })
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_config(
+    centres: Vec<(String, Bound<'_, PyAny>)>,
+    count: u64,
+    seed: u64,
+    size: usize,
+    model: &str,
+    jitter: f64,
+    shapes: Vec<String>,
+    ranges: Option<&Bound<'_, PyAny>>,
+    px_per_um: Option<f64>,
+) -> PyResult<SynthConfig> {
+    // The same assembly as `dgmn synth`'s (crates/dgmn-cli/src/synth.rs, build_config).
+    let mut config = SynthConfig::new(centres_arg(centres)?);
+    config.seed = seed;
+    config.count = count;
+    config.size = size;
+    config.model = model.parse().map_err(err)?;
+    config.jitter = jitter;
+    config.shapes = dgmn_synth::parse_shapes(&shapes).map_err(synth_err)?;
+    config.ranges = ranges_arg(ranges)?;
+    if let Some(px) = px_per_um {
+        config.droplet.px_per_um = px;
+    }
+    Ok(config)
+}
+
+/// `(degraded, sharp)` as numpy arrays.
+type PairOut<'py> = (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray3<f32>>);
+
+fn to_chw(a: &ndarray::Array2<f32>) -> Array3<f32> {
+    a.clone().insert_axis(Axis(0))
+}
+
+/// The Rust core of ``dgmn.synth.Pairs`` (use that class).
+#[pyclass(frozen, module = "dgmn._dgmn", name = "_SynthCore")]
+pub struct SynthCore {
+    planner: Planner,
+    pool: Mutex<Vec<Generator>>,
+}
+
+impl SynthCore {
+    fn from_config(py: Python<'_>, config: SynthConfig) -> PyResult<Self> {
+        let planner = Planner::new(config).map_err(synth_err)?;
+        // One generator now: bad settings fail at construction, the first item is fast.
+        let g = detached(py, || Generator::new(&planner).map_err(synth_err))?;
+        Ok(SynthCore {
+            planner,
+            pool: Mutex::new(vec![g]),
+        })
+    }
+}
+
+#[pymethods]
+impl SynthCore {
+    #[new]
+    #[pyo3(signature = (centres, count, seed, size, model, jitter, shapes, ranges=None, px_per_um=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        centres: Vec<(String, Bound<'_, PyAny>)>,
+        count: u64,
+        seed: u64,
+        size: usize,
+        model: &str,
+        jitter: f64,
+        shapes: Vec<String>,
+        ranges: Option<&Bound<'_, PyAny>>,
+        px_per_um: Option<f64>,
+    ) -> PyResult<Self> {
+        let config = build_config(
+            centres, count, seed, size, model, jitter, shapes, ranges, px_per_um,
+        )?;
+        Self::from_config(py, config)
+    }
+
+    /// The core of the dataset described by the text of a ``dataset.toml``.
+    #[staticmethod]
+    fn from_dataset_toml(py: Python<'_>, text: &str) -> PyResult<Self> {
+        let info = DatasetInfo::from_toml(text).map_err(synth_err)?;
+        Self::from_config(py, info.config)
+    }
+
+    fn __len__(&self) -> usize {
+        self.planner.config().count as usize
+    }
+
+    /// ``(degraded, sharp)`` of sample ``index``, each a new 1×H×W float32 array.
+    fn sample<'py>(&self, py: Python<'py>, index: u64) -> PyResult<PairOut<'py>> {
+        let (sharp, degraded) = detached(py, || {
+            let plan = self.planner.plan(index).map_err(synth_err)?;
+            let taken = lock(&self.pool).pop();
+            let mut g = match taken {
+                Some(g) => g,
+                None => Generator::new(&self.planner).map_err(synth_err)?,
+            };
+            let r = g.generate(&plan).map(|(s, d)| (to_chw(s), to_chw(d)));
+            lock(&self.pool).push(g);
+            r.map_err(synth_err)
+        })?;
+        Ok((degraded.into_pyarray(py), sharp.into_pyarray(py)))
+    }
+
+    /// Sample ``index``'s row of ``manifest.csv`` as a dict.
+    fn plan<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyDict>> {
+        let plan = self.planner.plan(index).map_err(synth_err)?;
+        row_dict(
+            py,
+            &self.planner.manifest_header(),
+            &self.planner.manifest_row(&plan),
+        )
+    }
+
+    /// The ``dataset.toml`` that ``dgmn synth`` writes for these settings.
+    #[pyo3(signature = (bit_depth=16))]
+    fn dataset_toml(&self, bit_depth: u8) -> PyResult<String> {
+        DatasetInfo::new(self.planner.config().clone(), bit_depth)
+            .to_toml()
+            .map_err(synth_err)
+    }
+
+    /// Image side in pixels.
+    #[getter]
+    fn size(&self) -> usize {
+        self.planner.config().size
+    }
+}
+
+/// Whether a folder dataset converts colour to gray or keeps the channels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Channels {
+    Gray,
+    All,
+}
+
+/// The Rust core of ``dgmn.synth.DegradeFolder`` (use that class).
+#[pyclass(frozen, module = "dgmn._dgmn", name = "_FolderCore")]
+pub struct FolderCore {
+    root: PathBuf,
+    planner: FolderPlanner,
+    channels: Channels,
+    pool: Mutex<Vec<FolderGenerator>>,
+}
+
+#[pymethods]
+impl FolderCore {
+    #[new]
+    #[pyo3(signature = (root, centres, count, seed, size, model, jitter, crop, channels, ranges=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        root: PathBuf,
+        centres: Vec<(String, Bound<'_, PyAny>)>,
+        count: Option<u64>,
+        seed: u64,
+        size: usize,
+        model: &str,
+        jitter: f64,
+        crop: &str,
+        channels: &str,
+        ranges: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let crop: CropMode = crop.parse().map_err(synth_err)?;
+        let channels = match channels {
+            "gray" => Channels::Gray,
+            "all" | "rgb" => Channels::All,
+            other => {
+                return Err(err(format!(
+                    "channels must be \"gray\" (colour converted like the CLI) or \"all\" \
+                     (each channel degraded), got {other:?}"
+                )));
+            }
+        };
+        let sources = detached(py, || {
+            let list = dgmn_io::list_images(&root).map_err(io_err)?;
+            list.iter()
+                .map(|rel| {
+                    let (rows, cols) = dgmn_io::image_size(root.join(rel)).map_err(io_err)?;
+                    Ok(SourceImage {
+                        name: rel_name(rel),
+                        rows,
+                        cols,
+                    })
+                })
+                .collect::<PyResult<Vec<_>>>()
+        })?;
+        if sources.is_empty() {
+            return Err(err(format!(
+                "no PNG, TIFF or JPEG images under {}",
+                root.display()
+            )));
+        }
+        let count = count.unwrap_or(sources.len() as u64);
+        let config = build_config(
+            centres,
+            count,
+            seed,
+            size,
+            model,
+            jitter,
+            vec!["round".into()],
+            ranges,
+            None,
+        )?;
+        let planner = FolderPlanner::new(config, sources, crop).map_err(synth_err)?;
+        let g = detached(py, || FolderGenerator::new(&planner).map_err(synth_err))?;
+        Ok(FolderCore {
+            root,
+            planner,
+            channels,
+            pool: Mutex::new(vec![g]),
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.planner.config().count as usize
+    }
+
+    /// ``(degraded, sharp)`` of sample ``index``, each a new C×size×size float32 array.
+    fn sample<'py>(&self, py: Python<'py>, index: u64) -> PyResult<PairOut<'py>> {
+        let (sharp, degraded) = detached(py, || {
+            let plan = self.planner.plan(index).map_err(synth_err)?;
+            let path = self.root.join(&self.planner.sources()[plan.source].name);
+            let image = match self.channels {
+                Channels::Gray => dgmn_io::read_gray(&path)
+                    .map_err(io_err)?
+                    .insert_axis(Axis(0)),
+                Channels::All => dgmn_io::read_planes(&path).map_err(io_err)?,
+            };
+            let taken = lock(&self.pool).pop();
+            let mut g = match taken {
+                Some(g) => g,
+                None => FolderGenerator::new(&self.planner).map_err(synth_err)?,
+            };
+            let r = g.generate(&self.planner, &plan, image.view());
+            lock(&self.pool).push(g);
+            r.map_err(synth_err)
+        })?;
+        Ok((degraded.into_pyarray(py), sharp.into_pyarray(py)))
+    }
+
+    /// Sample ``index``'s manifest row (source image, crop corner, parameters) as a dict.
+    fn plan<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyDict>> {
+        let plan = self.planner.plan(index).map_err(synth_err)?;
+        row_dict(
+            py,
+            &self.planner.manifest_header(),
+            &self.planner.manifest_row(&plan),
+        )
+    }
+
+    /// The source images, in sample order (paths relative to the root).
+    fn sources(&self) -> Vec<String> {
+        self.planner
+            .sources()
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    }
+}

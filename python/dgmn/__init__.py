@@ -1,0 +1,55 @@
+"""dgmn: realistic synthetic droplet images for inkjet inspection.
+
+The Python face of the DGMN toolkit (a Rust workspace). Everything numeric
+runs in Rust (the extension module ``dgmn._dgmn``); this package only
+arranges arguments. Arrays go in and out as numpy ``float32`` images with
+values in [0, 1] (1 = bright backlit background).
+
+* :class:`Params` -- DGMN parameters in physical units (``params.toml``).
+* :func:`degrade` -- degrade a sharp image, bit for bit as ``dgmn degrade``.
+* :class:`Renderer` -- the same, planned once for many images.
+* :func:`metric` -- SSIM, MS-SSIM, DISTS, sdists as ``dgmn metric`` prints them.
+* :func:`fit` -- fit DGMN's parameters to a real image (``dgmn fit``'s defaults).
+* :mod:`dgmn.synth` -- map-style datasets for PyTorch: :class:`dgmn.synth.Pairs`
+  (``dgmn synth`` on the fly) and :class:`dgmn.synth.DegradeFolder` (degraded
+  crops of a folder of sharp photographs).
+* :func:`read_image`, :func:`write_image`, :func:`list_images` -- the CLI's
+  image files and rules.
+
+Bad input raises :class:`DgmnError` (a ``ValueError``) with the Rust
+library's message; missing files raise ``FileNotFoundError``.
+"""
+
+from ._dgmn import (
+    DEFAULT_FIT_METRIC,
+    METRIC_NAMES,
+    DgmnError,
+    FitResult,
+    Params,
+    Renderer,
+    __version__,
+    degrade,
+    fit,
+    list_images,
+    metric,
+    read_image,
+    write_image,
+)
+from . import synth
+
+__all__ = [
+    "DEFAULT_FIT_METRIC",
+    "METRIC_NAMES",
+    "DgmnError",
+    "FitResult",
+    "Params",
+    "Renderer",
+    "__version__",
+    "degrade",
+    "fit",
+    "list_images",
+    "metric",
+    "read_image",
+    "synth",
+    "write_image",
+]

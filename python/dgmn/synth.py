@@ -1,0 +1,260 @@
+"""Map-style datasets of (degraded, sharp) pairs, generated on the fly.
+
+Both classes work directly with ``torch.utils.data.DataLoader`` (this module
+does not import torch): ``len(ds)`` and ``ds[i]`` returning two float32
+numpy arrays of shape ``C x H x W`` (``torch.from_numpy`` wraps them without
+a copy; the default collate function stacks them). Item ``i`` depends only
+on the settings and ``i`` -- never on the worker, the order of access or the
+number of workers -- so shuffling, sharding across workers or machines, and
+regenerating one item all give the same bytes.
+
+Each process builds its own Rust core (plans and buffers) on first use and
+rebuilds it after a ``fork``; the objects pickle as their settings, so
+``spawn`` workers receive them too. The GIL is released while an item is
+rendered.
+"""
+
+from __future__ import annotations
+
+import operator
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _dgmn
+from ._dgmn import DgmnError, Params
+
+__all__ = ["Pairs", "DegradeFolder", "SHAPES"]
+
+#: The droplet shapes of ``dgmn synth --shapes``.
+SHAPES: Tuple[str, ...] = ("round", "tail", "satellites")
+
+PathLike = Union[str, "os.PathLike[str]"]
+ParamsLike = Union[Params, Mapping[str, Any]]
+RangesLike = Union[None, PathLike, Mapping[str, Tuple[float, float]]]
+
+
+def _centres(params: Optional[ParamsLike], fits: Optional[Sequence[PathLike]]) -> List[Tuple[str, Params]]:
+    """The fits samples are drawn around, read as ``dgmn synth --params/--fits`` reads them."""
+    if params is not None and fits is not None:
+        raise DgmnError("give either params= or fits=, not both (as dgmn synth --params / --fits)")
+    if params is None and not fits:
+        raise DgmnError("no fits given: pass params=Params(...) or fits=[fit directories]")
+    if params is not None:
+        p = params if isinstance(params, Params) else Params.from_dict(dict(params))
+        return [("params", p)]
+    out = []
+    for d in fits:  # type: ignore[union-attr]
+        d = os.fspath(d)
+        if not os.path.isdir(d):
+            raise DgmnError(f"fit directory {d} does not exist or is not a directory")
+        f = os.path.join(d, "params.toml")
+        if not os.path.isfile(f):
+            raise DgmnError(
+                f"unreadable fit directory {d}: no params.toml (is it the --out of `dgmn fit`?)"
+            )
+        out.append((d, Params.load(f)))
+    return out
+
+
+def _ranges(ranges: RangesLike) -> Union[None, str, Dict[str, Tuple[float, float]]]:
+    if ranges is None or isinstance(ranges, Mapping):
+        return None if ranges is None else dict(ranges)
+    return os.fspath(ranges)
+
+
+class _PerProcess:
+    """Holds picklable settings and a Rust core built once per process."""
+
+    _settings: Dict[str, Any]
+
+    def _build(self) -> Any:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _core(self) -> Any:
+        pid = os.getpid()
+        if self.__dict__.get("_pid") != pid:
+            # First use in this process (a fresh object, a spawned worker, or a
+            # forked child: a core inherited through fork is never reused).
+            self.__dict__["_c"] = self._build()
+            self.__dict__["_pid"] = pid
+        return self.__dict__["_c"]
+
+    def __getstate__(self) -> Dict[str, Any]:
+        return {"_settings": self._settings}
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self._settings = state["_settings"]
+
+    def __len__(self) -> int:
+        return len(self._core())
+
+    def _index(self, i: Any) -> int:
+        try:
+            i = operator.index(i)
+        except TypeError:
+            raise TypeError(f"dataset indices must be integers, got {type(i).__name__}") from None
+        n = len(self)
+        if i < 0:
+            i += n
+        if not 0 <= i < n:
+            raise IndexError(f"index {i} is out of range for a dataset of {n} items")
+        return i
+
+    def __getitem__(self, i: Any) -> Tuple[np.ndarray, np.ndarray]:
+        """``(degraded, sharp)`` of item ``i``: float32 arrays ``C x H x W`` in [0, 1]."""
+        return self._core().sample(self._index(i))
+
+    def info(self, i: int) -> Dict[str, Any]:
+        """Item ``i``'s row of the manifest ``dgmn synth`` writes, as a dict."""
+        return self._core().plan(self._index(i))
+
+
+class Pairs(_PerProcess):
+    """Synthetic (degraded, sharp) droplet pairs: ``dgmn synth`` on the fly.
+
+    ``Pairs(params=P, count=N, seed=K, size=S, shapes=..., jitter=J)`` is the
+    dataset ``dgmn synth --params P.toml --count N --seed K --size S --shapes ...
+    --jitter J`` writes: item ``i`` is ``(degraded, sharp)`` of its sample ``i``
+    (``dgmn synth --index i``) as float32 arrays ``1 x S x S``, equal to its two
+    PNGs up to their 16-bit quantisation. ``fits=[dir, ...]`` draws around fits
+    made by ``dgmn fit`` (``--fits``). Defaults are the CLI's.
+
+    Parameters
+    ----------
+    params : Params or dict, optional
+        The one parameter set samples are drawn around (``--params``).
+    fits : list of paths, optional
+        ``dgmn fit`` output directories (``--fits``); each sample picks one.
+    count : int
+        Number of items (``--count``), indices ``0 .. count-1``.
+    seed : int
+        Dataset seed (``--seed``).
+    size : int
+        Image side in pixels (``--size``).
+    shapes : sequence of str
+        Droplet shapes drawn uniformly (``--shapes``): round, tail, satellites.
+    jitter : float
+        Parameter jitter as a fraction of each range (``--jitter``).
+    model : str
+        ``m1``, ``m2``, ``m3`` or ``dgmn`` (``--model``).
+    ranges : path or dict, optional
+        Parameter ranges of the normalised box (``--ranges``); a dict
+        ``{"theta": (-10, 10)}`` overrides single ranges of Table 3.
+    px_per_um : float, optional
+        Droplet generator scale (``--px-per-um``).
+    """
+
+    def __init__(
+        self,
+        params: Optional[ParamsLike] = None,
+        *,
+        fits: Optional[Sequence[PathLike]] = None,
+        count: int = 1000,
+        seed: int = 0,
+        size: int = 230,
+        shapes: Sequence[str] = SHAPES,
+        jitter: float = 0.1,
+        model: str = "dgmn",
+        ranges: RangesLike = None,
+        px_per_um: Optional[float] = None,
+    ) -> None:
+        if isinstance(shapes, str):
+            shapes = shapes.split(",")
+        self._settings = dict(
+            centres=_centres(params, fits),
+            count=int(count),
+            seed=int(seed),
+            size=int(size),
+            model=str(model),
+            jitter=float(jitter),
+            shapes=[str(s) for s in shapes],
+            ranges=_ranges(ranges),
+            px_per_um=None if px_per_um is None else float(px_per_um),
+        )
+        self._core()  # validate now: bad settings raise here, not in a worker
+
+    @classmethod
+    def from_dataset(cls, root: PathLike) -> "Pairs":
+        """The pairs of an existing ``dgmn synth`` dataset, from its ``dataset.toml``."""
+        path = os.path.join(os.fspath(root), "dataset.toml")
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+        self = cls.__new__(cls)
+        self._settings = dict(dataset_toml=text)
+        self._core()
+        return self
+
+    def _build(self) -> Any:
+        s = self._settings
+        if "dataset_toml" in s:
+            return _dgmn._SynthCore.from_dataset_toml(s["dataset_toml"])
+        return _dgmn._SynthCore(**s)
+
+    def dataset_toml(self, bit_depth: int = 16) -> str:
+        """The ``dataset.toml`` that ``dgmn synth`` writes for these settings."""
+        return self._core().dataset_toml(bit_depth)
+
+    def __repr__(self) -> str:
+        return f"dgmn.synth.Pairs(len={len(self)}, size={self._core().size})"
+
+
+class DegradeFolder(_PerProcess):
+    """Degraded crops of a folder of sharp images (PNG, JPEG, TIFF), on the fly.
+
+    The CLI twin is ``dgmn synth --params P --sharp-dir ROOT --count N --size S
+    --seed K``. With the ``n`` images under ``root`` (sub-folders included, in
+    the sorted order of :func:`dgmn.list_images`), item ``i`` crops a
+    ``size x size`` window of image ``i mod n`` (``crop="random"``: a window
+    drawn from ``(seed, i)``; ``"center"``: the centred one) and degrades it
+    with parameters drawn around ``params`` exactly as ``Pairs`` draws them for
+    sample ``i``. Returns ``(degraded, sharp)`` as float32 arrays ``C x size x
+    size``: ``channels="gray"`` converts colour by the CLI's rule (C = 1),
+    ``channels="all"`` degrades every colour channel with the same blur and its
+    own noise (C = 3 for colour images). Images smaller than ``size`` are
+    rejected when the dataset is made. ``count`` defaults to ``n``.
+    """
+
+    def __init__(
+        self,
+        root: PathLike,
+        params: Optional[ParamsLike] = None,
+        *,
+        fits: Optional[Sequence[PathLike]] = None,
+        size: int = 230,
+        seed: int = 0,
+        crop: str = "random",
+        count: Optional[int] = None,
+        jitter: float = 0.1,
+        model: str = "dgmn",
+        channels: str = "gray",
+        ranges: RangesLike = None,
+    ) -> None:
+        self._settings = dict(
+            root=os.fspath(root),
+            centres=_centres(params, fits),
+            count=None if count is None else int(count),
+            seed=int(seed),
+            size=int(size),
+            model=str(model),
+            jitter=float(jitter),
+            crop=str(crop),
+            channels=str(channels),
+            ranges=_ranges(ranges),
+        )
+        self._core()
+
+    def _build(self) -> Any:
+        return _dgmn._FolderCore(**self._settings)
+
+    @property
+    def sources(self) -> List[str]:
+        """The source images (paths relative to ``root``), in item order."""
+        return self._core().sources()
+
+    def __repr__(self) -> str:
+        return (
+            f"dgmn.synth.DegradeFolder({self._settings['root']!r}, len={len(self)}, "
+            f"images={len(self.sources)})"
+        )

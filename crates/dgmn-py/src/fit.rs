@@ -67,18 +67,7 @@ impl PyFitResult {
         format!(
             "FitResult(score={:.6}, params={})",
             self.score,
-            self.params.__repr_inner()
-        )
-    }
-}
-
-impl PyParams {
-    /// `repr` text (for other classes' `repr`).
-    pub fn __repr_inner(&self) -> String {
-        let p = &self.inner;
-        format!(
-            "Params(na={}, kd={}, ks={}, gk={}, gs={}, kv={}, theta={})",
-            p.na, p.kd, p.ks, p.gk, p.gs, p.kv, p.theta
+            self.params.repr_text()
         )
     }
 }

@@ -229,11 +229,7 @@ impl PyParams {
     }
 
     fn __repr__(&self) -> String {
-        let p = &self.inner;
-        format!(
-            "Params(na={}, kd={}, ks={}, gk={}, gs={}, kv={}, theta={})",
-            p.na, p.kd, p.ks, p.gk, p.gs, p.kv, p.theta
-        )
+        self.repr_text()
     }
 
     /// Pickling (DataLoader workers started by ``spawn`` receive their dataset pickled).
@@ -244,6 +240,17 @@ impl PyParams {
         let ctor = slf.get_type().getattr("from_dict")?;
         let d = slf.get().to_dict(py)?;
         Ok((ctor, PyTuple::new(py, [d])?))
+    }
+}
+
+impl PyParams {
+    /// The `repr` text, `Params(na=0.1, kd=51, ...)` (also used by other classes' `repr`).
+    pub fn repr_text(&self) -> String {
+        let p = &self.inner;
+        format!(
+            "Params(na={:?}, kd={}, ks={:?}, gk={}, gs={:?}, kv={:?}, theta={:?})",
+            p.na, p.kd, p.ks, p.gk, p.gs, p.kv, p.theta
+        )
     }
 }
 

@@ -1,0 +1,171 @@
+"""dgmn.degrade and dgmn.Renderer: identity with `dgmn degrade`, inputs, errors."""
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import dgmn
+from dgmn import DgmnError, Params
+
+
+def ideal(n=96):
+    y, x = np.mgrid[0:n, 0:n]
+    img = np.full((n, n), 0.9, np.float32)
+    img[(y - n / 2) ** 2 + (x - n / 2.5) ** 2 < (n / 5) ** 2] = 0.12
+    return img
+
+
+@pytest.mark.parametrize(
+    "model, noise, seed",
+    [("dgmn", "model", 7), ("m1", "model", 3), ("m2", "none", 0), ("m3", "model", 2**63 + 5)],
+)
+def test_identical_to_cli(cli, tmp_path, params_file, model, noise, seed):
+    cli("ideal", "--shape", "tail", "--size", "96", "--out", tmp_path / "ideal.png")
+    out = tmp_path / "x.npy"
+    cli(
+        "degrade", "--ideal", tmp_path / "ideal.png", "--params", params_file,
+        "--model", model, "--noise", noise, "--seed", seed, "--out", out,
+    )
+    want = np.load(out)
+    sharp = dgmn.read_image(tmp_path / "ideal.png")
+    got = dgmn.degrade(sharp, Params.load(params_file), model=model, seed=seed, noise=noise)
+    assert got.dtype == np.float32 and got.shape == want.shape
+    assert got.tobytes() == want.tobytes()
+    r = dgmn.Renderer(Params.load(params_file), sharp.shape, model=model, noise=noise)
+    assert r.render(sharp, seed=seed).tobytes() == want.tobytes()
+
+
+def test_cli_options_motion_wavelength_sigma(cli, tmp_path, params_file):
+    img = ideal(64)
+    dgmn.write_image(tmp_path / "i.npy", img)
+    out = tmp_path / "y.npy"
+    cli(
+        "degrade", "--ideal", tmp_path / "i.npy", "--params", params_file, "--model", "m2",
+        "--motion", "literal", "--wavelength", "0.45", "--fixed-sigma", "0.01",
+        "--seed", "4", "--out", out,
+    )
+    got = dgmn.degrade(
+        img, Params.load(params_file), model="m2", seed=4, motion="literal",
+        wavelength_um=0.45, fixed_sigma=0.01,
+    )
+    assert got.tobytes() == np.load(out).tobytes()
+
+
+def test_renderer_matches_degrade_for_many_images_and_threads():
+    p = Params(na=0.1, kd=31, ks=0.5, gk=21, gs=2.0, kv=12.0, theta=45.0)
+    imgs = [np.roll(ideal(80), k, axis=1) for k in range(6)]
+    want = [dgmn.degrade(im, p, seed=k) for k, im in enumerate(imgs)]
+    r = dgmn.Renderer(p, (80, 80))
+    assert r.shape == (80, 80) and r.model == "dgmn" and r.params == p
+    for k, im in enumerate(imgs):
+        assert r.render(im, seed=k).tobytes() == want[k].tobytes()
+    with ThreadPoolExecutor(4) as ex:
+        got = list(ex.map(lambda k: r.render(imgs[k], seed=k), range(6)))
+    assert all(g.tobytes() == w.tobytes() for g, w in zip(got, want))
+    assert not np.array_equal(want[0], dgmn.degrade(imgs[0], p, seed=1))
+
+
+def test_inputs_strided_and_integer_dtypes():
+    p = Params.centre()
+    big = ideal(192)
+    view = big[::2, ::2]  # non-contiguous float32: borrowed as it is
+    assert not view.flags["C_CONTIGUOUS"]
+    a = dgmn.degrade(view, p, seed=1)
+    b = dgmn.degrade(np.ascontiguousarray(view), p, seed=1)
+    assert a.tobytes() == b.tobytes()
+    u16 = np.round(view * 65535).astype(np.uint16)
+    assert dgmn.degrade(u16, p, seed=1).tobytes() == dgmn.degrade(
+        (u16 / np.float32(65535)).astype(np.float32), p, seed=1
+    ).tobytes()
+    assert dgmn.degrade(view.astype(np.float64), p, seed=1).tobytes() == a.tobytes()
+    u8 = np.round(view * 255).astype(np.uint8)
+    assert dgmn.degrade(u8, p, seed=1).shape == (96, 96)
+    # A dict of fields works like a Params.
+    assert dgmn.degrade(view, p.to_dict(), seed=1).tobytes() == a.tobytes()
+
+
+def test_gil_is_released_during_render():
+    """A Python thread keeps running while another thread renders."""
+    p = Params.centre()
+    img = ideal(230)
+    r = dgmn.Renderer(p, img.shape)
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        before = len(ticks)
+        for k in range(5):
+            r.render(img, seed=k)
+        during = len(ticks) - before
+    finally:
+        stop.set()
+        t.join()
+    assert during > 0
+
+
+@pytest.mark.parametrize(
+    "arr, words",
+    [
+        ([[0.5, 0.5]], ["numpy array", "list"]),
+        (np.zeros((1, 32, 32), np.float32), ["2-D", "(1, 32, 32)", "sharp[0]"]),
+        (np.zeros((0, 5), np.float32), ["empty"]),
+        (np.zeros((32, 32), np.int32), ["dtype int32", "float32"]),
+    ],
+)
+def test_bad_images(arr, words):
+    with pytest.raises(DgmnError) as e:
+        dgmn.degrade(arr, Params.centre())
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_bad_settings_and_values():
+    p, img = Params.centre(), ideal(64)
+    nan = img.copy()
+    nan[3, 4] = np.nan
+    with pytest.raises(DgmnError, match="finite"):
+        dgmn.degrade(nan, p)
+    with pytest.raises(DgmnError, match="m9"):
+        dgmn.degrade(img, p, model="m9")
+    with pytest.raises(DgmnError, match="noise"):
+        dgmn.degrade(img, p, noise="loud")
+    with pytest.raises(DgmnError, match="wavelength"):
+        dgmn.degrade(img, p, wavelength_um=-1.0)
+    with pytest.raises(DgmnError, match="motion"):
+        dgmn.degrade(img, p, motion="zigzag")
+    with pytest.raises(OverflowError):
+        dgmn.degrade(img, p, seed=-1)
+    with pytest.raises(DgmnError, match="params must be"):
+        dgmn.degrade(img, "na=0.1")
+    r = dgmn.Renderer(p, (64, 64))
+    with pytest.raises(DgmnError, match="made for 64×64"):
+        r.render(ideal(80))
+    with pytest.raises(DgmnError, match="shape"):
+        dgmn.Renderer(p, (0, 10))
+
+
+def test_read_write_images(tmp_path):
+    img = ideal(40)
+    for name in ["a.png", "a.tif", "a.npy"]:
+        dgmn.write_image(tmp_path / name, img)
+        back = dgmn.read_image(tmp_path / name)
+        tol = 0 if name.endswith("npy") else 0.5 / 65535 + 1e-7
+        assert back.shape == img.shape and np.abs(back - img).max() <= tol
+    assert dgmn.read_image(tmp_path / "a.png", channels="all").shape == (1, 40, 40)
+    with pytest.raises(FileNotFoundError, match="missing.png"):
+        dgmn.read_image(tmp_path / "missing.png")
+    (tmp_path / "junk.png").write_bytes(b"not a png")
+    with pytest.raises(DgmnError, match="junk.png"):
+        dgmn.read_image(tmp_path / "junk.png")
+    with pytest.raises(DgmnError, match="bits"):
+        dgmn.write_image(tmp_path / "b.png", img, bits=12)
+    with pytest.raises(DgmnError, match="extension"):
+        dgmn.write_image(tmp_path / "b.jpg", img)

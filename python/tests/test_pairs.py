@@ -1,0 +1,171 @@
+"""dgmn.synth.Pairs: identity with `dgmn synth`, dataset semantics, processes."""
+
+import csv
+import multiprocessing as mp
+import pickle
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import dgmn
+from dgmn import DgmnError, Params
+from dgmn.synth import Pairs
+
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+import _workers  # noqa: E402
+
+SETTINGS = dict(count=8, seed=5, size=64, jitter=0.1)
+
+
+def quantise16(a):
+    """dgmn-io's PNG quantisation, in float32 as it does it."""
+    a = np.clip(a, 0, 1).astype(np.float32)
+    return np.floor(a * np.float32(65535) + np.float32(0.5)).astype(np.uint16)
+
+
+def png16(path):
+    from PIL import Image
+
+    return np.asarray(Image.open(path)).astype(np.uint16)
+
+
+def test_items_are_the_cli_samples(cli, tmp_path, params_file):
+    out = tmp_path / "ds"
+    cli("synth", "--params", params_file, "--count", 8, "--seed", 5, "--size", 64,
+        "--quiet", "--out", out)
+    ds = Pairs(Params.load(params_file), **SETTINGS)
+    assert len(ds) == 8
+    with open(out / "manifest.csv") as f:
+        rows = list(csv.DictReader(f))
+    for i in range(8):
+        d, s = ds[i]
+        assert d.shape == s.shape == (1, 64, 64) and d.dtype == s.dtype == np.float32
+        name = f"{i:06d}.png"
+        assert np.array_equal(quantise16(d[0]), png16(out / "degraded" / name))
+        assert np.array_equal(quantise16(s[0]), png16(out / "sharp" / name))
+        info = ds.info(i)
+        assert set(info) == set(rows[i])
+        for k, v in rows[i].items():
+            if v == "":
+                assert info[k] is None, k
+            elif isinstance(info[k], str):
+                assert info[k] == v
+            else:
+                assert info[k] == type(info[k])(v), k
+    # --index regenerates one sample alone, identically.
+    one = tmp_path / "one"
+    cli("synth", "--params", params_file, "--count", 8, "--seed", 5, "--size", 64,
+        "--index", 6, "--out", one)
+    assert np.array_equal(quantise16(ds[6][0][0]), png16(one / "degraded" / "000006.png"))
+    # The same settings, by dataset.toml.
+    tomllib = pytest.importorskip("tomllib")
+    a = tomllib.loads((out / "dataset.toml").read_text())
+    b = tomllib.loads(ds.dataset_toml())
+    for t in (a, b):
+        for c in t["config"]["centres"]:
+            c.pop("name")
+    assert a == b
+    again = Pairs.from_dataset(out)
+    assert again[3][0].tobytes() == ds[3][0].tobytes()
+
+
+def test_fits_directories(cli, tmp_path, params_file):
+    fits = []
+    for k, theta in enumerate([85.0, 95.0]):
+        d = tmp_path / f"fit{k}"
+        d.mkdir()
+        Params.load(params_file).replace(theta=theta).save(d / "params.toml")
+        fits.append(d)
+    out = tmp_path / "ds"
+    cli("synth", "--fits", *fits, "--count", 6, "--size", 48, "--quiet", "--out", out)
+    ds = Pairs(fits=fits, count=6, size=48)
+    assert {ds.info(i)["fit"] for i in range(6)} <= {0, 1}
+    for i in range(6):
+        assert np.array_equal(quantise16(ds[i][0][0]), png16(out / "degraded" / f"{i:06d}.png"))
+
+
+def test_dataset_semantics_and_determinism(params_file):
+    p = Params.load(params_file)
+    ds = Pairs(p, **SETTINGS)
+    twin = Pairs(p, **SETTINGS)
+    for i in range(8):
+        assert ds[i][0].tobytes() == twin[i][0].tobytes()
+        assert ds[i][1].tobytes() == twin[i][1].tobytes()
+    assert ds[-1][0].tobytes() == ds[7][0].tobytes()
+    assert ds[np.int64(2)][1].tobytes() == ds[2][1].tobytes()
+    assert ds[0][0].tobytes() != ds[1][0].tobytes()
+    other = Pairs(p, **{**SETTINGS, "seed": 6})
+    assert other[0][0].tobytes() != ds[0][0].tobytes()
+    # Out of order and from threads: the same bytes.
+    with ThreadPoolExecutor(4) as ex:
+        got = list(ex.map(lambda i: ds[i][0].tobytes(), [7, 3, 0, 5, 1, 6, 2, 4]))
+    assert got == [ds[i][0].tobytes() for i in [7, 3, 0, 5, 1, 6, 2, 4]]
+    with pytest.raises(IndexError):
+        ds[8]
+    with pytest.raises(IndexError):
+        ds[-9]
+    with pytest.raises(TypeError):
+        ds[1.5]
+    assert len(list(ds)) == 8  # the iteration protocol stops at the IndexError
+    clone = pickle.loads(pickle.dumps(ds))
+    assert clone[4][0].tobytes() == ds[4][0].tobytes()
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_two_processes_with_disjoint_indices_equal_one(tmp_path, params_file, method):
+    if method not in mp.get_all_start_methods():
+        pytest.skip(f"start method {method} unavailable on this platform")
+    ds = Pairs(Params.load(params_file), **SETTINGS)
+    ds[0]  # the parent has a core: a forked child must not reuse it
+    ctx = mp.get_context(method)
+    parts = [list(range(0, 8, 2)), list(range(1, 8, 2))]
+    procs = []
+    for k, idx in enumerate(parts):
+        pr = ctx.Process(target=_workers.draw, args=(ds, idx, tmp_path / f"w{k}.npz"))
+        pr.start()
+        procs.append(pr)
+    for pr in procs:
+        pr.join(120)
+        assert pr.exitcode == 0
+    _workers.draw(ds, range(8), tmp_path / "one.npz")
+    one = np.load(tmp_path / "one.npz")
+    for k in range(2):
+        w = np.load(tmp_path / f"w{k}.npz")
+        for key in w.files:
+            assert w[key].tobytes() == one[key].tobytes(), key
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(count=0), ["count"]),
+        (dict(size=3), ["size"]),
+        (dict(shapes=["round", "blob"]), ["blob"]),
+        (dict(jitter=2.0), ["jitter"]),
+        (dict(model="m7"), ["m7"]),
+        (dict(ranges={"theta": (0, 10)}), ["theta", "ranges"]),
+    ],
+)
+def test_bad_settings_raise_clear_errors(params_file, kwargs, words):
+    with pytest.raises(DgmnError) as e:
+        Pairs(Params.load(params_file), **{**SETTINGS, **kwargs})
+    for w in words:
+        assert w in str(e.value), str(e.value)
+
+
+def test_bad_sources(tmp_path, params_file):
+    p = Params.load(params_file)
+    with pytest.raises(DgmnError, match="either params= or fits="):
+        Pairs(p, fits=[tmp_path])
+    with pytest.raises(DgmnError, match="no fits given"):
+        Pairs()
+    with pytest.raises(DgmnError, match="does not exist"):
+        Pairs(fits=[tmp_path / "missing"])
+    (tmp_path / "not_a_fit").mkdir()
+    with pytest.raises(DgmnError, match="params.toml"):
+        Pairs(fits=[tmp_path / "not_a_fit"])
+    # kv = 0 lies outside Table 3's motion range: the message says to pass ranges.
+    with pytest.raises(DgmnError, match="ranges"):
+        Pairs(p.replace(kv=0.0))

@@ -1,0 +1,187 @@
+"""Type stubs of the Rust extension module ``dgmn._dgmn`` (crate ``crates/dgmn-py``)."""
+
+import os
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Path = Union[str, "os.PathLike[str]"]
+_Image = npt.ArrayLike
+_F32 = npt.NDArray[np.float32]
+_Ranges = Union[None, _Path, Mapping[str, Tuple[float, float]]]
+_ParamsLike = Union["Params", Mapping[str, Any]]
+
+__version__: str
+METRIC_NAMES: List[str]
+DEFAULT_FIT_METRIC: str
+
+class DgmnError(ValueError):
+    """Bad input (a parameter, an image, a setting); the message names the offending value."""
+
+class Params:
+    """DGMN parameters in physical units, immutable (the TOML of ``dgmn degrade --params``)."""
+
+    def __init__(
+        self,
+        *,
+        na: float,
+        kd: int,
+        ks: float,
+        gk: int,
+        gs: float,
+        kv: float = 0.0,
+        theta: float = 90.0,
+    ) -> None: ...
+    @staticmethod
+    def load(path: _Path) -> "Params": ...
+    @staticmethod
+    def from_toml(text: str) -> "Params": ...
+    @staticmethod
+    def from_dict(values: Mapping[str, Any]) -> "Params": ...
+    @staticmethod
+    def centre() -> "Params": ...
+    def replace(self, **values: Any) -> "Params": ...
+    def to_dict(self) -> Dict[str, Union[int, float]]: ...
+    def to_toml(self) -> str: ...
+    def save(self, path: _Path) -> None: ...
+    def check_ranges(self, ranges: _Ranges = None, model: str = "dgmn") -> None: ...
+    def airy_radius_px(self, wavelength_um: float = 0.55) -> float: ...
+    @property
+    def na(self) -> float: ...
+    @property
+    def kd(self) -> int: ...
+    @property
+    def ks(self) -> float: ...
+    @property
+    def gk(self) -> int: ...
+    @property
+    def gs(self) -> float: ...
+    @property
+    def kv(self) -> float: ...
+    @property
+    def theta(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+
+def degrade(
+    sharp: _Image,
+    params: _ParamsLike,
+    model: str = "dgmn",
+    seed: int = 0,
+    noise: str = "model",
+    fixed_sigma: Optional[float] = None,
+    motion: str = "line",
+    wavelength_um: float = 0.55,
+) -> _F32:
+    """Degrade a sharp (H, W) image; bit for bit ``dgmn degrade ... --out x.npy``."""
+
+class Renderer:
+    """A renderer planned once for ``params`` and ``shape``; ``render`` equals ``degrade``."""
+
+    def __init__(
+        self,
+        params: _ParamsLike,
+        shape: Tuple[int, int],
+        model: str = "dgmn",
+        noise: str = "model",
+        fixed_sigma: Optional[float] = None,
+        motion: str = "line",
+        wavelength_um: float = 0.55,
+    ) -> None: ...
+    def render(self, sharp: _Image, seed: int = 0) -> _F32: ...
+    @property
+    def params(self) -> Params: ...
+    @property
+    def shape(self) -> Tuple[int, int]: ...
+    @property
+    def model(self) -> str: ...
+
+def metric(
+    a: _Image,
+    b: _Image,
+    name: str = "ms-ssim",
+    dists_weights: Optional[_Path] = None,
+    distance: bool = False,
+) -> float:
+    """Score ``b`` against ``a`` as ``dgmn metric`` prints it."""
+
+class FitResult:
+    """The result of :func:`fit`."""
+
+    @property
+    def params(self) -> Params: ...
+    @property
+    def score(self) -> float: ...
+    @property
+    def report(self) -> Dict[str, Any]: ...
+    @property
+    def ideal(self) -> _F32: ...
+    @property
+    def synthetic(self) -> _F32: ...
+
+def fit(
+    real: _Image,
+    ideal: Optional[_Image] = None,
+    *,
+    model: str = "dgmn",
+    algo: str = "lshade",
+    agents: int = 15,
+    iters: int = 50,
+    metric: str = "ms-ssim",
+    seed: int = 1,
+    noise_seed: int = 0,
+    ranges: _Ranges = None,
+    mode: str = "parallel",
+    dists_weights: Optional[_Path] = None,
+) -> FitResult:
+    """Fit DGMN's parameters to ``real`` with the defaults of ``dgmn fit``."""
+
+def read_image(path: _Path, channels: str = "gray") -> _F32:
+    """Read an image as the CLI does: (H, W) gray, or (C, H, W) with ``channels="all"``."""
+
+def write_image(path: _Path, image: _Image, bits: int = 16) -> None:
+    """Write a gray image as the CLI does (.png, .tif, .npy), atomically."""
+
+def list_images(root: _Path) -> List[str]:
+    """The PNG, TIFF and JPEG files under ``root``, sorted, relative to it."""
+
+class _SynthCore:
+    def __init__(
+        self,
+        centres: Sequence[Tuple[str, _ParamsLike]],
+        count: int,
+        seed: int,
+        size: int,
+        model: str,
+        jitter: float,
+        shapes: Sequence[str],
+        ranges: _Ranges = None,
+        px_per_um: Optional[float] = None,
+    ) -> None: ...
+    @staticmethod
+    def from_dataset_toml(text: str) -> "_SynthCore": ...
+    def __len__(self) -> int: ...
+    def sample(self, index: int) -> Tuple[_F32, _F32]: ...
+    def plan(self, index: int) -> Dict[str, Any]: ...
+    def dataset_toml(self, bit_depth: int = 16) -> str: ...
+    @property
+    def size(self) -> int: ...
+
+class _FolderCore:
+    def __init__(
+        self,
+        root: _Path,
+        centres: Sequence[Tuple[str, _ParamsLike]],
+        count: Optional[int],
+        seed: int,
+        size: int,
+        model: str,
+        jitter: float,
+        crop: str,
+        channels: str,
+        ranges: _Ranges = None,
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    def sample(self, index: int) -> Tuple[_F32, _F32]: ...
+    def plan(self, index: int) -> Dict[str, Any]: ...
+    def sources(self) -> List[str]: ...

@@ -194,6 +194,22 @@ impl SynthCore {
         Ok((degraded.into_pyarray(py), sharp.into_pyarray(py)))
     }
 
+    /// For the benchmark (python/bench/bench_pairs.py): seconds the Rust
+    /// generator alone spends on plan + generate of ``indices`` (no numpy
+    /// arrays, no Python), the peer of ``sample`` measured in the same process.
+    fn _rust_seconds(&self, py: Python<'_>, indices: Vec<u64>) -> PyResult<f64> {
+        detached(py, || {
+            let mut g = Generator::new(&self.planner).map_err(synth_err)?;
+            let t0 = std::time::Instant::now();
+            for &i in &indices {
+                let plan = self.planner.plan(i).map_err(synth_err)?;
+                let (s, d) = g.generate(&plan).map_err(synth_err)?;
+                std::hint::black_box((s[[0, 0]], d[[0, 0]]));
+            }
+            Ok(t0.elapsed().as_secs_f64())
+        })
+    }
+
     /// Sample ``index``'s row of ``manifest.csv`` as a dict.
     fn plan<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyDict>> {
         let plan = self.planner.plan(index).map_err(synth_err)?;

@@ -40,6 +40,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ndarray::Array2;
 use rayon::prelude::*;
 
+mod scale;
+
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
 #[command(group(clap::ArgGroup::new("source").args(["fits", "params", "merge"]).required(true)))]
@@ -74,10 +76,31 @@ pub struct Args {
     /// Dataset seed: sample i follows from (seed, i) alone.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Generate only shard K of M (indices i with i mod M = K-1) and write
-    /// its manifest part; join the parts with `--merge`.
-    #[arg(long, value_name = "K/M")]
+    /// Generate only shard K of M (indices i with i mod M = K-1; with
+    /// `--format webdataset`, the tar shards t with t mod M = K-1) and write
+    /// its manifest part; join the parts with `--merge`. `auto` takes K/M
+    /// from a Slurm job array or a Kubernetes Indexed Job (docs/cluster.md).
+    #[arg(long, value_name = "K/M|auto")]
     shard: Option<String>,
+    /// The number of shards M for `--shard auto` in a Kubernetes Indexed Job
+    /// (its `completions`); optional with Slurm, where it must agree.
+    #[arg(long, value_name = "M")]
+    shards: Option<u32>,
+    /// Degrade crops of the sharp images (PNG, JPEG, TIFF; sub-folders
+    /// included, colour converted to gray) in DIR instead of generated
+    /// droplets: sample i crops image i mod n (n images, sorted by path).
+    #[arg(long, value_name = "DIR")]
+    sharp_dir: Option<PathBuf>,
+    /// Crop window with --sharp-dir: random (seeded per sample) or center.
+    #[arg(long, default_value = "random")]
+    crop: String,
+    /// Output format: png (sharp/ and degraded/ folders) or webdataset (tar
+    /// shards of --shard-size samples each).
+    #[arg(long, default_value = "png")]
+    format: String,
+    /// Samples per tar shard with --format webdataset.
+    #[arg(long, default_value_t = 1000)]
+    shard_size: u64,
     /// Regenerate one sample (overwriting its files) and print its manifest row.
     #[arg(long, value_name = "I", conflicts_with = "shard")]
     index: Option<u64>,
@@ -112,6 +135,12 @@ pub fn run(args: Args) -> Result<()> {
         .clone()
         .expect("clap requires --out without --merge");
     let shard = match &args.shard {
+        Some(s) if s.trim() == "auto" => {
+            let (shard, engine) =
+                dgmn_synth::cluster::shard_from_env(&|k| std::env::var(k).ok(), args.shards)?;
+            eprintln!("--shard auto: shard {shard} from the {engine}");
+            shard
+        }
         Some(s) => s.parse::<Shard>()?,
         None => Shard::WHOLE,
     };
@@ -120,6 +149,10 @@ pub fn run(args: Args) -> Result<()> {
         16 => BitDepth::Sixteen,
         b => bail!("--bit-depth {b}: only 8 and 16 are supported"),
     };
+    if scale::wanted(&args) {
+        return scale::run(&args, &out, shard, bit_depth);
+    }
+    scale::check_default_layout(&out)?;
     let config = build_config(&args)?;
     let planner = Planner::new(config)?;
     if let Some(i) = args.index
@@ -498,6 +531,9 @@ fn merge(dir: &Path) -> Result<()> {
     })?;
     let info = DatasetInfo::from_toml(&text)
         .with_context(|| format!("{} is malformed", info_path.display()))?;
+    if scale::merge(dir, &info)? {
+        return Ok(());
+    }
     let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
     for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
         let entry = entry?;

@@ -14,6 +14,7 @@
 //! directories, atomic writes, resume and merging of manifests
 //! ([`manifest`]).
 
+pub mod cluster;
 pub mod config;
 pub mod folder;
 pub mod generate;

@@ -1,0 +1,635 @@
+//! `dgmn synth` at scale: degraded crops of a folder of sharp images
+//! (`--sharp-dir`), WebDataset tar shards (`--format webdataset`), and the
+//! merge of their manifest parts. The droplet PNG layout stays in the
+//! parent module; this one adds sources and formats around it.
+//!
+//! `DATASET/layout.toml` records what is not in `dataset.toml`: the format
+//! (`png` or `webdataset` with its `shard_size`) and, for folder datasets,
+//! the crop mode and the source images (name and size). It is written on the
+//! first run and checked on every rerun, so a resumed job never mixes
+//! layouts or source folders. A dataset without it is a droplet PNG dataset.
+//!
+//! WebDataset: tar shard `t` (`shard-000000.tar`, …) holds samples
+//! `t·N .. (t+1)·N` (N = `--shard-size`) as `NNNNNN.sharp.png`,
+//! `NNNNNN.degraded.png` and `NNNNNN.json` (the manifest row as an object),
+//! in index order, with fixed headers (mode 0644, mtime 0, uid/gid 0), so
+//! the bytes depend only on the samples. Each shard is written to a hidden
+//! temporary and renamed when whole; on a rerun a shard whose member list is
+//! complete is kept, any other is redone. With `--shard K/M` machine `K`
+//! writes the tar shards `t` with `t mod M = K − 1`.
+
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use dgmn_io::BitDepth;
+use dgmn_synth::manifest::{self, MANIFEST_FILE};
+use dgmn_synth::shard::Shard;
+use dgmn_synth::{
+    CropMode, DatasetInfo, FolderGenerator, FolderPlanner, Generator, Planner, SourceImage,
+};
+use ndarray::{Array2, Axis};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{Args, Layout};
+
+/// The extra layout record of a dataset.
+pub(super) const LAYOUT_FILE: &str = "layout.toml";
+
+/// Samples rendered in parallel before they are appended to a tar shard.
+const BATCH: usize = 64;
+
+/// `layout.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct LayoutInfo {
+    /// `png` or `webdataset`.
+    pub format: String,
+    /// Samples per tar shard (webdataset only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard_size: Option<u64>,
+    /// The folder source (only with `--sharp-dir`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub folder: Option<FolderInfo>,
+}
+
+/// The folder part of `layout.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FolderInfo {
+    /// `random` or `center`.
+    pub crop: CropMode,
+    /// The source images in sample order.
+    pub sources: Vec<SourceImage>,
+}
+
+/// Where samples come from.
+enum Source {
+    Droplets(Planner),
+    Folder {
+        planner: FolderPlanner,
+        root: PathBuf,
+    },
+}
+
+impl Source {
+    fn count(&self) -> u64 {
+        match self {
+            Source::Droplets(p) => p.config().count,
+            Source::Folder { planner, .. } => planner.config().count,
+        }
+    }
+
+    fn header(&self) -> String {
+        match self {
+            Source::Droplets(p) => p.manifest_header(),
+            Source::Folder { planner, .. } => planner.manifest_header(),
+        }
+    }
+
+    fn row(&self, i: u64) -> Result<String> {
+        Ok(match self {
+            Source::Droplets(p) => p.manifest_row(&p.plan(i)?),
+            Source::Folder { planner, .. } => planner.manifest_row(&planner.plan(i)?),
+        })
+    }
+}
+
+/// One thread's generator.
+enum Gen {
+    Droplets(Generator),
+    Folder(FolderGenerator),
+}
+
+impl Gen {
+    fn new(src: &Source) -> Result<Self> {
+        Ok(match src {
+            Source::Droplets(p) => Gen::Droplets(Generator::new(p)?),
+            Source::Folder { planner, .. } => Gen::Folder(FolderGenerator::new(planner)?),
+        })
+    }
+
+    /// `(sharp, degraded)` of sample `i`.
+    fn render(&mut self, src: &Source, i: u64) -> Result<(Array2<f32>, Array2<f32>)> {
+        match (self, src) {
+            (Gen::Droplets(g), Source::Droplets(p)) => {
+                let (s, d) = g.generate(&p.plan(i)?)?;
+                Ok((s.clone(), d.clone()))
+            }
+            (Gen::Folder(g), Source::Folder { planner, root }) => {
+                let plan = planner.plan(i)?;
+                let path = root.join(&planner.sources()[plan.source].name);
+                let img = dgmn_io::read_gray(&path)
+                    .with_context(|| format!("sample {i}: reading its sharp image"))?;
+                let (s, d) = g.generate(planner, &plan, img.view().insert_axis(Axis(0)))?;
+                Ok((s.index_axis_move(Axis(0), 0), d.index_axis_move(Axis(0), 0)))
+            }
+            _ => unreachable!("a generator is made for its own source"),
+        }
+    }
+}
+
+/// A pool of per-thread generators (rayon tasks take one and give it back).
+struct Pool<'a> {
+    src: &'a Source,
+    free: Mutex<Vec<Gen>>,
+}
+
+impl Pool<'_> {
+    fn render(&self, i: u64) -> Result<(Array2<f32>, Array2<f32>)> {
+        let taken = self.free.lock().map(|mut v| v.pop()).unwrap_or(None);
+        let mut g = match taken {
+            Some(g) => g,
+            None => Gen::new(self.src)?,
+        };
+        let r = g.render(self.src, i);
+        if let Ok(mut v) = self.free.lock() {
+            v.push(g);
+        }
+        r
+    }
+}
+
+/// Whether `args` need this module (a folder source or a non-PNG format).
+pub(super) fn wanted(args: &Args) -> bool {
+    args.sharp_dir.is_some() || args.format != "png"
+}
+
+fn read_layout(dir: &Path) -> Result<Option<LayoutInfo>> {
+    let path = dir.join(LAYOUT_FILE);
+    match fs::read_to_string(&path) {
+        Ok(t) => {
+            Ok(Some(toml::from_str(&t).with_context(|| {
+                format!("{} is malformed", path.display())
+            })?))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
+    }
+}
+
+/// Refuse to resume a dataset of another layout with the droplet PNG path.
+pub(super) fn check_default_layout(out: &Path) -> Result<()> {
+    if let Some(l) = read_layout(out)? {
+        bail!(
+            "{} is a {}{} dataset ({}); rerun it with the same --format/--sharp-dir, or use a \
+             new --out directory",
+            out.display(),
+            l.format,
+            if l.folder.is_some() {
+                " sharp-folder"
+            } else {
+                ""
+            },
+            LAYOUT_FILE
+        );
+    }
+    Ok(())
+}
+
+/// `dgmn synth` with `--sharp-dir` and/or `--format webdataset`.
+pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Result<()> {
+    let webdataset = match args.format.as_str() {
+        "png" => false,
+        "webdataset" | "wds" => true,
+        other => bail!("--format must be png or webdataset, got {other:?}"),
+    };
+    if webdataset && args.shard_size == 0 {
+        bail!("--shard-size must be at least 1 sample per tar shard");
+    }
+    let config = super::build_config(args)?;
+    let (source, folder) = match &args.sharp_dir {
+        None => (Source::Droplets(Planner::new(config.clone())?), None),
+        Some(root) => {
+            let crop: CropMode = args.crop.parse()?;
+            let list = dgmn_io::list_images(root)
+                .with_context(|| format!("--sharp-dir {}", root.display()))?;
+            let sources: Vec<SourceImage> = list
+                .par_iter()
+                .map(|rel| {
+                    let (rows, cols) = dgmn_io::image_size(root.join(rel))?;
+                    Ok(SourceImage {
+                        name: rel
+                            .components()
+                            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                            .collect::<Vec<_>>()
+                            .join("/"),
+                        rows,
+                        cols,
+                    })
+                })
+                .collect::<Result<_>>()?;
+            if sources.is_empty() {
+                bail!(
+                    "--sharp-dir {}: no PNG, TIFF or JPEG images",
+                    root.display()
+                );
+            }
+            let planner = FolderPlanner::new(config.clone(), sources.clone(), crop)?;
+            (
+                Source::Folder {
+                    planner,
+                    root: root.clone(),
+                },
+                Some(FolderInfo { crop, sources }),
+            )
+        }
+    };
+    let count = source.count();
+    if let Some(i) = args.index
+        && i >= count
+    {
+        bail!("--index {i} is outside the dataset (--count {count} gives indices 0..{count})");
+    }
+    let layout_info = LayoutInfo {
+        format: if webdataset { "webdataset" } else { "png" }.into(),
+        shard_size: webdataset.then_some(args.shard_size),
+        folder,
+    };
+    let info = DatasetInfo::new(config, args.bit_depth);
+    let fresh = !out.join("dataset.toml").exists();
+    super::prepare_dataset(out, &info)?;
+    match read_layout(out)? {
+        Some(l) if l != layout_info => bail!(
+            "{} was generated with another layout ({} differs: format, shard size, crop or the \
+             source images); use a new --out directory or the same settings",
+            out.display(),
+            LAYOUT_FILE
+        ),
+        Some(_) => {}
+        None if !fresh => bail!(
+            "{} is a droplet PNG dataset (no {}); use a new --out directory",
+            out.display(),
+            LAYOUT_FILE
+        ),
+        None => dgmn_io::write_atomic(
+            out.join(LAYOUT_FILE),
+            toml::to_string(&layout_info)?.as_bytes(),
+        )?,
+    }
+    if webdataset {
+        for d in ["sharp", "degraded"] {
+            let _ = fs::remove_dir(out.join(d)); // created by prepare_dataset; only if empty
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let gens = Pool {
+        src: &source,
+        free: Mutex::new(Vec::new()),
+    };
+    let t0 = Instant::now();
+    let (owned, done, skipped): (Vec<u64>, u64, u64) = if webdataset {
+        let n = args.shard_size;
+        let tars: Vec<u64> = match args.index {
+            Some(i) => vec![i / n],
+            None => (0..count.div_ceil(n))
+                .filter(|t| t % u64::from(shard.m()) == u64::from(shard.k() - 1))
+                .collect(),
+        };
+        remove_stray_tars(out, &tars)?;
+        let mut done = 0;
+        let mut skipped = 0;
+        let bar = super::progress_bar(tars.len() as u64, args.quiet || args.index.is_some());
+        for &t in &tars {
+            let range = t * n..((t + 1) * n).min(count);
+            if args.index.is_none() && tar_is_complete(&tar_path(out, t), range.clone()) {
+                skipped += 1;
+            } else {
+                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, bits))?;
+                done += 1;
+            }
+            bar.inc(1);
+        }
+        bar.finish_and_clear();
+        let owned = tars
+            .iter()
+            .flat_map(|&t| t * n..((t + 1) * n).min(count))
+            .collect();
+        (owned, done, skipped)
+    } else {
+        let layout = Layout {
+            root: out.to_path_buf(),
+            size: info.config.size,
+            bits: args.bit_depth,
+        };
+        let wanted: Vec<u64> = match args.index {
+            Some(i) => vec![i],
+            None => shard.indices(count).collect(),
+        };
+        pool.install(|| layout.remove_stray_temporaries(&wanted, shard, args.index.is_some()))?;
+        let todo: Vec<u64> = if args.index.is_some() {
+            wanted.clone()
+        } else {
+            pool.install(|| {
+                wanted
+                    .par_iter()
+                    .copied()
+                    .filter(|&i| !layout.is_complete(i))
+                    .collect()
+            })
+        };
+        let bar = super::progress_bar(todo.len() as u64, args.quiet || args.index.is_some());
+        pool.install(|| {
+            todo.par_iter().try_for_each(|&i| -> Result<()> {
+                let (s, d) = gens.render(i)?;
+                let dp = dgmn_io::encode_png(&d, bits)?;
+                let sp = dgmn_io::encode_png(&s, bits)?;
+                dgmn_io::write_atomic(layout.degraded(i), &dp)?;
+                dgmn_io::write_atomic(layout.sharp(i), &sp)?;
+                bar.inc(1);
+                Ok(())
+            })
+        })?;
+        bar.finish_and_clear();
+        let skipped = (wanted.len() - todo.len()) as u64;
+        (wanted, todo.len() as u64, skipped)
+    };
+    let elapsed = t0.elapsed().as_secs_f64();
+
+    if let Some(i) = args.index {
+        println!("{}", source.header());
+        println!("{}", source.row(i)?);
+        return Ok(());
+    }
+    let mut text = source.header();
+    text.push('\n');
+    for &i in &owned {
+        text.push_str(&source.row(i)?);
+        text.push('\n');
+    }
+    let manifest_path = if shard.is_whole() {
+        out.join(MANIFEST_FILE)
+    } else {
+        out.join(manifest::part_file_name(shard))
+    };
+    dgmn_io::write_atomic(&manifest_path, text.as_bytes())?;
+    let unit = if webdataset { "tar shards" } else { "samples" };
+    eprintln!(
+        "{} samples in {} ({done} {unit} written in {elapsed:.2} s, {skipped} already complete); \
+         manifest: {}",
+        owned.len(),
+        out.display(),
+        manifest_path.display()
+    );
+    if !shard.is_whole() {
+        eprintln!(
+            "when all {} shards are done: dgmn synth --merge {}",
+            shard.m(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn tar_name(t: u64) -> String {
+    format!("shard-{t:06}.tar")
+}
+
+fn tar_path(out: &Path, t: u64) -> PathBuf {
+    out.join(tar_name(t))
+}
+
+/// The member names of the samples in `range`, in order.
+fn member_names(range: std::ops::Range<u64>) -> Vec<String> {
+    range
+        .flat_map(|i| {
+            let k = format!("{i:06}");
+            [
+                format!("{k}.sharp.png"),
+                format!("{k}.degraded.png"),
+                format!("{k}.json"),
+            ]
+        })
+        .collect()
+}
+
+/// Whether a tar shard exists and lists exactly the members of `range`.
+fn tar_is_complete(path: &Path, range: std::ops::Range<u64>) -> bool {
+    let check = || -> std::io::Result<bool> {
+        let f = fs::File::open(path)?;
+        let mut ar = tar::Archive::new(std::io::BufReader::new(f));
+        let mut names = Vec::new();
+        for e in ar.entries()? {
+            let e = e?;
+            names.push(e.path()?.to_string_lossy().into_owned());
+        }
+        Ok(names == member_names(range.clone()))
+    };
+    check().unwrap_or(false)
+}
+
+/// Remove temporaries of the tar shards this run owns (a killed run's).
+fn remove_stray_tars(out: &Path, tars: &[u64]) -> Result<()> {
+    for entry in fs::read_dir(out).with_context(|| format!("listing {}", out.display()))? {
+        let entry = entry?;
+        let name = entry.file_name();
+        let Some(name) = name.to_str() else { continue };
+        if !dgmn_io::is_temporary_name(name) {
+            continue;
+        }
+        let ours = tars
+            .iter()
+            .any(|&t| name.starts_with(&format!(".{}.", tar_name(t))));
+        if ours {
+            fs::remove_file(entry.path())
+                .with_context(|| format!("cannot remove stray {}", entry.path().display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// The manifest row as a JSON object (numbers as numbers, empty as null).
+fn row_json(header: &str, row: &str) -> Vec<u8> {
+    let mut map = serde_json::Map::new();
+    for (k, v) in header.split(',').zip(split_csv(row)) {
+        let val = if v.is_empty() {
+            serde_json::Value::Null
+        } else if let Ok(u) = v.parse::<u64>() {
+            u.into()
+        } else if let Some(n) = v
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .and_then(serde_json::Number::from_f64)
+        {
+            serde_json::Value::Number(n)
+        } else {
+            serde_json::Value::String(v)
+        };
+        map.insert(k.to_string(), val);
+    }
+    serde_json::to_vec(&serde_json::Value::Object(map)).unwrap_or_default()
+}
+
+/// Split one CSV line (RFC 4180 quotes, as the manifest writes them).
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', true) => quoted = false,
+            ('"', false) if cur.is_empty() => quoted = true,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            (c, _) => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+fn append(b: &mut tar::Builder<impl Write>, name: &str, data: &[u8]) -> std::io::Result<()> {
+    let mut h = tar::Header::new_ustar();
+    h.set_size(data.len() as u64);
+    h.set_mode(0o644);
+    h.set_mtime(0);
+    h.set_uid(0);
+    h.set_gid(0);
+    h.set_entry_type(tar::EntryType::Regular);
+    b.append_data(&mut h, name, data)
+}
+
+/// Render the samples of `range` and write tar shard `t` atomically.
+fn write_tar(
+    out: &Path,
+    t: u64,
+    range: std::ops::Range<u64>,
+    source: &Source,
+    gens: &Pool<'_>,
+    bits: BitDepth,
+) -> Result<()> {
+    let path = tar_path(out, t);
+    let tmp = out.join(format!(".{}.{}-0.tmp", tar_name(t), std::process::id()));
+    let header = source.header();
+    let result = (|| -> Result<()> {
+        let f =
+            fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+        let mut b = tar::Builder::new(BufWriter::new(f));
+        let indices: Vec<u64> = range.collect();
+        for chunk in indices.chunks(BATCH) {
+            let encoded: Vec<(u64, Vec<u8>, Vec<u8>, Vec<u8>)> = chunk
+                .par_iter()
+                .map(|&i| -> Result<_> {
+                    let (s, d) = gens.render(i)?;
+                    Ok((
+                        i,
+                        dgmn_io::encode_png(&s, bits)?,
+                        dgmn_io::encode_png(&d, bits)?,
+                        row_json(&header, &source.row(i)?),
+                    ))
+                })
+                .collect::<Result<_>>()?;
+            for (i, s, d, j) in encoded {
+                let k = format!("{i:06}");
+                append(&mut b, &format!("{k}.sharp.png"), &s)?;
+                append(&mut b, &format!("{k}.degraded.png"), &d)?;
+                append(&mut b, &format!("{k}.json"), &j)?;
+            }
+        }
+        let w = b.into_inner().context("finishing the tar archive")?;
+        let f = w.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        fs::rename(&tmp, &path).with_context(|| format!("cannot rename to {}", path.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
+/// `dgmn synth --merge` of a dataset with a `layout.toml`.
+pub(super) fn merge(dir: &Path, info: &DatasetInfo) -> Result<bool> {
+    let Some(l) = read_layout(dir)? else {
+        return Ok(false);
+    };
+    let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
+    for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
+        let entry = entry?;
+        if let Some(s) = entry
+            .file_name()
+            .to_str()
+            .and_then(manifest::parse_part_file_name)
+        {
+            parts.push((s, entry.path()));
+        }
+    }
+    if parts.is_empty() {
+        bail!(
+            "no manifest parts (manifest.part-K-of-M.csv) in {}",
+            dir.display()
+        );
+    }
+    parts.sort_by_key(|(s, _)| (s.m(), s.k()));
+    let m = parts[0].0.m();
+    if parts.iter().any(|(s, _)| s.m() != m) {
+        bail!(
+            "manifest parts of different shard counts in {}; remove the stale ones",
+            dir.display()
+        );
+    }
+    let missing: Vec<String> = (1..=m)
+        .filter(|k| !parts.iter().any(|(s, _)| s.k() == *k))
+        .map(|k| format!("{k}/{m}"))
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "shards {} have not written their manifest parts yet",
+            missing.join(", ")
+        );
+    }
+    let mut texts = Vec::new();
+    for (_, p) in &parts {
+        texts.push((
+            p.display().to_string(),
+            fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
+        ));
+    }
+    let count = info.config.count;
+    let merged = manifest::merge_parts(&texts, count)?;
+    let incomplete: Vec<String> = match l.shard_size {
+        Some(n) => (0..count.div_ceil(n))
+            .filter(|&t| !tar_is_complete(&tar_path(dir, t), t * n..((t + 1) * n).min(count)))
+            .map(tar_name)
+            .collect(),
+        None => {
+            let layout = Layout {
+                root: dir.to_path_buf(),
+                size: info.config.size,
+                bits: info.bit_depth,
+            };
+            (0..count)
+                .into_par_iter()
+                .filter(|&i| !layout.is_complete(i))
+                .map(|i| format!("sample {i}"))
+                .collect()
+        }
+    };
+    if !incomplete.is_empty() {
+        bail!(
+            "{} missing or incomplete (first: {}); rerun their shards",
+            incomplete.len(),
+            incomplete[0]
+        );
+    }
+    let out = dir.join(MANIFEST_FILE);
+    dgmn_io::write_atomic(&out, merged.as_bytes())?;
+    eprintln!(
+        "merged {} parts into {} ({count} samples)",
+        parts.len(),
+        out.display()
+    );
+    Ok(true)
+}

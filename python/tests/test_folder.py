@@ -114,3 +114,19 @@ def test_bad_folders(tmp_path, folder):
     Image.fromarray(np.zeros((50, 50), np.uint8)).save(folder / "a_gray16.png")  # changed under it
     with pytest.raises(DgmnError, match="did the folder change"):
         ds[0]
+
+
+def test_twin_of_cli_sharp_dir(cli, tmp_path, folder, params_file):
+    """DegradeFolder item i == sample i of `dgmn synth --sharp-dir` (up to 16-bit PNGs)."""
+    from test_pairs import png16, quantise16
+
+    out = tmp_path / "ds"
+    cli("synth", "--params", params_file, "--sharp-dir", folder, "--count", 5, "--size", 64,
+        "--seed", 9, "--quiet", "--out", out)
+    ds = DegradeFolder(folder, Params.load(params_file), count=5, size=64, seed=9)
+    rows = (out / "manifest.csv").read_text().splitlines()
+    for i in range(5):
+        d, s = ds[i]
+        assert np.array_equal(quantise16(d[0]), png16(out / "degraded" / f"{i:06d}.png"))
+        assert np.array_equal(quantise16(s[0]), png16(out / "sharp" / f"{i:06d}.png"))
+        assert ds.info(i)["source"] in rows[i + 1]

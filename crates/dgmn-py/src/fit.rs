@@ -1,44 +1,43 @@
-//! `dgmn.fit`: fit DGMN's parameters to a real image (the library fit).
-//!
-//! This is the minimal fit on the `dgmn-fit` library API with the CLI's
-//! defaults (L-SHADE, 15 agents × 50 iterations, MS-SSIM, the ideal derived
-//! from the real image by `dgmn_droplet::ideal_from_real`). The fit
-//! orchestration of `dgmn fit` (reading inputs, noise estimation, reports)
-//! is being moved into a product crate; when it lands, [`fit`] calls it
-//! instead of assembling the problem here (see `run_library_fit`).
+//! `dgmn.fit`: fit DGMN's parameters to a photograph, as `dgmn fit` does:
+//! the product's fit job of `dgmn-fit` (`prepare` measures the camera,
+//! derives the sharp scene, chooses ranges and noise; `run` optimises;
+//! `build_outputs` makes the parameter file, report, realism report and
+//! figures), with the same settings ([`dgmn_fit::FitSettings`]).
 
 use std::path::PathBuf;
 
-use dgmn_degrade::Model;
-use dgmn_fit::FitProblem;
-use dgmn_optim::algorithms::AlgoSpec;
-use dgmn_optim::{Control, EvalMode, IterationInfo};
-use ndarray::Array2;
+use dgmn_degrade::{ParamRanges, ParamsFile};
+use dgmn_fit::{FitInput, FitSettings};
+use dgmn_optim::{Control, IterationInfo};
 use numpy::{IntoPyArray, PyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 
 use crate::arrays::gray_input;
-use crate::errors::{detached, err};
-use crate::metric::DEFAULT_FIT_METRIC;
-use crate::params::{PyParams, ranges_arg};
+use crate::errors::{detached, err, io_err};
+use crate::json;
+use crate::params::{PyParams, read_text};
 
-/// The result of ``dgmn.fit``: ``params`` (``Params``), ``score`` (the metric's distance form,
-/// lower is better), ``report`` (a dict: algorithm, metric, model, evaluations, iterations,
-/// agents, seeds, wall time, convergence history, stop reason, the normalised point), and the
-/// ``ideal`` and ``synthetic`` images (float32 arrays).
+/// The result of ``dgmn.fit``: ``params`` (``Params`` recording the model, noise and noise seed,
+/// so ``dgmn.degrade(res.ideal, res.params)`` reproduces ``res.synthetic``), ``score`` (a
+/// distance, lower is better), ``report`` (``report.json`` of ``dgmn fit`` as a dict),
+/// ``realism`` (the realism report of the synthetic image against the photograph, or None),
+/// ``settings`` (the resolved settings: rerunning them reproduces the fit), ``ideal`` and
+/// ``synthetic`` (float32 arrays).
 #[pyclass(frozen, module = "dgmn._dgmn", name = "FitResult")]
 pub struct PyFitResult {
     params: PyParams,
     score: f64,
     report: Py<PyDict>,
+    realism: Py<PyAny>,
+    settings: String,
     ideal: Py<PyArray2<f32>>,
     synthetic: Py<PyArray2<f32>>,
 }
 
 #[pymethods]
 impl PyFitResult {
-    /// The fitted parameters.
+    /// The fitted parameters (with the model, noise and noise seed of the fit).
     #[getter]
     fn params(&self) -> PyParams {
         self.params.clone()
@@ -48,17 +47,27 @@ impl PyFitResult {
     fn score(&self) -> f64 {
         self.score
     }
-    /// What the fit did (a fresh copy of the dict).
+    /// ``report.json`` as a dict (a fresh copy).
     #[getter]
     fn report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.report.bind(py).copy()
     }
-    /// The ideal image the fit degraded.
+    /// The realism report (dict) or None when the scene could not be measured.
+    #[getter]
+    fn realism<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.realism.bind(py).clone()
+    }
+    /// The resolved settings as TOML (``fit.toml``).
+    #[getter]
+    fn settings(&self) -> String {
+        self.settings.clone()
+    }
+    /// The ideal image the fit degraded (16-bit quantised, as ``ideal.png``).
     #[getter]
     fn ideal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         self.ideal.bind(py).clone()
     }
-    /// The fitted parameters rendered with the fit's noise seed.
+    /// The fitted parameters rendered with the fit's noise and seed.
     #[getter]
     fn synthetic<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
         self.synthetic.bind(py).clone()
@@ -72,164 +81,145 @@ impl PyFitResult {
     }
 }
 
-struct Outcome {
-    result: dgmn_fit::FitResult,
-    ideal: Array2<f32>,
-    synthetic: Array2<f32>,
-    metric: String,
-    ideal_derived: bool,
+/// The settings: `settings` (None, a `fit.toml` path, or a dict) with the
+/// keyword options on top, as JSON over the defaults; a `ranges` string
+/// other than `camera`/`paper` is a ranges TOML path.
+fn settings_arg(
+    settings: Option<&Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<FitSettings> {
+    let mut base = match settings.filter(|s| !s.is_none()) {
+        None => FitSettings::default(),
+        Some(s) if s.cast::<PyDict>().is_ok() => {
+            let mut v = json::value(&FitSettings::default())?;
+            overlay(&mut v, json::from_py(s)?)?;
+            serde_json::from_value(v).map_err(|e| err(format!("fit settings: {e}")))?
+        }
+        Some(s) => {
+            let path: PathBuf = s
+                .extract()
+                .map_err(|_| err("settings must be None, a fit.toml path or a dict"))?;
+            FitSettings::from_toml_str(&read_text(&path)?)
+                .map_err(|e| err(format!("{}: {e}", path.display())))?
+        }
+    };
+    if let Some(o) = options.filter(|o| !o.is_empty()) {
+        let mut extra = json::from_py(o)?;
+        if let Some(r) = o.get_item("ranges")?
+            && let Ok(r) = r.cast::<PyString>()
+        {
+            let r = r.to_string();
+            if r != "camera" && r != "paper" {
+                let ranges = ParamRanges::from_toml_str(&read_text(std::path::Path::new(&r))?)
+                    .map_err(|e| err(format!("ranges file {r}: {e}")))?;
+                extra["ranges"] = json::value(&ranges)?;
+            }
+        }
+        let mut v = json::value(&base)?;
+        overlay(&mut v, extra)?;
+        base = serde_json::from_value(v).map_err(|e| err(format!("fit settings: {e}")))?;
+    }
+    Ok(base)
 }
 
-/// fit(real, ideal=None, *, model="dgmn", algo="lshade", agents=15, iters=50, metric="ms-ssim", seed=1, noise_seed=0, ranges=None, mode="parallel", dists_weights=None)
+fn overlay(base: &mut serde_json::Value, extra: serde_json::Value) -> PyResult<()> {
+    let (Some(b), serde_json::Value::Object(e)) = (base.as_object_mut(), extra) else {
+        return Err(err(
+            "fit settings must be a mapping of setting names to values",
+        ));
+    };
+    for (k, v) in e {
+        b.insert(k, v);
+    }
+    Ok(())
+}
+
+/// fit(real, ideal=None, *, settings=None, dists_weights=None, out=None, **options)
 /// --
 ///
-/// Fit DGMN's parameters so that a synthetic image matches ``real`` (an (H, W) array), with the
-/// defaults of ``dgmn fit``. Without ``ideal`` the sharp image is derived from ``real`` by
-/// segmentation (as ``dgmn fit`` does). ``ranges``: None (Table 3), a ranges TOML path or a dict
-/// ``{name: (lo, hi)}``. Deterministic for the seeds, whatever the number of threads. The GIL is
-/// released; Ctrl-C stops after the current iteration and raises ``KeyboardInterrupt``.
+/// Fit DGMN's parameters to the photograph ``real`` (an (H, W) array) exactly as ``dgmn fit``
+/// does (the same fit job of the Rust library): the camera is measured in the photograph, the
+/// sharp scene derived from it unless ``ideal`` is given, the ranges sized by the camera and the
+/// noise measured (the defaults), then L-SHADE on MS-SSIM. ``options`` are the settings of
+/// ``dgmn fit`` (the keys of its ``fit.toml``): ``algo``, ``agents``, ``iters``, ``metric``,
+/// ``model``, ``seed``, ``noise_seed``, ``mode``, ``ranges`` (``"camera"``, ``"paper"``, a ranges
+/// TOML path or a dict ``{name: [lo, hi]}``), ``noise`` (``"measured"``, ``"measured-eq1"``,
+/// ``"paper"`` or a dict), ``ideal`` (segmentation options); ``settings`` is a ``fit.toml`` path
+/// or a dict of the same. ``out`` writes the files ``dgmn fit --out`` writes. Deterministic for
+/// the seeds, whatever the number of threads. The GIL is released; Ctrl-C stops after the
+/// current iteration and raises ``KeyboardInterrupt``.
 #[pyfunction]
-#[pyo3(signature = (real, ideal=None, *, model="dgmn", algo="lshade", agents=15, iters=50, metric=DEFAULT_FIT_METRIC, seed=1, noise_seed=0, ranges=None, mode="parallel", dists_weights=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (real, ideal=None, *, settings=None, dists_weights=None, out=None, **options))]
 pub fn fit(
     py: Python<'_>,
     real: &Bound<'_, PyAny>,
     ideal: Option<&Bound<'_, PyAny>>,
-    model: &str,
-    algo: &str,
-    agents: usize,
-    iters: usize,
-    metric: &str,
-    seed: u64,
-    noise_seed: u64,
-    ranges: Option<&Bound<'_, PyAny>>,
-    mode: &str,
+    settings: Option<&Bound<'_, PyAny>>,
     dists_weights: Option<PathBuf>,
+    out: Option<PathBuf>,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyFitResult> {
-    let real = gray_input(real, "real")?.to_owned_array();
-    let ideal = match ideal.filter(|o| !o.is_none()) {
-        Some(i) => Some(gray_input(i, "ideal")?.to_owned_array()),
-        None => None,
+    let settings = settings_arg(settings, options)?;
+    let input = FitInput {
+        real: gray_input(real, "real")?.to_owned_array(),
+        ideal: match ideal.filter(|o| !o.is_none()) {
+            Some(i) => Some(gray_input(i, "ideal")?.to_owned_array()),
+            None => None,
+        },
+        real_name: "<array>".into(),
+        ideal_name: ideal.filter(|o| !o.is_none()).map(|_| "<array>".into()),
     };
-    let model: Model = model.parse().map_err(err)?;
-    let algo: AlgoSpec = algo.parse().map_err(|e| err(format!("algo: {e}")))?;
-    let mode = match mode.to_ascii_lowercase().as_str() {
-        "parallel" => EvalMode::Parallel,
-        "faithful" | "sequential" => EvalMode::Faithful,
-        other => {
-            return Err(err(format!(
-                "mode must be \"parallel\" or \"faithful\", got {other:?}"
-            )));
+    let (prep, result, outputs) = detached(py, || {
+        let prep = dgmn_fit::prepare(&input, &settings, dists_weights.as_deref()).map_err(err)?;
+        // Ctrl-C: while the GIL is released Python's handler only sets a flag;
+        // check it once per iteration and raise its KeyboardInterrupt after the run.
+        let mut pending: Option<PyErr> = None;
+        let mut observer = |_: &IterationInfo<'_>| match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Control::Continue,
+            Err(e) => {
+                pending = Some(e);
+                Control::Stop
+            }
+        };
+        let result = dgmn_fit::run(&prep, &mut observer).map_err(err)?;
+        if let Some(e) = pending {
+            return Err(e);
         }
-    };
-    let ranges = ranges_arg(ranges)?;
-    let metric = metric.to_string();
-    let out = detached(py, || {
-        run_library_fit(
-            real,
-            ideal,
-            model,
-            algo,
-            agents,
-            iters,
-            &metric,
-            seed,
-            noise_seed,
-            &ranges,
-            mode,
-            dists_weights,
-        )
+        let outputs = dgmn_fit::build_outputs(&prep, &result).map_err(err)?;
+        if let Some(dir) = &out {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                io_err(dgmn_io::IoError::Io {
+                    path: dir.clone(),
+                    source: e,
+                })
+            })?;
+            for (name, bytes) in &outputs.files {
+                dgmn_io::write_atomic(dir.join(name), bytes).map_err(io_err)?;
+            }
+        }
+        Ok((prep, result, outputs))
     })?;
-    let r = &out.result;
-    let report = PyDict::new(py);
-    report.set_item("algorithm", algo.label())?;
-    report.set_item("metric", &out.metric)?;
-    report.set_item("model", model.to_string())?;
-    report.set_item("score", r.score)?;
-    report.set_item("evaluations", r.evaluations)?;
-    report.set_item("iterations", r.iterations)?;
-    report.set_item("agents", agents)?;
-    report.set_item("seed", seed)?;
-    report.set_item("noise_seed", noise_seed)?;
-    report.set_item("mode", format!("{mode:?}").to_ascii_lowercase())?;
-    report.set_item("wall_s", r.wall_s)?;
-    report.set_item("render_share", r.time.render_share())?;
-    report.set_item("history", r.history.clone())?;
-    report.set_item("history_evals", r.history_evals.clone())?;
-    report.set_item("stop_reason", format!("{:?}", r.stop_reason))?;
-    report.set_item("failed_evaluations", r.failed_evaluations)?;
-    report.set_item("x", r.x.clone())?;
-    report.set_item("ideal_derived", out.ideal_derived)?;
+    let file = ParamsFile {
+        params: result.params,
+        model: Some(prep.model),
+        noise: Some(prep.noise),
+        noise_seed: Some(prep.settings.noise_seed),
+        ranges: Some(prep.ranges),
+    };
+    let report = json::to_py(py, &json::value(&outputs.report)?)?
+        .cast_into::<PyDict>()
+        .map_err(|_| err("report is not a mapping"))?;
+    let realism = match &outputs.realism {
+        Some(r) => json::to_py(py, &json::value(r)?)?,
+        None => py.None().into_bound(py),
+    };
     Ok(PyFitResult {
-        params: PyParams { inner: r.params },
-        score: r.score,
+        params: PyParams { file },
+        score: result.score,
         report: report.unbind(),
-        ideal: out.ideal.into_pyarray(py).unbind(),
-        synthetic: out.synthetic.into_pyarray(py).unbind(),
-    })
-}
-
-/// The fit on the `dgmn-fit` library API, as `dgmn fit` assembles it today
-/// (`dgmn_experiments::droplets::fitio::{load_inputs, prepare}` then
-/// `dgmn_fit::fit`). When the product fit orchestration lands, this is the
-/// one function to replace by a call to it.
-#[allow(clippy::too_many_arguments)]
-fn run_library_fit(
-    real: Array2<f32>,
-    ideal: Option<Array2<f32>>,
-    model: Model,
-    algo: AlgoSpec,
-    agents: usize,
-    iters: usize,
-    metric: &str,
-    seed: u64,
-    noise_seed: u64,
-    ranges: &dgmn_degrade::ParamRanges,
-    mode: EvalMode,
-    dists_weights: Option<PathBuf>,
-) -> PyResult<Outcome> {
-    let ideal_derived = ideal.is_none();
-    let ideal = match ideal {
-        Some(i) => i,
-        None => {
-            dgmn_droplet::ideal_from_real(&real, &dgmn_droplet::SegmentOptions::default())
-                .map_err(|e| err(format!("ideal from real (segmentation): {e}")))?
-                .ideal
-        }
-    };
-    if ideal.dim() != real.dim() {
-        return Err(err(format!(
-            "ideal is {}×{} but real is {}×{}: they must have the same size",
-            ideal.nrows(),
-            ideal.ncols(),
-            real.nrows(),
-            real.ncols()
-        )));
-    }
-    let m = dgmn_iqa::metric_by_name(metric, dists_weights.as_deref()).map_err(err)?;
-    let problem =
-        FitProblem::new(&ideal, &real, model, ranges, m.as_ref(), noise_seed).map_err(err)?;
-    // Ctrl-C: while the GIL is released Python's handler only sets a flag;
-    // check it once per iteration and raise its KeyboardInterrupt after the run.
-    let mut pending: Option<PyErr> = None;
-    let mut observer = |_: &IterationInfo<'_>| match Python::attach(|py| py.check_signals()) {
-        Ok(()) => Control::Continue,
-        Err(e) => {
-            pending = Some(e);
-            Control::Stop
-        }
-    };
-    let result =
-        dgmn_fit::fit(&problem, algo, agents, iters, seed, mode, &mut observer).map_err(err)?;
-    if let Some(e) = pending {
-        return Err(e);
-    }
-    let synthetic = problem.render(&result.params).map_err(err)?;
-    Ok(Outcome {
-        result,
-        ideal,
-        synthetic,
-        metric: m.name().to_string(),
-        ideal_derived,
+        realism: realism.unbind(),
+        settings: prep.resolved.to_toml_string(),
+        ideal: prep.ideal.clone().into_pyarray(py).unbind(),
+        synthetic: outputs.synthetic.clone().into_pyarray(py).unbind(),
     })
 }

@@ -25,6 +25,8 @@
 pub mod arrays;
 pub mod errors;
 pub mod fit;
+pub mod json;
+pub mod measure;
 pub mod metric;
 pub mod params;
 pub mod render;
@@ -49,6 +51,8 @@ fn _dgmn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(render::list_images, m)?)?;
     m.add_function(wrap_pyfunction!(metric::metric, m)?)?;
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
+    m.add_function(wrap_pyfunction!(measure::estimate_noise, m)?)?;
+    m.add_function(wrap_pyfunction!(measure::realism, m)?)?;
     m.add("METRIC_NAMES", dgmn_iqa::METRIC_NAMES.to_vec())?;
     m.add("DEFAULT_FIT_METRIC", metric::DEFAULT_FIT_METRIC)?;
     Ok(())

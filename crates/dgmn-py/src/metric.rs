@@ -7,12 +7,9 @@ use pyo3::prelude::*;
 use crate::arrays::gray_input;
 use crate::errors::{detached, err};
 
-/// The fitting default metric, MS-SSIM: the value of `dgmn fit`'s and
-/// `dgmn metric`'s default (`DEFAULT_FIT_METRIC` of the fit orchestration,
-/// chosen by the recovery study). The pytest suite checks that
-/// `dgmn.metric(a, b)` prints what `dgmn metric a b` prints, so a change of
-/// the CLI default shows up there.
-pub const DEFAULT_FIT_METRIC: &str = "ms-ssim";
+/// The fitting default metric (MS-SSIM), the default of `dgmn fit` and
+/// `dgmn metric`: `dgmn_fit::DEFAULT_FIT_METRIC`.
+pub const DEFAULT_FIT_METRIC: &str = dgmn_fit::DEFAULT_FIT_METRIC;
 
 /// metric(a, b, name="ms-ssim", dists_weights=None, distance=False)
 /// --

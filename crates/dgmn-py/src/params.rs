@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use dgmn_degrade::{DgmnParams, PARAM_NAMES, ParamRanges};
+use dgmn_degrade::{DgmnParams, PARAM_NAMES, ParamRanges, ParamsFile};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -18,8 +18,18 @@ use crate::errors::{err, io_err};
 #[pyclass(frozen, eq, module = "dgmn._dgmn", name = "Params")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct PyParams {
-    /// The parameters.
-    pub inner: DgmnParams,
+    /// The parameters and what a parameter file records besides them (model,
+    /// noise model, noise seed, fit ranges).
+    pub file: ParamsFile,
+}
+
+impl PyParams {
+    /// Only the seven parameters (nothing recorded besides them).
+    pub fn bare(params: DgmnParams) -> Self {
+        PyParams {
+            file: ParamsFile::from_params(params),
+        }
+    }
 }
 
 fn set_field(p: &mut DgmnParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -104,9 +114,7 @@ impl PyParams {
     #[new]
     #[pyo3(signature = (**values))]
     fn new(values: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Ok(PyParams {
-            inner: from_mapping(values, None)?,
-        })
+        Ok(PyParams::bare(from_mapping(values, None)?))
     }
 
     /// Load a parameter file (``params.toml`` written by ``dgmn fit``, or any file
@@ -114,48 +122,44 @@ impl PyParams {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         let text = read_text(&path)?;
-        let inner = DgmnParams::from_toml_str(&text)
+        let file = ParamsFile::from_toml_str(&text)
             .map_err(|e| err(format!("parameter file {}: {e}", path.display())))?;
-        Ok(PyParams { inner })
+        Ok(PyParams { file })
     }
 
     /// Parse the TOML text of a parameter file.
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
         Ok(PyParams {
-            inner: DgmnParams::from_toml_str(text).map_err(err)?,
+            file: ParamsFile::from_toml_str(text).map_err(err)?,
         })
     }
 
     /// Build from a mapping with the keys of ``to_dict()``.
     #[staticmethod]
     fn from_dict(values: &Bound<'_, PyDict>) -> PyResult<Self> {
-        Ok(PyParams {
-            inner: from_mapping(Some(values), None)?,
-        })
+        Ok(PyParams::bare(from_mapping(Some(values), None)?))
     }
 
     /// The centre of the paper's Table 3 ranges (odd sizes rounded up), the starting point of
     /// ``dgmn degrade --set``.
     #[staticmethod]
     fn centre() -> Self {
-        PyParams {
-            inner: DgmnParams::default(),
-        }
+        PyParams::bare(DgmnParams::default())
     }
 
     /// A copy with some fields replaced, e.g. ``p.replace(kv=0.0)``; validated.
     #[pyo3(signature = (**values))]
     fn replace(&self, values: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
-        Ok(PyParams {
-            inner: from_mapping(values, Some(self.inner))?,
-        })
+        let mut file = self.file.clone();
+        file.params = from_mapping(values, Some(self.file.params))?;
+        Ok(PyParams { file })
     }
 
     /// The fields as a dict (``kd``, ``gk`` int; the others float).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        let p = &self.inner;
+        let p = &self.file.params;
         d.set_item("na", p.na)?;
         d.set_item("kd", p.kd)?;
         d.set_item("ks", p.ks)?;
@@ -166,14 +170,15 @@ impl PyParams {
         Ok(d)
     }
 
-    /// The TOML text of a parameter file (loadable by ``Params.from_toml`` and the CLI).
+    /// The TOML text of a parameter file (loadable by ``Params.from_toml`` and the CLI), with
+    /// what it records besides the parameters (model, noise, noise seed, ranges).
     fn to_toml(&self) -> String {
-        self.inner.to_toml_string()
+        self.file.to_toml_string()
     }
 
     /// Write the parameter file atomically (``dgmn degrade --params PATH`` reads it).
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        dgmn_io::write_atomic(&path, self.inner.to_toml_string().as_bytes()).map_err(io_err)
+        dgmn_io::write_atomic(&path, self.file.to_toml_string().as_bytes()).map_err(io_err)
     }
 
     /// Whether the parameters lie in the ranges (Table 3 when ``ranges`` is None; a path to a
@@ -183,70 +188,101 @@ impl PyParams {
     fn check_ranges(&self, ranges: Option<&Bound<'_, PyAny>>, model: &str) -> PyResult<()> {
         let r = ranges_arg(ranges)?;
         let m = model.parse().map_err(err)?;
-        r.check(&self.inner, m).map_err(err)
+        r.check(&self.file.params, m).map_err(err)
     }
 
     /// The Airy first-dark-ring radius in pixels, ``0.61 λ / (NA · k_s)``.
     #[pyo3(signature = (wavelength_um=dgmn_optics::DEFAULT_WAVELENGTH_UM))]
     fn airy_radius_px(&self, wavelength_um: f64) -> f64 {
-        self.inner.airy_radius_px(wavelength_um)
+        self.file.params.airy_radius_px(wavelength_um)
     }
 
     /// Lens numerical aperture.
     #[getter]
     fn na(&self) -> f64 {
-        self.inner.na
+        self.file.params.na
     }
     /// Diffraction kernel size (odd, pixels).
     #[getter]
     fn kd(&self) -> usize {
-        self.inner.kd
+        self.file.params.kd
     }
     /// Diffraction kernel scale (µm per kernel pixel).
     #[getter]
     fn ks(&self) -> f64 {
-        self.inner.ks
+        self.file.params.ks
     }
     /// Gaussian-mixture kernel size (odd, pixels).
     #[getter]
     fn gk(&self) -> usize {
-        self.inner.gk
+        self.file.params.gk
     }
     /// Gaussian-mixture central sigma (pixels).
     #[getter]
     fn gs(&self) -> f64 {
-        self.inner.gs
+        self.file.params.gs
     }
     /// Motion blur length (pixels).
     #[getter]
     fn kv(&self) -> f64 {
-        self.inner.kv
+        self.file.params.kv
     }
     /// Flight angle (degrees; 0 = +x, 90 = down).
     #[getter]
     fn theta(&self) -> f64 {
-        self.inner.theta
+        self.file.params.theta
     }
 
     fn __repr__(&self) -> String {
         self.repr_text()
     }
 
-    /// Pickling (DataLoader workers started by ``spawn`` receive their dataset pickled).
+    /// Pickling (DataLoader workers started by ``spawn`` receive their dataset pickled): the
+    /// parameter file's TOML, which keeps every field exactly.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
-        let ctor = slf.get_type().getattr("from_dict")?;
-        let d = slf.get().to_dict(py)?;
-        Ok((ctor, PyTuple::new(py, [d])?))
+        let ctor = slf.get_type().getattr("from_toml")?;
+        Ok((ctor, PyTuple::new(py, [slf.get().file.to_toml_string()])?))
+    }
+
+    /// The model the parameters were fitted for, if the file records it (else None).
+    #[getter]
+    fn model(&self) -> Option<String> {
+        self.file.model.map(|m| m.to_string())
+    }
+
+    /// The noise seed of the file's recorded render (a fit's ``synthetic.png``), or None.
+    #[getter]
+    fn noise_seed(&self) -> Option<u64> {
+        self.file.noise_seed
+    }
+
+    /// The recorded noise model as a dict (``{"kind": "poisson_gaussian", "a": ..., "b": ...}``),
+    /// or None for the model's paper noise.
+    #[getter]
+    fn noise<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.file.noise {
+            None => Ok(py.None().into_bound(py)),
+            Some(n) => crate::json::to_py(py, &crate::json::value(n)?),
+        }
+    }
+
+    /// The recorded fit ranges as a dict ``{name: [lo, hi]}``, or None.
+    #[getter]
+    fn ranges<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        match &self.file.ranges {
+            None => Ok(py.None().into_bound(py)),
+            Some(r) => crate::json::to_py(py, &crate::json::value(r)?),
+        }
     }
 }
 
 impl PyParams {
     /// The `repr` text, `Params(na=0.1, kd=51, ...)` (also used by other classes' `repr`).
     pub fn repr_text(&self) -> String {
-        let p = &self.inner;
+        let p = &self.file.params;
         format!(
             "Params(na={:?}, kd={}, ks={:?}, gk={}, gs={:?}, kv={:?}, theta={:?})",
             p.na, p.kd, p.ks, p.gk, p.gs, p.kv, p.theta
@@ -254,13 +290,13 @@ impl PyParams {
     }
 }
 
-/// A `params` argument: a `Params` or a mapping of its fields.
-pub fn params_arg(obj: &Bound<'_, PyAny>) -> PyResult<DgmnParams> {
+/// A `params` argument: a `Params` (with what its file records) or a mapping of its fields.
+pub fn params_arg(obj: &Bound<'_, PyAny>) -> PyResult<ParamsFile> {
     if let Ok(p) = obj.cast::<PyParams>() {
-        return Ok(p.get().inner);
+        return Ok(p.get().file.clone());
     }
     if let Ok(d) = obj.cast::<PyDict>() {
-        return from_mapping(Some(d), None);
+        return Ok(ParamsFile::from_params(from_mapping(Some(d), None)?));
     }
     Err(err(format!(
         "params must be a dgmn.Params or a dict of its fields, got {}",

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use dgmn_degrade::{
-    DgmnParams, Model, MotionModel, RenderOptions, RenderScratch, Renderer, planning_ranges,
+    DgmnParams, Model, MotionModel, ParamsFile, RenderOptions, RenderScratch, Renderer,
+    planning_ranges,
 };
 use dgmn_io::BitDepth;
 use ndarray::Array2;
@@ -29,18 +30,27 @@ pub struct RenderSettings {
 }
 
 impl RenderSettings {
-    /// Parse the keyword arguments.
+    /// Build the settings as `dgmn degrade` does from its flags and the
+    /// parameter file: `model` None = the file's model, else dgmn; `noise`
+    /// `"model"` = the file's recorded noise model (a fit's measured camera
+    /// noise) else the model's paper noise, `"paper"` = the paper noise
+    /// whatever the file records, `"none"` = no noise; `fixed_sigma` replaces
+    /// any recorded noise by the fixed σ of M1/M2.
     ///
     /// # Errors
     /// Unknown model, noise or motion names; invalid wavelength or σ.
     pub fn new(
-        model: &str,
+        file: &ParamsFile,
+        model: Option<&str>,
         noise: &str,
         fixed_sigma: Option<f64>,
         motion: &str,
         wavelength_um: f64,
     ) -> PyResult<Self> {
-        let model: Model = model.parse().map_err(err)?;
+        let model: Model = match model {
+            Some(m) => m.parse().map_err(err)?,
+            None => file.model.unwrap_or_default(),
+        };
         let motion: MotionModel = motion.parse().map_err(|e| err(format!("motion: {e}")))?;
         let mut options = RenderOptions {
             motion,
@@ -50,59 +60,73 @@ impl RenderSettings {
         options
             .validate()
             .map_err(|e| err(format!("wavelength_um: {e}")))?;
+        let noisy = match noise.trim().to_ascii_lowercase().as_str() {
+            "model" => {
+                options.noise = file.noise;
+                true
+            }
+            "paper" => true,
+            "none" => false,
+            other => {
+                return Err(err(format!(
+                    "noise must be \"model\", \"paper\" or \"none\", got {other:?}"
+                )));
+            }
+        };
         if let Some(s) = fixed_sigma {
             options.fixed_sigma = s;
+            options.noise = None;
             options
                 .validate()
                 .map_err(|e| err(format!("fixed_sigma: {e}")))?;
         }
-        let noisy = match noise.trim().to_ascii_lowercase().as_str() {
-            "model" => true,
-            "none" => false,
-            other => {
-                return Err(err(format!(
-                    "noise must be \"model\" or \"none\", got {other:?}"
-                )));
-            }
-        };
         Ok(RenderSettings {
             model,
             options,
             noisy,
         })
     }
+
+    /// The noise seed of a render: `seed`, else the file's recorded one, else 0 (as the CLI).
+    pub fn seed(&self, file: &ParamsFile, seed: Option<u64>) -> Option<u64> {
+        self.noisy.then(|| seed.or(file.noise_seed).unwrap_or(0))
+    }
 }
 
-/// degrade(sharp, params, model="dgmn", seed=0, noise="model", fixed_sigma=None, motion="line", wavelength_um=0.55)
+/// degrade(sharp, params, model=None, seed=None, noise="model", fixed_sigma=None, motion="line", wavelength_um=0.55)
 /// --
 ///
 /// Degrade a sharp (ideal) gray image with DGMN: the result of
-/// ``dgmn degrade --ideal IMG --params P --model MODEL --seed SEED --noise NOISE --out x.npy``,
-/// bit for bit, as a float32 array of the same shape.
+/// ``dgmn degrade --ideal IMG --params P [--model MODEL] [--seed SEED] --noise NOISE --out x.npy``,
+/// bit for bit, as a float32 array of the same shape. As in the CLI, ``model`` and ``seed``
+/// default to what the parameter file records (a fit's ``params.toml``: its model and noise
+/// seed), else ``dgmn`` and 0; ``noise="model"`` uses the file's recorded noise model (a fit's
+/// measured camera noise) or else the model's paper noise, ``"paper"`` the paper noise.
 ///
 /// ``sharp`` is a 2-D array: float32 (values in [0, 1], borrowed without a copy), float64, or
 /// uint8/uint16 (divided by 255/65535 like a PNG). ``params`` is a ``Params`` or a dict of its
 /// fields. ``model``: ``m1``, ``m2``, ``m3`` or ``dgmn``. ``noise="none"`` gives the blur alone,
 /// clipped to [0, 1]. The GIL is released while rendering.
 #[pyfunction]
-#[pyo3(signature = (sharp, params, model="dgmn", seed=0, noise="model", fixed_sigma=None, motion="line", wavelength_um=dgmn_optics::DEFAULT_WAVELENGTH_UM))]
+#[pyo3(signature = (sharp, params, model=None, seed=None, noise="model", fixed_sigma=None, motion="line", wavelength_um=dgmn_optics::DEFAULT_WAVELENGTH_UM))]
 #[allow(clippy::too_many_arguments)]
 pub fn degrade<'py>(
     py: Python<'py>,
     sharp: &Bound<'py, PyAny>,
     params: &Bound<'py, PyAny>,
-    model: &str,
-    seed: u64,
+    model: Option<&str>,
+    seed: Option<u64>,
     noise: &str,
     fixed_sigma: Option<f64>,
     motion: &str,
     wavelength_um: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let p = params_arg(params)?;
-    let st = RenderSettings::new(model, noise, fixed_sigma, motion, wavelength_um)?;
+    let file = params_arg(params)?;
+    let st = RenderSettings::new(&file, model, noise, fixed_sigma, motion, wavelength_um)?;
     let input = gray_input(sharp, "sharp")?;
     let view = input.view();
-    let seed = st.noisy.then_some(seed);
+    let seed = st.seed(&file, seed);
+    let p = file.params;
     let out = detached(py, || {
         dgmn_degrade::degrade(view, &p, st.model, &st.options, seed).map_err(err)
     })?;
@@ -114,7 +138,7 @@ struct Slot {
     scratch: RenderScratch,
 }
 
-/// Renderer(params, shape, model="dgmn", noise="model", fixed_sigma=None, motion="line", wavelength_um=0.55)
+/// Renderer(params, shape, model=None, noise="model", fixed_sigma=None, motion="line", wavelength_um=0.55)
 /// --
 ///
 /// A renderer planned once for ``params`` and images of ``shape = (H, W)``, for degrading many
@@ -123,6 +147,7 @@ struct Slot {
 /// plan from an internal pool; concurrent calls render in parallel with the GIL released).
 #[pyclass(frozen, module = "dgmn._dgmn", name = "Renderer")]
 pub struct PyRenderer {
+    file: ParamsFile,
     params: DgmnParams,
     shape: (usize, usize),
     settings: RenderSettings,
@@ -146,20 +171,22 @@ impl PyRenderer {
 #[pymethods]
 impl PyRenderer {
     #[new]
-    #[pyo3(signature = (params, shape, model="dgmn", noise="model", fixed_sigma=None, motion="line", wavelength_um=dgmn_optics::DEFAULT_WAVELENGTH_UM))]
+    #[pyo3(signature = (params, shape, model=None, noise="model", fixed_sigma=None, motion="line", wavelength_um=dgmn_optics::DEFAULT_WAVELENGTH_UM))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         params: &Bound<'_, PyAny>,
         shape: (usize, usize),
-        model: &str,
+        model: Option<&str>,
         noise: &str,
         fixed_sigma: Option<f64>,
         motion: &str,
         wavelength_um: f64,
     ) -> PyResult<Self> {
-        let params = params_arg(params)?;
-        let settings = RenderSettings::new(model, noise, fixed_sigma, motion, wavelength_um)?;
+        let file = params_arg(params)?;
+        let settings =
+            RenderSettings::new(&file, model, noise, fixed_sigma, motion, wavelength_um)?;
+        let params = file.params;
         if shape.0 == 0 || shape.1 == 0 || shape.0 > 1 << 15 || shape.1 > 1 << 15 {
             return Err(err(format!(
                 "shape {shape:?} must be (H, W) with 1 ≤ H, W ≤ 32768"
@@ -167,6 +194,7 @@ impl PyRenderer {
         }
         params.validate().map_err(err)?;
         let r = PyRenderer {
+            file,
             params,
             shape,
             settings,
@@ -178,17 +206,17 @@ impl PyRenderer {
         Ok(r)
     }
 
-    /// render(sharp, seed=0)
+    /// render(sharp, seed=None)
     /// --
     ///
-    /// Degrade ``sharp`` (an (H, W) array of the renderer's shape) with noise seed ``seed``;
-    /// returns a new float32 array.
-    #[pyo3(signature = (sharp, seed=0))]
+    /// Degrade ``sharp`` (an (H, W) array of the renderer's shape) with noise seed ``seed``
+    /// (default: the parameter file's recorded seed, else 0); returns a new float32 array.
+    #[pyo3(signature = (sharp, seed=None))]
     fn render<'py>(
         &self,
         py: Python<'py>,
         sharp: &Bound<'py, PyAny>,
-        seed: u64,
+        seed: Option<u64>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let input = gray_input(sharp, "sharp")?;
         let view = input.view();
@@ -201,7 +229,7 @@ impl PyRenderer {
                 self.shape.1
             )));
         }
-        let noise_seed = self.settings.noisy.then_some(seed);
+        let noise_seed = self.settings.seed(&self.file, seed);
         let out = detached(py, || {
             let taken = lock(&self.pool).pop();
             let mut slot = match taken {
@@ -231,7 +259,9 @@ impl PyRenderer {
     /// The parameters.
     #[getter]
     fn params(&self) -> PyParams {
-        PyParams { inner: self.params }
+        PyParams {
+            file: self.file.clone(),
+        }
     }
 
     /// ``(H, W)`` of the images.

@@ -6,6 +6,7 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use dgmn_degrade::ParamRanges;
 use dgmn_synth::{
     Centre, CropMode, DatasetInfo, FolderGenerator, FolderPlanner, Generator, Planner, SourceImage,
     SynthConfig,
@@ -79,16 +80,21 @@ fn row_dict<'py>(py: Python<'py>, header: &str, row: &str) -> PyResult<Bound<'py
     Ok(d)
 }
 
-fn centres_arg(centres: Vec<(String, Bound<'_, PyAny>)>) -> PyResult<Vec<Centre>> {
-    centres
-        .into_iter()
-        .map(|(name, p)| {
-            Ok(Centre {
-                name,
-                params: params_arg(&p)?,
-            })
-        })
-        .collect()
+fn centres_arg(
+    centres: Vec<(String, Bound<'_, PyAny>)>,
+) -> PyResult<(Vec<Centre>, Vec<Option<ParamRanges>>)> {
+    let mut out = Vec::new();
+    let mut recorded = Vec::new();
+    for (name, p) in centres {
+        let file = params_arg(&p)?;
+        recorded.push(file.ranges);
+        out.push(Centre {
+            name,
+            params: file.params,
+            noise: file.noise,
+        });
+    }
+    Ok((out, recorded))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -103,15 +109,27 @@ fn build_config(
     ranges: Option<&Bound<'_, PyAny>>,
     px_per_um: Option<f64>,
 ) -> PyResult<SynthConfig> {
-    // The same assembly as `dgmn synth`'s (crates/dgmn-cli/src/synth.rs, build_config).
-    let mut config = SynthConfig::new(centres_arg(centres)?);
+    // The same assembly as `dgmn synth`'s (crates/dgmn-cli/src/synth.rs, build_config):
+    // each centre keeps its recorded noise; without ranges, the hull of the ranges the fits
+    // record (Table 3 for those that record none), else Table 3.
+    let (centres, recorded) = centres_arg(centres)?;
+    let ranges = match ranges.filter(|r| !r.is_none()) {
+        Some(r) => ranges_arg(Some(r))?,
+        None if recorded.iter().any(Option::is_some) => recorded
+            .iter()
+            .map(|r| r.unwrap_or_else(ParamRanges::table3))
+            .reduce(|a, b| a.hull(&b))
+            .unwrap_or_else(ParamRanges::table3),
+        None => ParamRanges::table3(),
+    };
+    let mut config = SynthConfig::new(centres);
     config.seed = seed;
     config.count = count;
     config.size = size;
     config.model = model.parse().map_err(err)?;
     config.jitter = jitter;
     config.shapes = dgmn_synth::parse_shapes(&shapes).map_err(synth_err)?;
-    config.ranges = ranges_arg(ranges)?;
+    config.ranges = ranges;
     if let Some(px) = px_per_um {
         config.droplet.px_per_um = px;
     }

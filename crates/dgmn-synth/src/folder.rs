@@ -26,7 +26,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use dgmn_degrade::{DgmnParams, Model};
+use dgmn_degrade::{DgmnParams, Model, NoiseModel};
 use ndarray::{Array2, Array3, ArrayView3, Axis, Slice};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -272,6 +272,7 @@ fn window(image: ArrayView3<'_, f32>, top: usize, left: usize, n: usize) -> Arra
 pub struct FolderGenerator {
     renderer: SampleRenderer,
     model: Model,
+    noise: Vec<Option<NoiseModel>>,
     size: usize,
     buf: Array2<f32>,
 }
@@ -288,6 +289,7 @@ impl FolderGenerator {
         Ok(FolderGenerator {
             renderer,
             model: c.model,
+            noise: c.centres.iter().map(|c| c.noise).collect(),
             size: c.size,
             buf: Array2::zeros((c.size, c.size)),
         })
@@ -321,10 +323,11 @@ impl FolderGenerator {
         let mut degraded = Array3::zeros((c, n, n));
         for ch in 0..c {
             self.renderer
-                .render(
+                .render_with_noise(
                     sharp.index_axis(Axis(0), ch),
                     &plan.params,
                     self.model,
+                    self.noise.get(plan.fit).copied().flatten(),
                     channel_noise_seed(plan.noise_seed, ch),
                     &mut self.buf,
                 )
@@ -343,10 +346,7 @@ mod tests {
     use crate::config::Centre;
 
     fn planner(count: u64, size: usize, crop: CropMode) -> FolderPlanner {
-        let mut cfg = SynthConfig::new(vec![Centre {
-            name: "p".into(),
-            params: DgmnParams::default(),
-        }]);
+        let mut cfg = SynthConfig::new(vec![Centre::new("p", DgmnParams::default())]);
         cfg.count = count;
         cfg.size = size;
         let sources = vec![
@@ -399,10 +399,7 @@ mod tests {
 
     #[test]
     fn rejects_small_or_missing_sources_and_quotes_names() {
-        let mut cfg = SynthConfig::new(vec![Centre {
-            name: "p".into(),
-            params: DgmnParams::default(),
-        }]);
+        let mut cfg = SynthConfig::new(vec![Centre::new("p", DgmnParams::default())]);
         cfg.size = 64;
         let small = vec![SourceImage {
             name: "tiny.png".into(),

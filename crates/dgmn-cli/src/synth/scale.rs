@@ -501,6 +501,9 @@ fn append(b: &mut tar::Builder<impl Write>, name: &str, data: &[u8]) -> std::io:
     b.append_data(&mut h, name, data)
 }
 
+/// One encoded sample: index, sharp PNG, degraded PNG, JSON row.
+type Encoded = (u64, Vec<u8>, Vec<u8>, Vec<u8>);
+
 /// Render the samples of `range` and write tar shard `t` atomically.
 fn write_tar(
     out: &Path,
@@ -519,7 +522,7 @@ fn write_tar(
         let mut b = tar::Builder::new(BufWriter::new(f));
         let indices: Vec<u64> = range.collect();
         for chunk in indices.chunks(BATCH) {
-            let encoded: Vec<(u64, Vec<u8>, Vec<u8>, Vec<u8>)> = chunk
+            let encoded: Vec<Encoded> = chunk
                 .par_iter()
                 .map(|&i| -> Result<_> {
                     let (s, d) = gens.render(i)?;

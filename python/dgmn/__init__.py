@@ -9,7 +9,9 @@ values in [0, 1] (1 = bright backlit background).
 * :func:`degrade` -- degrade a sharp image, bit for bit as ``dgmn degrade``.
 * :class:`Renderer` -- the same, planned once for many images.
 * :func:`metric` -- SSIM, MS-SSIM, DISTS, sdists as ``dgmn metric`` prints them.
-* :func:`fit` -- fit DGMN's parameters to a real image (``dgmn fit``'s defaults).
+* :func:`fit` -- fit DGMN's parameters to a photograph (the fit job of ``dgmn fit``).
+* :func:`estimate_noise`, :func:`realism` -- the camera measurements: a photograph's noise
+  level function, and the realism report of a synthetic image against a photograph.
 * :mod:`dgmn.synth` -- map-style datasets for PyTorch: :class:`dgmn.synth.Pairs`
   (``dgmn synth`` on the fly) and :class:`dgmn.synth.DegradeFolder` (degraded
   crops of a folder of sharp photographs).
@@ -29,10 +31,12 @@ from ._dgmn import (
     Renderer,
     __version__,
     degrade,
+    estimate_noise,
     fit,
     list_images,
     metric,
     read_image,
+    realism,
     write_image,
 )
 from . import synth
@@ -46,10 +50,12 @@ __all__ = [
     "Renderer",
     "__version__",
     "degrade",
+    "estimate_noise",
     "fit",
     "list_images",
     "metric",
     "read_image",
+    "realism",
     "synth",
     "write_image",
 ]

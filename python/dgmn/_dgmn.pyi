@@ -48,6 +48,14 @@ class Params:
     def check_ranges(self, ranges: _Ranges = None, model: str = "dgmn") -> None: ...
     def airy_radius_px(self, wavelength_um: float = 0.55) -> float: ...
     @property
+    def model(self) -> Optional[str]: ...
+    @property
+    def noise_seed(self) -> Optional[int]: ...
+    @property
+    def noise(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def ranges(self) -> Optional[Dict[str, List[float]]]: ...
+    @property
     def na(self) -> float: ...
     @property
     def kd(self) -> int: ...
@@ -66,8 +74,8 @@ class Params:
 def degrade(
     sharp: _Image,
     params: _ParamsLike,
-    model: str = "dgmn",
-    seed: int = 0,
+    model: Optional[str] = None,
+    seed: Optional[int] = None,
     noise: str = "model",
     fixed_sigma: Optional[float] = None,
     motion: str = "line",
@@ -82,13 +90,13 @@ class Renderer:
         self,
         params: _ParamsLike,
         shape: Tuple[int, int],
-        model: str = "dgmn",
+        model: Optional[str] = None,
         noise: str = "model",
         fixed_sigma: Optional[float] = None,
         motion: str = "line",
         wavelength_um: float = 0.55,
     ) -> None: ...
-    def render(self, sharp: _Image, seed: int = 0) -> _F32: ...
+    def render(self, sharp: _Image, seed: Optional[int] = None) -> _F32: ...
     @property
     def params(self) -> Params: ...
     @property
@@ -115,6 +123,10 @@ class FitResult:
     @property
     def report(self) -> Dict[str, Any]: ...
     @property
+    def realism(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def settings(self) -> str: ...
+    @property
     def ideal(self) -> _F32: ...
     @property
     def synthetic(self) -> _F32: ...
@@ -123,18 +135,20 @@ def fit(
     real: _Image,
     ideal: Optional[_Image] = None,
     *,
-    model: str = "dgmn",
-    algo: str = "lshade",
-    agents: int = 15,
-    iters: int = 50,
-    metric: str = "ms-ssim",
-    seed: int = 1,
-    noise_seed: int = 0,
-    ranges: _Ranges = None,
-    mode: str = "parallel",
+    settings: Union[None, _Path, Mapping[str, Any]] = None,
     dists_weights: Optional[_Path] = None,
+    out: Optional[_Path] = None,
+    **options: Any,
 ) -> FitResult:
-    """Fit DGMN's parameters to ``real`` with the defaults of ``dgmn fit``."""
+    """Fit DGMN's parameters to ``real`` as ``dgmn fit`` does (options: the keys of fit.toml)."""
+
+def estimate_noise(
+    image: _Image, mask: Optional[npt.NDArray[np.bool_]] = None, **options: Any
+) -> Dict[str, Any]:
+    """The noise level function of a photograph (sigma, a, b, bins, ...)."""
+
+def realism(real: _Image, synthetic: _Image, **options: Any) -> Dict[str, Any]:
+    """The realism report of ``synthetic`` against the photograph ``real``."""
 
 def read_image(path: _Path, channels: str = "gray") -> _F32:
     """Read an image as the CLI does: (H, W) gray, or (C, H, W) with ``channels="all"``."""

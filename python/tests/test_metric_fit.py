@@ -47,32 +47,69 @@ def test_metric_errors():
 def test_fit_matches_cli(cli, tmp_path, repo):
     real = repo / "fixtures" / "droplets" / "X1.png"
     out = tmp_path / "fit"
-    small = ["--agents", "6", "--iters", "3"]
-    cli("fit", "--real", real, "--out", out, "--quiet", *small)
+    cli("fit", "--real", real, "--out", out, "--quiet", "--agents", "6", "--iters", "3")
     want = Params.load(out / "params.toml")
     report = json.loads((out / "report.json").read_text())
-    res = dgmn.fit(dgmn.read_image(real), agents=6, iters=3)
+    res = dgmn.fit(dgmn.read_image(real), agents=6, iters=3, out=tmp_path / "py")
+    # The whole parameter file: parameters, model, measured noise, noise seed, ranges.
     assert res.params == want
-    assert res.score == pytest.approx(report["score"], rel=1e-12)
+    assert res.params.model == "dgmn" and res.params.noise is not None
+    assert res.score == report["score"]
     r = res.report
-    assert r["evaluations"] == report["evaluations"] and r["ideal_derived"]
-    assert r["metric"] == dgmn.DEFAULT_FIT_METRIC and len(r["history"]) == 3
+    assert r["evaluations"] == report["evaluations"] and r["params"] == report["params"]
+    assert r["settings"]["metric"] == dgmn.DEFAULT_FIT_METRIC
     assert res.synthetic.shape == res.ideal.shape == (230, 230)
-    # Deterministic, and the same with a given ideal.
-    again = dgmn.fit(dgmn.read_image(real), res.ideal, agents=6, iters=3)
-    assert again.params == res.params and not again.report["ideal_derived"]
+    assert res.realism is None or "noise_ratio" in res.realism
+    assert (tmp_path / "py" / "params.toml").is_file() and (tmp_path / "py" / "report.json").is_file()
+    assert Params.load(tmp_path / "py" / "params.toml") == want
+    # degrade with the fit's file reproduces its synthetic image (up to the FFT grid's rounding),
+    # and equals `dgmn degrade --params params.toml` bit for bit (model, noise, seed from the file).
+    again = dgmn.degrade(res.ideal, res.params)
+    assert np.abs(again - res.synthetic).max() < 2e-6
+    cli("degrade", "--ideal", out / "ideal.png", "--params", out / "params.toml", "--out", tmp_path / "d.npy")
+    got = dgmn.degrade(dgmn.read_image(out / "ideal.png"), want)
+    assert got.tobytes() == np.load(tmp_path / "d.npy").tobytes()
+    # Deterministic; settings round-trip.
+    twice = dgmn.fit(dgmn.read_image(real), settings={"agents": 6, "iters": 3})
+    assert twice.params == res.params
+    assert "agents = 6" in res.settings
 
 
-def test_fit_errors():
-    real = np.full((64, 64), 0.8, np.float32)
-    real[20:40, 20:40] = 0.1
-    with pytest.raises(DgmnError, match="algo"):
-        dgmn.fit(real, real, algo="gradient-descent")
-    with pytest.raises(DgmnError, match="same size"):
-        dgmn.fit(real, real[:, :60])
-    with pytest.raises(DgmnError, match="iterations"):
-        dgmn.fit(real, real, iters=0)
+def test_fit_errors(repo):
+    real = dgmn.read_image(repo / "fixtures" / "droplets" / "X1.png")
+    with pytest.raises(DgmnError, match="gradient-descent"):
+        dgmn.fit(real, algo="gradient-descent", iters=1)
+    with pytest.raises(DgmnError, match="unknown field"):
+        dgmn.fit(real, agentz=3)
+    with pytest.raises(DgmnError, match="iter"):
+        dgmn.fit(real, iters=0)
     with pytest.raises(DgmnError, match="mode"):
-        dgmn.fit(real, real, mode="fast")
-    with pytest.raises(DgmnError, match="theta"):
-        dgmn.fit(real, real, ranges={"theta": (10, -10)})
+        dgmn.fit(real, mode="fast", iters=1)
+    with pytest.raises(DgmnError):
+        dgmn.fit(real, real[:, :200], iters=1)
+    with pytest.raises(FileNotFoundError):
+        dgmn.fit(real, ranges="no/such/ranges.toml")
+
+
+def test_noise_estimator_and_realism(repo):
+    rng = np.random.default_rng(1)
+    y, x = np.mgrid[0:200, 0:200]
+    clean = (0.3 + 0.5 * x / 200.0).astype(np.float32)
+    noisy = np.clip(clean + 0.02 * rng.standard_normal(clean.shape), 0, 1).astype(np.float32)
+    est = dgmn.estimate_noise(noisy)
+    assert est["sigma"] == pytest.approx(0.02, rel=0.15)
+    assert abs(est["lag1_correlation"]) < 0.1 and est["samples"] > 1000
+    assert est["bins"] and set(est["bins"][0]) == {"intensity", "sigma", "count"}
+    with pytest.raises(DgmnError, match="unknown noise option"):
+        dgmn.estimate_noise(noisy, bogus=1)
+    with pytest.raises(DgmnError, match="mask"):
+        dgmn.estimate_noise(noisy, mask=np.ones((200, 200), np.float32))
+    half = np.zeros((200, 200), bool)
+    half[:, :100] = True
+    assert dgmn.estimate_noise(noisy, mask=half)["samples"] < est["samples"]
+    real = dgmn.read_image(repo / "fixtures" / "droplets" / "X1.png")
+    rep = dgmn.realism(real, real)
+    assert rep["noise_ratio"] == pytest.approx(1.0) and rep["edge_width_ratio"] == pytest.approx(1.0)
+    assert rep["lowpass_error"] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(DgmnError):
+        dgmn.realism(real, real[:, :100])

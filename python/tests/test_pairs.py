@@ -86,6 +86,24 @@ def test_fits_directories(cli, tmp_path, params_file):
         assert np.array_equal(quantise16(ds[i][0][0]), png16(out / "degraded" / f"{i:06d}.png"))
 
 
+def test_pairs_around_a_cli_fit_use_its_noise_and_ranges(cli, tmp_path, repo):
+    fit = tmp_path / "fit"
+    cli("fit", "--real", repo / "fixtures" / "droplets" / "X1.png", "--out", fit, "--quiet",
+        "--agents", "6", "--iters", "2")
+    out = tmp_path / "ds"
+    cli("synth", "--fits", fit, "--count", 4, "--size", 64, "--quiet", "--out", out)
+    ds = Pairs(fits=[fit], count=4, size=64)
+    for i in range(4):
+        assert np.array_equal(quantise16(ds[i][0][0]), png16(out / "degraded" / f"{i:06d}.png"))
+    tomllib = pytest.importorskip("tomllib")
+    a = tomllib.loads((out / "dataset.toml").read_text())
+    b = tomllib.loads(ds.dataset_toml())
+    for t in (a, b):
+        for c in t["config"]["centres"]:
+            c.pop("name")
+    assert a == b
+
+
 def test_dataset_semantics_and_determinism(params_file):
     p = Params.load(params_file)
     ds = Pairs(p, **SETTINGS)

@@ -32,6 +32,19 @@ def test_toml_round_trip_and_files(tmp_path, params_file):
     assert Params.load(str(out)) == p
 
 
+def test_recorded_fields(tmp_path, params_file):
+    text = params_file.read_text() + 'model = "m3"\nnoise_seed = 11\n\n[noise]\nkind = "poisson_gaussian"\na = 1e-4\nb = 2e-5\n'
+    f = tmp_path / "fit.toml"
+    f.write_text(text)
+    p = Params.load(f)
+    assert (p.model, p.noise_seed) == ("m3", 11)
+    assert p.noise == {"kind": "poisson_gaussian", "a": 1e-4, "b": 2e-5}
+    assert Params.from_toml(p.to_toml()) == p
+    assert pickle.loads(pickle.dumps(p)) == p
+    assert p != Params.load(params_file) and p.replace(kv=1.0).model == "m3"
+    assert Params.load(params_file).model is None
+
+
 def test_pickle_and_equality():
     p = Params(**FULL)
     assert pickle.loads(pickle.dumps(p)) == p

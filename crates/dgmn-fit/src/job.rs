@@ -225,6 +225,12 @@ pub fn prepare(
             camera_ranges(w, camera.blur(), real.dim())
         }
     };
+    let mut ranges = ranges;
+    for spec in &settings.set_range {
+        ranges
+            .apply_set_range(spec)
+            .map_err(|e| invalid("set_range", e))?;
+    }
     ranges.validate().map_err(|e| invalid("ranges", e))?;
     // The ideal.
     let (ideal, ideal_derived) = match (&input.ideal, &scene) {
@@ -274,6 +280,7 @@ pub fn prepare(
     )?;
     let resolved = FitSettings {
         ranges: RangesSetting::Explicit(ranges),
+        set_range: Vec::new(),
         noise: NoiseSetting::Explicit(noise),
         ..settings.clone()
     };

@@ -93,6 +93,9 @@ pub struct FitSettings {
     pub mode: String,
     /// The parameter ranges.
     pub ranges: RangesSetting,
+    /// `NAME=LO:HI` overrides applied to the ranges once they are resolved (so they work on
+    /// camera ranges too), e.g. `["kd=1:33"]`.
+    pub set_range: Vec<String>,
     /// The noise.
     pub noise: NoiseSetting,
     /// How the ideal image is derived from the photograph (when none is given).
@@ -111,6 +114,7 @@ impl Default for FitSettings {
             noise_seed: 0,
             mode: "parallel".into(),
             ranges: RangesSetting::default(),
+            set_range: Vec::new(),
             noise: NoiseSetting::default(),
             ideal: SegmentOptions::default(),
         }
@@ -190,6 +194,32 @@ impl FitSettings {
                 name: "ranges",
                 reason: e.to_string(),
             })?;
+        }
+        let mut seen = std::collections::HashSet::new();
+        for spec in &self.set_range {
+            let name = spec
+                .split('=')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase();
+            if !seen.insert(name.clone()) {
+                return Err(FitError::Invalid {
+                    name: "set_range",
+                    reason: format!("`{name}` is overridden twice ({:?})", self.set_range),
+                });
+            }
+            // Syntax and names now; the values against the resolved ranges in `prepare`.
+            ParamRanges::table3()
+                .apply_set_range(spec)
+                .or_else(|e| match e {
+                    dgmn_degrade::DegradeError::InvalidOverride { .. } => Err(e),
+                    _ => Ok(()),
+                })
+                .map_err(|e| FitError::Invalid {
+                    name: "set_range",
+                    reason: e.to_string(),
+                })?;
         }
         if let NoiseSetting::Explicit(n) = &self.noise {
             n.validate().map_err(|e| FitError::Invalid {

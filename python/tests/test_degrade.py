@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import dgmn
+from conftest import same
 from dgmn import DgmnError, Params
 
 
@@ -32,9 +33,9 @@ def test_identical_to_cli(cli, tmp_path, params_file, model, noise, seed):
     sharp = dgmn.read_image(tmp_path / "ideal.png")
     got = dgmn.degrade(sharp, Params.load(params_file), model=model, seed=seed, noise=noise)
     assert got.dtype == np.float32 and got.shape == want.shape
-    assert got.tobytes() == want.tobytes()
+    assert same(got, want)
     r = dgmn.Renderer(Params.load(params_file), sharp.shape, model=model, noise=noise)
-    assert r.render(sharp, seed=seed).tobytes() == want.tobytes()
+    assert same(r.render(sharp, seed=seed), want)
 
 
 def test_cli_options_motion_wavelength_sigma(cli, tmp_path, params_file):
@@ -50,7 +51,7 @@ def test_cli_options_motion_wavelength_sigma(cli, tmp_path, params_file):
         img, Params.load(params_file), model="m2", seed=4, motion="literal",
         wavelength_um=0.45, fixed_sigma=0.01,
     )
-    assert got.tobytes() == np.load(out).tobytes()
+    assert same(got, np.load(out))
 
 
 def test_renderer_matches_degrade_for_many_images_and_threads():
@@ -60,10 +61,10 @@ def test_renderer_matches_degrade_for_many_images_and_threads():
     r = dgmn.Renderer(p, (80, 80))
     assert r.shape == (80, 80) and r.model == "dgmn" and r.params == p
     for k, im in enumerate(imgs):
-        assert r.render(im, seed=k).tobytes() == want[k].tobytes()
+        assert same(r.render(im, seed=k), want[k])
     with ThreadPoolExecutor(4) as ex:
         got = list(ex.map(lambda k: r.render(imgs[k], seed=k), range(6)))
-    assert all(g.tobytes() == w.tobytes() for g, w in zip(got, want))
+    assert all(same(g, w) for g, w in zip(got, want))
     assert not np.array_equal(want[0], dgmn.degrade(imgs[0], p, seed=1))
 
 
@@ -74,16 +75,17 @@ def test_inputs_strided_and_integer_dtypes():
     assert not view.flags["C_CONTIGUOUS"]
     a = dgmn.degrade(view, p, seed=1)
     b = dgmn.degrade(np.ascontiguousarray(view), p, seed=1)
-    assert a.tobytes() == b.tobytes()
+    assert same(a, b)
     u16 = np.round(view * 65535).astype(np.uint16)
-    assert dgmn.degrade(u16, p, seed=1).tobytes() == dgmn.degrade(
-        (u16 / np.float32(65535)).astype(np.float32), p, seed=1
-    ).tobytes()
-    assert dgmn.degrade(view.astype(np.float64), p, seed=1).tobytes() == a.tobytes()
+    assert same(
+        dgmn.degrade(u16, p, seed=1),
+        dgmn.degrade((u16 / np.float32(65535)).astype(np.float32), p, seed=1),
+    )
+    assert same(dgmn.degrade(view.astype(np.float64), p, seed=1), a)
     u8 = np.round(view * 255).astype(np.uint8)
     assert dgmn.degrade(u8, p, seed=1).shape == (96, 96)
     # A dict of fields works like a Params.
-    assert dgmn.degrade(view, p.to_dict(), seed=1).tobytes() == a.tobytes()
+    assert same(dgmn.degrade(view, p.to_dict(), seed=1), a)
 
 
 def test_gil_is_released_during_render():

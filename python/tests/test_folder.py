@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 import dgmn
+from conftest import same
 from dgmn import DgmnError, Params
 from dgmn.synth import DegradeFolder
 
@@ -60,7 +61,7 @@ def test_sources_items_and_crops(folder):
     big = DegradeFolder(folder, P, size=64, seed=3, count=30)
     corners = {(big.info(i)["top"], big.info(i)["left"]) for i in range(0, 30, 3)}
     assert len(corners) > 5  # random windows differ per item
-    assert big[4][1].tobytes() == DegradeFolder(folder, P, size=64, seed=3, count=30)[4][1].tobytes()
+    assert same(big[4][1], DegradeFolder(folder, P, size=64, seed=3, count=30)[4][1])
     c = DegradeFolder(folder, P, size=64, crop="center")
     assert (c.info(0)["top"], c.info(0)["left"]) == ((100 - 64) // 2, (110 - 64) // 2)
 
@@ -76,7 +77,7 @@ def test_channels(folder):
     assert not np.array_equal(d[1], d[2])
     # A gray source gives one plane in both modes, degraded identically.
     assert rgb[0][0].shape == (1, 48, 48)
-    assert rgb[0][0].tobytes() == gray[0][0].tobytes()
+    assert same(rgb[0][0], gray[0][0])
     # Gray mode converts colour by the CLI's rule (dgmn.read_image's).
     assert np.array_equal(gray[1][1][0], dgmn.read_image(folder / "b_photo.jpg")[t:t + 48, l:l + 48])
 
@@ -90,7 +91,7 @@ def test_worker_processes_agree(folder, tmp_path):
     assert pr.exitcode == 0
     w = np.load(tmp_path / "w.npz")
     for i in [1, 4]:
-        assert w[f"d{i}"].tobytes() == ds[i][0].tobytes()
+        assert same(w[f"d{i}"], ds[i][0])
 
 
 def test_bad_folders(tmp_path, folder):

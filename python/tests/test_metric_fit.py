@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import dgmn
+from conftest import same
 from dgmn import DgmnError, Params
 
 
@@ -62,13 +63,14 @@ def test_fit_matches_cli(cli, tmp_path, repo):
     assert res.realism is None or "noise_ratio" in res.realism
     assert (tmp_path / "py" / "params.toml").is_file() and (tmp_path / "py" / "report.json").is_file()
     assert Params.load(tmp_path / "py" / "params.toml") == want
-    # degrade with the fit's file reproduces its synthetic image (up to the FFT grid's rounding),
-    # and equals `dgmn degrade --params params.toml` bit for bit (model, noise, seed from the file).
-    again = dgmn.degrade(res.ideal, res.params)
-    assert np.abs(again - res.synthetic).max() < 2e-6
+    # degrade with the fit's file reproduces its synthetic image bit for bit (the recorded
+    # ranges plan the same FFT grid), and equals `dgmn degrade --params params.toml` (model,
+    # noise, seed and ranges from the file).
+    assert same(dgmn.degrade(res.ideal, res.params), res.synthetic)
+    assert same(dgmn.Renderer(res.params, res.ideal.shape).render(res.ideal), res.synthetic)
     cli("degrade", "--ideal", out / "ideal.png", "--params", out / "params.toml", "--out", tmp_path / "d.npy")
     got = dgmn.degrade(dgmn.read_image(out / "ideal.png"), want)
-    assert got.tobytes() == np.load(tmp_path / "d.npy").tobytes()
+    assert same(got, np.load(tmp_path / "d.npy"))
     # Deterministic; settings round-trip.
     twice = dgmn.fit(dgmn.read_image(real), settings={"agents": 6, "iters": 3})
     assert twice.params == res.params

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import dgmn
+from conftest import same
 from dgmn import DgmnError, Params
 from dgmn.synth import Pairs
 
@@ -68,7 +69,7 @@ def test_items_are_the_cli_samples(cli, tmp_path, params_file):
             c.pop("name")
     assert a == b
     again = Pairs.from_dataset(out)
-    assert again[3][0].tobytes() == ds[3][0].tobytes()
+    assert same(again[3][0], ds[3][0])
 
 
 def test_fits_directories(cli, tmp_path, params_file):
@@ -109,17 +110,18 @@ def test_dataset_semantics_and_determinism(params_file):
     ds = Pairs(p, **SETTINGS)
     twin = Pairs(p, **SETTINGS)
     for i in range(8):
-        assert ds[i][0].tobytes() == twin[i][0].tobytes()
-        assert ds[i][1].tobytes() == twin[i][1].tobytes()
-    assert ds[-1][0].tobytes() == ds[7][0].tobytes()
-    assert ds[np.int64(2)][1].tobytes() == ds[2][1].tobytes()
-    assert ds[0][0].tobytes() != ds[1][0].tobytes()
+        assert same(ds[i][0], twin[i][0])
+        assert same(ds[i][1], twin[i][1])
+    assert same(ds[-1][0], ds[7][0])
+    assert same(ds[np.int64(2)][1], ds[2][1])
+    assert not same(ds[0][0], ds[1][0])
     other = Pairs(p, **{**SETTINGS, "seed": 6})
-    assert other[0][0].tobytes() != ds[0][0].tobytes()
+    assert not same(other[0][0], ds[0][0])
     # Out of order and from threads: the same bytes.
     with ThreadPoolExecutor(4) as ex:
-        got = list(ex.map(lambda i: ds[i][0].tobytes(), [7, 3, 0, 5, 1, 6, 2, 4]))
-    assert got == [ds[i][0].tobytes() for i in [7, 3, 0, 5, 1, 6, 2, 4]]
+        order = [7, 3, 0, 5, 1, 6, 2, 4]
+        got = list(ex.map(lambda i: ds[i][0], order))
+    assert all(same(g, ds[i][0]) for g, i in zip(got, order))
     with pytest.raises(IndexError):
         ds[8]
     with pytest.raises(IndexError):
@@ -128,7 +130,7 @@ def test_dataset_semantics_and_determinism(params_file):
         ds[1.5]
     assert len(list(ds)) == 8  # the iteration protocol stops at the IndexError
     clone = pickle.loads(pickle.dumps(ds))
-    assert clone[4][0].tobytes() == ds[4][0].tobytes()
+    assert same(clone[4][0], ds[4][0])
 
 
 @pytest.mark.parametrize("method", ["fork", "spawn"])
@@ -152,7 +154,7 @@ def test_two_processes_with_disjoint_indices_equal_one(tmp_path, params_file, me
     for k in range(2):
         w = np.load(tmp_path / f"w{k}.npz")
         for key in w.files:
-            assert w[key].tobytes() == one[key].tobytes(), key
+            assert same(w[key], one[key]), key
 
 
 @pytest.mark.parametrize(

@@ -127,8 +127,21 @@ pub fn degrade<'py>(
     let view = input.view();
     let seed = st.seed(&file, seed);
     let p = file.params;
-    let out = detached(py, || {
-        dgmn_degrade::degrade(view, &p, st.model, &st.options, seed).map_err(err)
+    let recorded = file.ranges;
+    let out = detached(py, || match recorded {
+        // As `dgmn degrade`: a fit's file records the ranges its renderer was planned for, and
+        // planning the same FFT grid reproduces its synthetic image exactly.
+        Some(r) => {
+            let renderer =
+                Renderer::new(view, &r.including(&p), st.options.clone()).map_err(err)?;
+            let mut scratch = renderer.scratch();
+            let mut out = Array2::zeros(renderer.dim());
+            renderer
+                .render(&p, st.model, seed, &mut scratch, &mut out)
+                .map_err(err)?;
+            Ok(out)
+        }
+        None => dgmn_degrade::degrade(view, &p, st.model, &st.options, seed).map_err(err),
     })?;
     Ok(out.into_pyarray(py))
 }
@@ -156,7 +169,11 @@ pub struct PyRenderer {
 
 impl PyRenderer {
     fn new_slot(&self) -> Result<Slot, dgmn_degrade::DegradeError> {
-        let ranges = planning_ranges(&self.params, self.settings.model);
+        // The grid `degrade` plans (the file's recorded ranges, else exactly these kernels).
+        let ranges = match &self.file.ranges {
+            Some(r) => r.including(&self.params),
+            None => planning_ranges(&self.params, self.settings.model),
+        };
         let renderer = Renderer::planned(
             self.shape.0,
             self.shape.1,

@@ -170,7 +170,8 @@ pub fn fit(
         ideal_name: ideal.filter(|o| !o.is_none()).map(|_| "<array>".into()),
     };
     let (prep, result, outputs) = detached(py, || {
-        let prep = dgmn_fit::prepare(&input, &settings, dists_weights.as_deref()).map_err(err)?;
+        let mut prep =
+            dgmn_fit::prepare(&input, &settings, dists_weights.as_deref()).map_err(err)?;
         // Ctrl-C: while the GIL is released Python's handler only sets a flag;
         // check it once per iteration and raise its KeyboardInterrupt after the run.
         let mut pending: Option<PyErr> = None;
@@ -181,7 +182,7 @@ pub fn fit(
                 Control::Stop
             }
         };
-        let result = dgmn_fit::run(&prep, &mut observer).map_err(err)?;
+        let result = dgmn_fit::run(&mut prep, &mut observer).map_err(err)?;
         if let Some(e) = pending {
             return Err(e);
         }

@@ -3,12 +3,17 @@
 //! convolution and noise.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use dgmn_degrade::noise::fill_standard_normals;
 use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges, RenderOptions, Renderer};
 use dgmn_optics::{
     AiryOptions, DefocusMixture, FftConvolver, MotionModel, airy_kernel_with, defocus_kernel,
     fill_airy, fill_motion, motion_kernel_size,
 };
 use ndarray::Array2;
+use ndarray_rand::RandomExt;
+use ndarray_rand::rand::SeedableRng;
+use ndarray_rand::rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -111,6 +116,37 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             out.assign(&base);
             noise.apply(out.view_mut(), black_box(3)).unwrap()
+        })
+    });
+    // The noise field alone: the renderer's standard normals (one per pixel, seeded), beside
+    // the same field drawn through `ndarray-rand` (`Array::random_using` with rand_distr's
+    // StandardNormal from the same Pcg64Mcg: the same numbers, one new array per call).
+    let mut z = Array2::<f32>::zeros((230, 230));
+    let mut seed = 0u64;
+    g.bench_function("normals_230", |b| {
+        b.iter(|| {
+            seed += 1;
+            fill_standard_normals(z.view_mut(), black_box(seed));
+        })
+    });
+    g.bench_function("normals_230_ndarray_rand", |b| {
+        b.iter(|| {
+            seed += 1;
+            let mut rng = Pcg64Mcg::seed_from_u64(black_box(seed));
+            black_box(Array2::<f32>::random_using(
+                (230, 230),
+                StandardNormal,
+                &mut rng,
+            ))
+        })
+    });
+    fill_standard_normals(z.view_mut(), 5);
+    g.bench_function("noise_eq1_230_given_normals", |b| {
+        b.iter(|| {
+            out.assign(&base);
+            noise
+                .apply_with_normals(out.view_mut(), black_box(z.view()))
+                .unwrap()
         })
     });
     g.finish();

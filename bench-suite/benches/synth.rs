@@ -1,37 +1,58 @@
 //! `dgmn synth`: the cost of one 230×230 sample pair, split into its stages
 //! (planning, ideal rendering, degradation, PNG encoding of both images),
 //! and of building a per-thread generator (FFT plans), for a typical fit
-//! (kd = gk = 31, kv = 40, jitter 0.1) and for the whole Table 3 box
+//! (kd = gk = 31, kv = 40, jitter 0.1), for `configs/params_example.toml`
+//! (the throughput target's setting: `dgmn synth --params
+//! configs/params_example.toml`, jitter 0.1) and for the whole Table 3 box
 //! (jitter 1: the largest kernels, the largest FFT grid).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dgmn_degrade::DgmnParams;
+use dgmn_degrade::noise::fill_standard_normals;
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, ParamRanges, RenderOptions, Renderer};
 use dgmn_io::BitDepth;
 use dgmn_synth::{Centre, Generator, Planner, SynthConfig};
+use ndarray::Array2;
 use std::hint::black_box;
 use std::time::Duration;
 
-fn planner(jitter: f64) -> Planner {
-    let mut c = SynthConfig::new(vec![Centre::new(
-        "bench",
-        DgmnParams {
-            na: 0.1,
-            kd: 31,
-            ks: 0.5,
-            gk: 31,
-            gs: 3.0,
-            kv: 40.0,
-            theta: 90.0,
-        },
-    )]);
+fn typical() -> DgmnParams {
+    DgmnParams {
+        na: 0.1,
+        kd: 31,
+        ks: 0.5,
+        gk: 31,
+        gs: 3.0,
+        kv: 40.0,
+        theta: 90.0,
+    }
+}
+
+/// `configs/params_example.toml`, read from the repository.
+fn params_example() -> DgmnParams {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../configs/params_example.toml"
+    );
+    let text = std::fs::read_to_string(path).expect("configs/params_example.toml");
+    dgmn_synth::parse_params(&text)
+        .expect("valid parameter file")
+        .params
+}
+
+fn planner(params: DgmnParams, jitter: f64) -> Planner {
+    let mut c = SynthConfig::new(vec![Centre::new("bench", params)]);
     c.jitter = jitter;
     c.count = 1_000_000;
     Planner::new(c).expect("valid config")
 }
 
 fn bench(c: &mut Criterion) {
-    for (label, jitter) in [("typical", 0.1), ("table3_box", 1.0)] {
-        let p = planner(jitter);
+    for (label, params, jitter) in [
+        ("typical", typical(), 0.1),
+        ("params_example", params_example(), 0.1),
+        ("table3_box", typical(), 1.0),
+    ] {
+        let p = planner(params, jitter);
         let mut g = Generator::new(&p).expect("generator");
         let mut group = c.benchmark_group(format!("synth_{label}"));
         group
@@ -50,9 +71,43 @@ fn bench(c: &mut Criterion) {
         group.bench_function("ideal", |b| {
             b.iter(|| black_box(g.render_sharp(&plan).unwrap().sum()))
         });
-        g.render_sharp(&plan).unwrap();
+        let sharp = g.render_sharp(&plan).unwrap().clone();
         group.bench_function("degrade", |b| {
             b.iter(|| black_box(g.render_degraded(&plan).unwrap().sum()))
+        });
+        // The degradation's parts, on a renderer planned as the generator's: the ideal's
+        // spectrum (one forward FFT), the blur (kernels, their spectra, product, inverse FFT)
+        // and the noise (standard normals + eq. 1).
+        let (kd, gk, kv) = p.max_kernels();
+        let ranges = ParamRanges {
+            kd: [1, kd],
+            gk: [1, gk],
+            kv: [0.0, kv],
+            ..ParamRanges::table3()
+        };
+        let mut r = Renderer::planned(230, 230, &ranges, RenderOptions::default()).unwrap();
+        let mut scratch = r.scratch();
+        let mut img = Array2::<f32>::zeros((230, 230));
+        group.bench_function("degrade_set_ideal", |b| {
+            b.iter(|| r.set_ideal(black_box(sharp.view()), &mut scratch).unwrap())
+        });
+        group.bench_function("degrade_blur", |b| {
+            b.iter(|| {
+                r.blur_into(black_box(&plan.params), Model::Dgmn, &mut scratch, &mut img)
+                    .unwrap()
+            })
+        });
+        let blurred = img.clone();
+        let noise = NoiseModel::paper_adaptive();
+        let mut z = Array2::<f32>::zeros((230, 230));
+        let mut seed = 0u64;
+        group.bench_function("degrade_noise", |b| {
+            b.iter(|| {
+                seed += 1;
+                img.assign(&blurred);
+                fill_standard_normals(z.view_mut(), black_box(seed));
+                noise.apply_with_normals(img.view_mut(), z.view()).unwrap()
+            })
         });
         let (sharp, degraded) = g.generate(&plan).unwrap();
         let (sharp, degraded) = (sharp.clone(), degraded.clone());

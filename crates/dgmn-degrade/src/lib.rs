@@ -24,10 +24,12 @@
 pub mod error;
 pub mod model;
 pub mod noise;
+pub mod normals;
 pub mod params;
 pub mod params_file;
 pub mod render;
 pub mod space;
+mod ziggurat_tables;
 
 pub use dgmn_optics::{DefocusMixture, Kernel, MotionModel, Supersample};
 pub use error::{DegradeError, Result};

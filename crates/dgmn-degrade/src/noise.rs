@@ -25,13 +25,13 @@
 //!
 //! Noise for seed `s` comes from `Pcg64Mcg::seed_from_u64(s)`, one standard
 //! normal (`rand_distr::StandardNormal`, ziggurat) per pixel in row-major
-//! order: the same (image, model, seed) always give the same result.
+//! order: the same (image, model, seed) always give the same result. The
+//! normals are drawn by [`crate::normals::NormalStream`], which gives exactly
+//! those numbers a block at a time.
 
 use crate::error::{DegradeError, Result};
+pub use crate::normals::fill_standard_normals;
 use ndarray::{Array2, ArrayView2, ArrayViewMut2};
-use rand::{Rng, SeedableRng};
-use rand_distr::StandardNormal;
-use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 /// The paper's σ_min.
@@ -187,11 +187,7 @@ impl NoiseModel {
                 got: z.dim(),
             });
         }
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for &v in img.iter() {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
+        let (lo, hi) = min_max(img.view());
         // σ = a + b · v, one multiply-add per pixel.
         let (a, b) = match *self {
             NoiseModel::None => {
@@ -219,18 +215,46 @@ impl NoiseModel {
                 }
             }
         };
-        ndarray::Zip::from(&mut img).and(&z).for_each(|v, &zz| {
-            *v = (*v + (a + b * *v) * zz).clamp(0.0, 1.0);
-        });
+        match (img.as_slice_mut(), z.as_slice()) {
+            (Some(img), Some(z)) => {
+                for (v, &zz) in img.iter_mut().zip(z) {
+                    *v = (*v + (a + b * *v) * zz).clamp(0.0, 1.0);
+                }
+            }
+            _ => ndarray::Zip::from(&mut img).and(&z).for_each(|v, &zz| {
+                *v = (*v + (a + b * *v) * zz).clamp(0.0, 1.0);
+            }),
+        }
         Ok(())
     }
 }
 
-/// Fill `out` with standard normals for `seed`: `Pcg64Mcg::seed_from_u64(seed)`,
-/// one `StandardNormal` draw per pixel in row-major order.
-pub fn fill_standard_normals(mut out: ArrayViewMut2<'_, f32>, seed: u64) {
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
-    for v in out.iter_mut() {
-        *v = rng.sample(StandardNormal);
+/// The smallest and largest pixel (NaN pixels ignored), in eight independent lanes so that
+/// the pass vectorises; the same two values as a sequential scan.
+fn min_max(img: ArrayView2<'_, f32>) -> (f32, f32) {
+    let Some(s) = img.as_slice() else {
+        return img
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+    };
+    let mut lo = [f32::INFINITY; 8];
+    let mut hi = [f32::NEG_INFINITY; 8];
+    let chunks = s.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            lo[k] = if c[k] < lo[k] { c[k] } else { lo[k] };
+            hi[k] = if c[k] > hi[k] { c[k] } else { hi[k] };
+        }
     }
+    let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
+    for &v in lo.iter().chain(rest) {
+        l = l.min(v);
+    }
+    for &v in hi.iter().chain(rest) {
+        h = h.max(v);
+    }
+    (l, h)
 }

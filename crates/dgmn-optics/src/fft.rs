@@ -145,6 +145,20 @@ impl<T: FftNum> Fft2<T> {
         &self,
         spec: &mut [Complex<T>],
         work: &mut Fft2Work<T>,
+        fill: impl FnMut(usize, &mut [T]) -> bool,
+    ) -> Result<()> {
+        self.forward_replicated(spec, work, 0..self.nr, fill)
+    }
+
+    /// [`Fft2::forward`] of a grid whose rows above `rows` all equal its first row and
+    /// whose rows below it all equal its last (edge replication): only `rows` are filled
+    /// and transformed, the others are copies of their row spectra, which are the same
+    /// numbers the transform of the copied rows would give.
+    pub fn forward_replicated(
+        &self,
+        spec: &mut [Complex<T>],
+        work: &mut Fft2Work<T>,
+        rows: std::ops::Range<usize>,
         mut fill: impl FnMut(usize, &mut [T]) -> bool,
     ) -> Result<()> {
         self.check_work(work)?;
@@ -156,8 +170,15 @@ impl<T: FftNum> Fft2<T> {
             });
         }
         let nr = self.nr;
+        if rows.is_empty() || rows.end > nr {
+            return Err(OpticsError::ShapeMismatch {
+                what: "replicated row range",
+                expected: (0, nr),
+                got: (rows.start, rows.end),
+            });
+        }
         let zero = Complex::new(T::zero(), T::zero());
-        for p in 0..nr {
+        for p in rows.clone() {
             if fill(p, &mut work.row_real) {
                 self.r2c
                     .process_with_scratch(&mut work.row_real, &mut work.row_cplx, &mut work.scratch)
@@ -169,6 +190,13 @@ impl<T: FftNum> Fft2<T> {
                 for c in 0..self.nfc {
                     spec[c * nr + p] = zero;
                 }
+            }
+        }
+        if rows.start > 0 || rows.end < nr {
+            for col in spec.chunks_exact_mut(nr) {
+                let (first, last) = (col[rows.start], col[rows.end - 1]);
+                col[..rows.start].fill(first);
+                col[rows.end..].fill(last);
             }
         }
         self.col_fwd.process_with_scratch(
@@ -550,21 +578,22 @@ impl FftConvolver {
             return Err(OpticsError::NonFiniteImage { row, col });
         }
         self.check_spec(out)?;
-        let (h, w, pr, pc) = (
-            self.h as isize,
-            self.w as isize,
-            self.pad_r as isize,
-            self.pad_c as isize,
-        );
-        self.fft.forward(&mut out.data, &mut work.inner, |p, row| {
-            let src = (p as isize - pr).clamp(0, h - 1) as usize;
-            let img_row = image.row(src);
-            for (q, v) in row.iter_mut().enumerate() {
-                let sc = (q as isize - pc).clamp(0, w - 1) as usize;
-                *v = img_row[sc];
-            }
-            true
-        })
+        let (h, w, pr, pc) = (self.h, self.w, self.pad_r, self.pad_c);
+        // Rows above and below the image are copies of its first and last rows: only the
+        // image's own rows are transformed.
+        self.fft
+            .forward_replicated(&mut out.data, &mut work.inner, pr..pr + h, |p, row| {
+                let img_row = image.row(p - pr);
+                let (left, rest) = row.split_at_mut(pc);
+                let (mid, right) = rest.split_at_mut(w);
+                left.fill(img_row[0]);
+                match img_row.as_slice() {
+                    Some(src) => mid.copy_from_slice(src),
+                    None => mid.iter_mut().zip(img_row.iter()).for_each(|(d, s)| *d = *s),
+                }
+                right.fill(img_row[w - 1]);
+                true
+            })
     }
 
     /// Spectrum of a kernel (any odd array up to the planned maximum,

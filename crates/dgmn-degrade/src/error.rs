@@ -1,12 +1,12 @@
 //! The error type of the crate.
 
-use dgmn_optics::OpticsError;
+use dgmn_optics::{OpticsError, num};
 
 /// Everything that can go wrong in the degradation pipeline.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DegradeError {
     /// A parameter is NaN, infinite or physically impossible.
-    #[error("invalid parameter `{name}` = {value}: {reason}")]
+    #[error("invalid parameter `{name}` = {}: {reason}", num(*value))]
     InvalidParam {
         /// Field name (`na`, `kd`, `ks`, `gk`, `gs`, `kv`, `theta`, …).
         name: &'static str,
@@ -16,7 +16,10 @@ pub enum DegradeError {
         reason: String,
     },
     /// A parameter lies outside its range.
-    #[error("parameter `{name}` = {value} is outside its range [{lo}, {hi}]")]
+    #[error(
+        "parameter `{name}` = {} is outside its range [{}, {}]",
+        num(*value), num(*lo), num(*hi)
+    )]
     OutOfRange {
         /// Field name.
         name: &'static str,
@@ -36,7 +39,7 @@ pub enum DegradeError {
         value: usize,
     },
     /// A parameter range is malformed.
-    #[error("invalid range for `{name}`: [{lo}, {hi}] ({reason})")]
+    #[error("invalid range for `{name}`: [{}, {}] ({reason})", num(*lo), num(*hi))]
     InvalidRange {
         /// Field name.
         name: &'static str,
@@ -58,7 +61,7 @@ pub enum DegradeError {
         model: String,
     },
     /// A normalised coordinate is NaN or outside the box (0, 100).
-    #[error("normalised coordinate {index} (`{name}`) = {value} is not in [0, 100]")]
+    #[error("normalised coordinate {index} (`{name}`) = {} is not in [0, 100]", num(*value))]
     OutsideBox {
         /// Coordinate index.
         index: usize,
@@ -79,6 +82,80 @@ pub enum DegradeError {
         size: usize,
         /// Planned maximum.
         max: usize,
+    },
+    /// A `--set`-style override names no parameter.
+    #[error("unknown parameter `{name}` (expected one of na, kd, ks, gk, gs, kv, theta)")]
+    UnknownParam {
+        /// The name given.
+        name: String,
+    },
+    /// A parameter value that does not parse.
+    #[error("parameter `{name}`: `{text}` is not {expected}")]
+    BadValue {
+        /// Field name.
+        name: &'static str,
+        /// The text given.
+        text: String,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// An override item that is not `name=value`.
+    #[error("`{item}` is not of the form name=value")]
+    BadOverride {
+        /// The item.
+        item: String,
+    },
+    /// A parameter given twice in one set of overrides.
+    #[error("parameter `{name}` is given twice (`{first}`, then `{second}`); give it once")]
+    Duplicate {
+        /// Field name.
+        name: String,
+        /// The first value.
+        first: String,
+        /// The second value.
+        second: String,
+    },
+    /// A kernel far larger than the image it blurs.
+    #[error(
+        "`{name}` needs a {size}-pixel kernel, more than 4·max(rows, cols) + 1 = {limit} for a \
+         {rows}×{cols} image: from every pixel such a kernel reaches more than an image width \
+         past the edges, where it only averages the edge-replicated border (use a smaller \
+         `{name}` or range, or a larger image)"
+    )]
+    KernelTooLargeForImage {
+        /// Field name (`kd`, `gk`, or `kv` for the motion kernel).
+        name: &'static str,
+        /// The kernel side needed.
+        size: usize,
+        /// The limit for this image.
+        limit: usize,
+        /// Image rows.
+        rows: usize,
+        /// Image columns.
+        cols: usize,
+    },
+    /// A job whose working memory, estimated before allocating, is above
+    /// [`crate::MAX_WORKING_BYTES`].
+    #[error(
+        "{what} would need about {} of memory, more than the limit of {} (estimated before \
+         allocating; use smaller kernels or images)",
+        crate::budget::gib(*bytes), crate::budget::gib(*limit)
+    )]
+    TooMuchMemory {
+        /// What was planned.
+        what: String,
+        /// Estimated bytes.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The ranges allow parameters that fail a check.
+    #[error("the ranges allow {what}: {cause}")]
+    RangesAllow {
+        /// Which corner of the ranges.
+        what: String,
+        /// Why it fails.
+        cause: Box<DegradeError>,
     },
     /// An unknown model name.
     #[error("unknown model `{0}` (expected m1, m2, m3, dgmn or m4)")]

@@ -18,6 +18,7 @@
 //! motion kernel) and in [`noise`] (the fixed σ of M1 and the flat-image
 //! rule of eq. 1).
 
+pub mod budget;
 pub mod error;
 pub mod model;
 pub mod noise;
@@ -25,12 +26,16 @@ pub mod params;
 pub mod render;
 pub mod space;
 
+pub use budget::{MAX_WORKING_BYTES, kernel_side_limit};
 pub use dgmn_optics::{DefocusMixture, Kernel, MotionModel, Supersample};
 pub use error::{DegradeError, Result};
 pub use model::Model;
 pub use noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MIN};
-pub use params::{DgmnParams, PARAM_NAMES, ParamRanges};
-pub use render::{PsfParts, RenderOptions, RenderScratch, Renderer, degrade, psf, psf_parts};
+pub use params::{DgmnParams, MAX_BLUR_PX, PARAM_NAMES, ParamRanges, parse_overrides};
+pub use render::{
+    PsfParts, RenderOptions, RenderScratch, Renderer, check_ranges_resolvable, degrade, psf,
+    psf_parts,
+};
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
 
 #[cfg(test)]

@@ -8,6 +8,24 @@ use serde::{Deserialize, Serialize};
 /// motion blur).
 pub const PARAM_NAMES: [&str; 7] = ["na", "kd", "ks", "gk", "gs", "kv", "theta"];
 
+/// The largest motion length `kv` and Gaussian sigma `gs` (pixels): 4096,
+/// the largest image side `dgmn synth` makes; a blur longer or wider than
+/// the image only averages it.
+pub const MAX_BLUR_PX: f64 = 4096.0;
+
+/// Longest value text quoted in an error message.
+const QUOTE_MAX: usize = 40;
+
+/// `text` for an error message, shortened when it is long.
+pub(crate) fn quote(text: &str) -> String {
+    if text.chars().count() <= QUOTE_MAX {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(QUOTE_MAX).collect();
+        format!("{head}… ({} characters)", text.chars().count())
+    }
+}
+
 /// One set of DGMN parameters in physical units (Table 3).
 ///
 /// * `na`: lens numerical aperture.
@@ -90,16 +108,33 @@ fn positive(name: &'static str, v: f64) -> Result<()> {
 
 fn odd(name: &'static str, v: usize) -> Result<()> {
     if v % 2 == 1 {
+        dgmn_optics::check_kernel_size(name, v)?;
         Ok(())
     } else {
         Err(DegradeError::EvenKernelSize { name, value: v })
     }
 }
 
+fn at_most(name: &'static str, v: f64, max: f64, what: &str) -> Result<()> {
+    if v > max {
+        return Err(DegradeError::InvalidParam {
+            name,
+            value: v,
+            reason: format!("must be <= {max} {what}"),
+        });
+    }
+    Ok(())
+}
+
 impl DgmnParams {
     /// Check physical validity (not the ranges): finite values,
-    /// `0 < na <= 1` (a dry lens), `ks > 0`, `gs > 0`, `kv >= 0`, odd
-    /// `kd`, `gk`.
+    /// `0 < na <= 1` (a dry lens), `ks > 0`, `0 < gs <= 4096`,
+    /// `0 <= kv <= 4096` ([`MAX_BLUR_PX`]), odd `kd`, `gk` no larger than
+    /// [`dgmn_optics::MAX_KERNEL_SIZE`]. What depends on the wavelength
+    /// (the Airy pattern must be resolvable, see
+    /// [`dgmn_optics::check_airy_resolved`]) and on the image (kernels at
+    /// most about 4 image widths, memory) is checked where those are known,
+    /// by the kernels and the [`crate::Renderer`].
     ///
     /// # Errors
     /// The first offending field, by name.
@@ -116,8 +151,14 @@ impl DgmnParams {
         positive("ks", self.ks)?;
         odd("gk", self.gk)?;
         positive("gs", self.gs)?;
+        at_most(
+            "gs",
+            self.gs,
+            MAX_BLUR_PX,
+            "pixels (a blur wider than the image)",
+        )?;
         finite("kv", self.kv)?;
-        if self.kv < 0.0 || self.kv > 4096.0 {
+        if self.kv < 0.0 || self.kv > MAX_BLUR_PX {
             return Err(DegradeError::InvalidParam {
                 name: "kv",
                 value: self.kv,
@@ -147,22 +188,19 @@ impl DgmnParams {
     /// Set one field from text (`"na"`, `"0.1"`): the `--set` overrides.
     ///
     /// # Errors
-    /// Unknown field, unparsable value (integers for `kd`, `gk`).
+    /// [`DegradeError::UnknownParam`]; [`DegradeError::BadValue`] for text
+    /// that is not a number (an integer for `kd`, `gk`).
     pub fn set(&mut self, name: &str, value: &str) -> Result<()> {
         let v = value.trim();
-        let float = |n: &'static str| {
-            v.parse::<f64>().map_err(|_| DegradeError::InvalidParam {
-                name: n,
-                value: f64::NAN,
-                reason: format!("`{v}` is not a number"),
-            })
+        let bad = |n: &'static str, expected: &'static str| DegradeError::BadValue {
+            name: n,
+            text: quote(v),
+            expected,
         };
+        let float = |n: &'static str| v.parse::<f64>().map_err(|_| bad(n, "a number"));
         let int = |n: &'static str| {
-            v.parse::<usize>().map_err(|_| DegradeError::InvalidParam {
-                name: n,
-                value: v.parse::<f64>().unwrap_or(f64::NAN),
-                reason: format!("`{v}` is not a non-negative integer"),
-            })
+            v.parse::<usize>()
+                .map_err(|_| bad(n, "a kernel size (an odd integer, at most 8191)"))
         };
         match name.trim() {
             "na" => self.na = float("na")?,
@@ -173,14 +211,7 @@ impl DgmnParams {
             "kv" => self.kv = float("kv")?,
             "theta" => self.theta = float("theta")?,
             other => {
-                return Err(DegradeError::InvalidParam {
-                    name: "set",
-                    value: f64::NAN,
-                    reason: format!(
-                        "unknown parameter `{other}` (expected one of {})",
-                        PARAM_NAMES.join(", ")
-                    ),
-                });
+                return Err(DegradeError::UnknownParam { name: quote(other) });
             }
         }
         Ok(())
@@ -189,18 +220,12 @@ impl DgmnParams {
     /// Apply comma-separated `name=value` overrides, then validate.
     ///
     /// # Errors
-    /// Malformed items and everything [`DgmnParams::set`] and
+    /// What [`parse_overrides`] rejects (malformed items, a parameter given
+    /// twice) and everything [`DgmnParams::set`] and
     /// [`DgmnParams::validate`] reject.
     pub fn apply_overrides(&mut self, list: &str) -> Result<()> {
-        for item in list.split(',').filter(|s| !s.trim().is_empty()) {
-            let Some((k, v)) = item.split_once('=') else {
-                return Err(DegradeError::InvalidParam {
-                    name: "set",
-                    value: f64::NAN,
-                    reason: format!("`{item}` is not of the form name=value"),
-                });
-            };
-            self.set(k, v)?;
+        for (k, v) in parse_overrides(&[list])? {
+            self.set(&k, &v)?;
         }
         self.validate()
     }
@@ -224,6 +249,37 @@ impl DgmnParams {
     pub fn airy_radius_px(&self, wavelength_um: f64) -> f64 {
         dgmn_optics::airy_first_zero_um(self.na, wavelength_um) / self.ks
     }
+}
+
+/// Split `name=value` overrides, comma separated, possibly over several
+/// lists (several `--set` options), into pairs. Names are trimmed; empty
+/// items are skipped.
+///
+/// # Errors
+/// [`DegradeError::BadOverride`] for an item without `=` or with an empty
+/// name; [`DegradeError::Duplicate`] when a parameter appears twice.
+pub fn parse_overrides<S: AsRef<str>>(lists: &[S]) -> Result<Vec<(String, String)>> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for list in lists {
+        for item in list.as_ref().split(',').filter(|s| !s.trim().is_empty()) {
+            let Some((k, v)) = item.split_once('=') else {
+                return Err(DegradeError::BadOverride { item: quote(item) });
+            };
+            let k = k.trim();
+            if k.is_empty() {
+                return Err(DegradeError::BadOverride { item: quote(item) });
+            }
+            if let Some((_, first)) = out.iter().find(|(n, _)| n == k) {
+                return Err(DegradeError::Duplicate {
+                    name: quote(k),
+                    first: quote(first),
+                    second: quote(v.trim()),
+                });
+            }
+            out.push((k.to_string(), v.trim().to_string()));
+        }
+    }
+    Ok(out)
 }
 
 /// The search ranges of the parameters (Table 3 by default), in physical
@@ -275,7 +331,7 @@ impl ParamRanges {
     }
 
     /// Check the ranges: finite, `lo <= hi`, odd ends for kernel sizes,
-    /// physically valid ends.
+    /// physically valid ends (the limits of [`DgmnParams::validate`]).
     ///
     /// # Errors
     /// The first offending field, by name.
@@ -313,7 +369,15 @@ impl ParamRanges {
                 });
             }
         }
-        if self.kv[0] < 0.0 || self.kv[1] > 4096.0 {
+        if self.gs[1] > MAX_BLUR_PX {
+            return Err(DegradeError::InvalidRange {
+                name: "gs",
+                lo: self.gs[0],
+                hi: self.gs[1],
+                reason: "must lie in (0, 4096] pixels",
+            });
+        }
+        if self.kv[0] < 0.0 || self.kv[1] > MAX_BLUR_PX {
             return Err(DegradeError::InvalidRange {
                 name: "kv",
                 lo: self.kv[0],
@@ -344,6 +408,14 @@ impl ParamRanges {
                     lo: lo as f64,
                     hi: hi as f64,
                     reason: "lower end above upper end",
+                });
+            }
+            if hi > dgmn_optics::MAX_KERNEL_SIZE {
+                return Err(DegradeError::InvalidRange {
+                    name,
+                    lo: lo as f64,
+                    hi: hi as f64,
+                    reason: "kernel sizes are at most 8191 pixels",
                 });
             }
         }

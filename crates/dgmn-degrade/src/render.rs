@@ -9,6 +9,7 @@
 //! (see `dgmn_optics::fft`). No FFT is planned and nothing is allocated
 //! per render; all buffers live in [`RenderScratch`].
 
+use crate::budget;
 use crate::error::{DegradeError, Result};
 use crate::model::Model;
 use crate::noise::{
@@ -174,7 +175,11 @@ impl Renderer {
     /// generator, so that the plans are made once.
     ///
     /// # Errors
-    /// Empty size; invalid ranges or options.
+    /// Empty size; invalid ranges or options; ranges whose Airy pattern
+    /// cannot be resolved ([`dgmn_optics::check_airy_resolved`] at the
+    /// largest `na` and `ks`); kernels too large for the image
+    /// ([`budget::kernel_side_limit`]) or for memory
+    /// ([`budget::MAX_WORKING_BYTES`]).
     pub fn planned(
         h: usize,
         w: usize,
@@ -186,9 +191,22 @@ impl Renderer {
         }
         ranges.validate()?;
         options.validate()?;
+        check_ranges_resolvable(ranges, &options)?;
         let max_kd = ranges.kd[1];
         let max_gk = ranges.gk[1];
         let max_mv = max_motion_kernel_size(ranges.kv[1], options.motion)?;
+        for (name, size) in [("kd", max_kd), ("gk", max_gk), ("kv", max_mv)] {
+            budget::check_kernel_for_image(name, size, h, w)?;
+        }
+        let bytes = budget::render_bytes(h, w, max_kd, max_gk, max_mv, options.mixture.len());
+        budget::check_bytes(
+            || {
+                format!(
+                    "a renderer for {h}×{w} images with kernels up to kd = {max_kd}, gk = {max_gk} and a {max_mv}-pixel motion kernel"
+                )
+            },
+            bytes,
+        )?;
         let cmax = max_kd + max_gk + max_mv - 2;
         let conv = FftConvolver::new(h, w, cmax, cmax)?;
         let ideal_spec = conv.new_spectrum();
@@ -479,12 +497,47 @@ impl Renderer {
     }
 }
 
+/// Check that every parameter set of `ranges` has a resolvable Airy
+/// pattern at the options' wavelength: the worst case is the largest `na`
+/// with the largest `ks`.
+///
+/// # Errors
+/// [`DegradeError::RangesAllow`] wrapping the optics error.
+pub fn check_ranges_resolvable(ranges: &ParamRanges, options: &RenderOptions) -> Result<()> {
+    dgmn_optics::check_airy_resolved(ranges.na[1], ranges.ks[1], options.wavelength_um).map_err(
+        |e| DegradeError::RangesAllow {
+            what: format!(
+                "na = {} with ks = {}",
+                dgmn_optics::num(ranges.na[1]),
+                dgmn_optics::num(ranges.ks[1])
+            ),
+            cause: Box::new(e.into()),
+        },
+    )
+}
+
 /// The kernels of `p` under `model` with `options` (allocating).
 ///
 /// # Errors
-/// Invalid parameters.
+/// Invalid parameters; kernels whose memory (estimated first) is above
+/// [`budget::MAX_WORKING_BYTES`].
 pub fn psf_parts(p: &DgmnParams, model: Model, options: &RenderOptions) -> Result<PsfParts> {
     p.validate()?;
+    dgmn_optics::check_airy_resolved(p.na, p.ks, options.wavelength_um)?;
+    let mv = if model.has_motion() {
+        Some(motion_kernel_size(p.kv, p.theta, options.motion)?)
+    } else {
+        None
+    };
+    budget::check_bytes(
+        || {
+            format!(
+                "the kernels kd = {}, gk = {} and their composite",
+                p.kd, p.gk
+            )
+        },
+        budget::psf_bytes(p.kd, p.gk, mv),
+    )?;
     Ok(PsfParts {
         diffraction: airy_kernel_with(p.na, p.kd, p.ks, &options.airy())?,
         defocus: defocus_kernel(p.gk, p.gs, &options.mixture)?,

@@ -34,6 +34,20 @@
 //! per ring period (clamped to `2..=12`); `Fixed(s)` forces it (`Fixed(1)`
 //! is plain point sampling).
 //!
+//! # The resolution limit
+//!
+//! The sub-samples are `1/12` px apart at most, so an Airy core much
+//! smaller than that falls between them and the kernel comes out wrong (a
+//! spread-out pattern instead of a point). The kernel is therefore refused
+//! ([`OpticsError::AiryUnresolved`]) when the first dark ring is below
+//! [`MIN_AIRY_RADIUS_PX`] = 1/6 px (two sub-samples), i.e. when
+//! `NA · k_s > 0.61 λ · 6` ([`max_na_ks`]; 2.01 at λ = 0.55 µm, far above
+//! Table 3's 0.151). Measured against a 256×256-sub-sample reference
+//! (scipy's `j1`, kd = 21): L1 error ≤ 3e-3 for first-ring radii from 6.7 px
+//! down to 0.096 px, 2.2e-2 at 0.084 px and 0.17 at 0.067 px; at the
+//! limit the central pixel already holds 95 % of the energy, so nothing a
+//! camera could see is lost by the limit.
+//!
 //! # Speed
 //!
 //! `[2 J1(v)/v]^2` is read from a lazily built lookup table (step 1/128 in
@@ -41,7 +55,7 @@
 //! of the kernel is evaluated (the pattern has the 8-fold symmetry of the
 //! square grid).
 
-use crate::error::{OpticsError, Result, check_odd, check_positive};
+use crate::error::{OpticsError, Result, check_kernel_size, check_positive};
 use crate::kernel::Kernel;
 use ndarray::{Array2, ArrayViewMut2};
 use serde::{Deserialize, Serialize};
@@ -52,6 +66,42 @@ pub const DEFAULT_WAVELENGTH_UM: f64 = 0.55;
 
 /// First zero of the Bessel function J1.
 pub const J1_FIRST_ZERO: f64 = 3.831_705_970_207_512;
+
+/// The most sub-samples per pixel axis [`Supersample::Auto`] uses.
+pub const MAX_AUTO_SUPERSAMPLE: usize = 12;
+
+/// The smallest first-dark-ring radius (pixels) a diffraction kernel may
+/// have: two of the finest automatic sub-samples (see the module docs).
+pub const MIN_AIRY_RADIUS_PX: f64 = 2.0 / MAX_AUTO_SUPERSAMPLE as f64;
+
+/// The largest `NA · k_s` (µm per pixel) whose Airy pattern the kernel
+/// resolves at `wavelength_um`: first dark ring at [`MIN_AIRY_RADIUS_PX`].
+pub fn max_na_ks(wavelength_um: f64) -> f64 {
+    J1_FIRST_ZERO / (2.0 * std::f64::consts::PI) * wavelength_um / MIN_AIRY_RADIUS_PX
+}
+
+/// Check that the Airy pattern of `na`, `ks` at `wavelength_um` is
+/// resolved by the kernel's pixel integration.
+///
+/// # Errors
+/// Non-finite or non-positive arguments; [`OpticsError::AiryUnresolved`].
+pub fn check_airy_resolved(na: f64, ks: f64, wavelength_um: f64) -> Result<()> {
+    check_positive("na", na)?;
+    check_positive("ks", ks)?;
+    check_positive("wavelength_um", wavelength_um)?;
+    let radius_px = airy_first_zero_um(na, wavelength_um) / ks;
+    // Written so that overflow (na·ks = inf) and underflow both fail.
+    if !(radius_px >= MIN_AIRY_RADIUS_PX) {
+        return Err(OpticsError::AiryUnresolved {
+            na,
+            ks,
+            wavelength_um,
+            radius_px,
+            max_na_ks: max_na_ks(wavelength_um),
+        });
+    }
+    Ok(())
+}
 
 /// How each kernel pixel integrates the Airy intensity over its area.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -124,8 +174,10 @@ fn lut() -> &'static [f64] {
 #[inline]
 fn airy_fast(table: &[f64], v: f64) -> f64 {
     let t = v * LUT_STEP_INV;
-    let i = t as usize;
-    if i + 1 < table.len() {
+    // Compared as floats: `t as usize` saturates for huge `v`, and `i + 1`
+    // would then wrap.
+    if t < (table.len() - 1) as f64 {
+        let i = t as usize;
         let f = t - i as f64;
         table[i] + f * (table[i + 1] - table[i])
     } else {
@@ -138,16 +190,14 @@ pub fn auto_supersample(na: f64, ks: f64, wavelength_um: f64) -> usize {
     let period_px = wavelength_um / (2.0 * na * ks);
     let s = (8.0 / period_px).ceil();
     if s.is_finite() {
-        s.clamp(2.0, 12.0) as usize
+        s.clamp(2.0, MAX_AUTO_SUPERSAMPLE as f64) as usize
     } else {
-        12
+        MAX_AUTO_SUPERSAMPLE
     }
 }
 
 fn check_airy_args(na: f64, ks: f64, opts: &AiryOptions) -> Result<usize> {
-    check_positive("na", na)?;
-    check_positive("ks", ks)?;
-    check_positive("wavelength_um", opts.wavelength_um)?;
+    check_airy_resolved(na, ks, opts.wavelength_um)?;
     Ok(match opts.supersample {
         Supersample::Auto => auto_supersample(na, ks, opts.wavelength_um),
         Supersample::Fixed(s) if s == 0 || s > 16 => {
@@ -167,7 +217,9 @@ fn check_airy_args(na: f64, ks: f64, opts: &AiryOptions) -> Result<usize> {
 /// supersampling, normalised to sum 1.
 ///
 /// # Errors
-/// `kd` even or zero; `na`, `ks` or the wavelength not finite and positive.
+/// `kd` even, zero or above [`crate::MAX_KERNEL_SIZE`]; `na`, `ks` or the
+/// wavelength not finite and positive; an unresolvable pattern
+/// ([`check_airy_resolved`]).
 pub fn airy_kernel(na: f64, kd: usize, ks: f64, wavelength_um: f64) -> Result<Kernel> {
     airy_kernel_with(
         na,
@@ -185,7 +237,8 @@ pub fn airy_kernel(na: f64, kd: usize, ks: f64, wavelength_um: f64) -> Result<Ke
 /// # Errors
 /// As [`airy_kernel`], plus `Fixed(s)` with `s` outside `1..=16`.
 pub fn airy_kernel_with(na: f64, kd: usize, ks: f64, opts: &AiryOptions) -> Result<Kernel> {
-    check_odd("kd", kd)?;
+    check_kernel_size("kd", kd)?;
+    check_airy_args(na, ks, opts)?;
     let mut a = Array2::zeros((kd, kd));
     fill_airy(a.view_mut(), na, ks, opts)?;
     Ok(Kernel::from_normalised_unchecked(a))
@@ -210,7 +263,7 @@ pub fn fill_airy(
             got: (r, c),
         });
     }
-    check_odd("kd", r)?;
+    check_kernel_size("kd", r)?;
     let s = check_airy_args(na, ks, opts)?;
     let table = lut();
     let vpp = 2.0 * std::f64::consts::PI * na * ks / opts.wavelength_um; // v per pixel

@@ -14,7 +14,10 @@
 //! has its mid-depth `z_m` and the weight `α_m` is its volume fraction
 //! (`∝ Δz − Δ(z³)/3`). The default, [`DefocusMixture::default`], is
 //! `M = 3`, `τ = 0.5`: sigmas `(2/3, 1, 4/3) · G_s`, weights
-//! `(0.2647, 0.4706, 0.2647)`. The mixture's second moment per axis is
+//! `(7/27, 13/27, 7/27) ≈ (0.2593, 0.4815, 0.2593)` (the slabs
+//! `[−1, −1/3]`, `[−1/3, 1/3]`, `[1/3, 1]` of the unit sphere hold
+//! `28/81`, `52/81`, `28/81` of its `4/3`; checked against a numerical
+//! integration of the slab volumes in `tests/kernels.rs`). The mixture's second moment per axis is
 //! `G_s² · Σ α_m (1 + τ z_m)²`, available as
 //! [`DefocusMixture::variance_factor`]. Any other `M`, scales and weights
 //! can be given with [`DefocusMixture::new`]; [`DefocusMixture::single`]
@@ -154,6 +157,12 @@ impl DefocusMixture {
     }
 }
 
+/// The largest Gaussian sigma (pixels) a profile may have. Far below it a
+/// truncated Gaussian is already a box filter of its kernel; at it, the
+/// per-pixel CDF differences (≈ 4e-7) are still resolved to ~1e-10 in double
+/// precision (at 1e15 they would be rounding noise, at 1e300 zero).
+pub const MAX_SIGMA_PX: f64 = 1e6;
+
 /// Standard normal CDF.
 fn phi(x: f64) -> f64 {
     0.5 * libm::erfc(-x * std::f64::consts::FRAC_1_SQRT_2)
@@ -164,10 +173,19 @@ fn phi(x: f64) -> f64 {
 /// allocation).
 ///
 /// # Errors
-/// Even or empty `out`; `sigma` not finite and positive.
+/// Even or empty `out`; `sigma` not finite and positive, or above
+/// [`MAX_SIGMA_PX`].
 pub fn gaussian_profile_into(out: &mut [f64], sigma: f64) -> Result<()> {
     check_odd("gaussian profile length", out.len())?;
     check_positive("gs", sigma)?;
+    if sigma > MAX_SIGMA_PX {
+        return Err(OpticsError::InvalidParameter {
+            name: "gs",
+            value: sigma,
+            reason: "a Gaussian sigma must be <= 1e6 pixels (wider, it is a flat box that \
+                     double precision cannot resolve)",
+        });
+    }
     let h = (out.len() / 2) as isize;
     let inv = 1.0 / sigma;
     let mut sum = 0.0;
@@ -195,9 +213,10 @@ pub fn gaussian_kernel(gk: usize, sigma: f64) -> Result<Kernel> {
 /// `gs` pixels and the given mixture (see module docs).
 ///
 /// # Errors
-/// `gk` even or zero; `gs` not finite and positive.
+/// `gk` even, zero or above [`crate::MAX_KERNEL_SIZE`]; `gs` not finite and
+/// positive, or a component sigma above [`MAX_SIGMA_PX`].
 pub fn defocus_kernel(gk: usize, gs: f64, mixture: &DefocusMixture) -> Result<Kernel> {
-    check_odd("gk", gk)?;
+    crate::error::check_kernel_size("gk", gk)?;
     check_positive("gs", gs)?;
     let mut k = Array2::<f64>::zeros((gk, gk));
     let mut prof = vec![0.0; gk];

@@ -21,6 +21,42 @@ pub enum OpticsError {
         /// The offending size.
         value: usize,
     },
+    /// A kernel size above [`crate::MAX_KERNEL_SIZE`].
+    #[error(
+        "kernel size `{name}` = {value} is above the limit of {max} pixels (a {max}-pixel kernel \
+         centred on any pixel of the largest image dgmn generates, 4096 pixels, already covers all of it)"
+    )]
+    KernelSizeLimit {
+        /// Parameter name.
+        name: &'static str,
+        /// The offending size.
+        value: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The Airy pattern is too small for the kernel's pixel integration to
+    /// resolve (see [`crate::airy::MIN_AIRY_RADIUS_PX`]).
+    #[error(
+        "`ks` = {} µm/px with `na` = {} puts the Airy first dark ring at {} px, below the \
+         {} px the kernel's pixel integration resolves (1/{} px sub-samples); at this NA and \
+         λ = {} µm use ks <= {} (NA·ks <= {}): the diffraction pattern is then a point \
+         within one pixel anyway",
+        num(*ks), num(*na), num(*radius_px), num(crate::airy::MIN_AIRY_RADIUS_PX),
+        crate::airy::MAX_AUTO_SUPERSAMPLE, num(*wavelength_um), num(*max_na_ks / *na),
+        num(*max_na_ks)
+    )]
+    AiryUnresolved {
+        /// Numerical aperture.
+        na: f64,
+        /// Kernel scale, µm per pixel.
+        ks: f64,
+        /// Wavelength, µm.
+        wavelength_um: f64,
+        /// First-dark-ring radius in pixels.
+        radius_px: f64,
+        /// The largest `NA · ks` at this wavelength.
+        max_na_ks: f64,
+    },
     /// A kernel array does not satisfy the kernel contract.
     #[error("invalid kernel: {0}")]
     InvalidKernel(String),
@@ -79,6 +115,34 @@ pub(crate) fn check_odd(name: &'static str, value: usize) -> Result<()> {
         Ok(())
     } else {
         Err(OpticsError::EvenKernelSize { name, value })
+    }
+}
+
+/// Check that a kernel size is a positive odd integer no larger than
+/// [`crate::MAX_KERNEL_SIZE`].
+///
+/// # Errors
+/// [`OpticsError::EvenKernelSize`], [`OpticsError::KernelSizeLimit`].
+pub fn check_kernel_size(name: &'static str, value: usize) -> Result<()> {
+    check_odd(name, value)?;
+    if value > crate::MAX_KERNEL_SIZE {
+        return Err(OpticsError::KernelSizeLimit {
+            name,
+            value,
+            max: crate::MAX_KERNEL_SIZE,
+        });
+    }
+    Ok(())
+}
+
+/// A number for an error message: as it is, except that very large or very
+/// small magnitudes use scientific notation (`1e308`, not 309 digits).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && v != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

@@ -27,12 +27,22 @@ pub mod kernel;
 pub mod motion;
 
 pub use airy::{
-    AiryOptions, DEFAULT_WAVELENGTH_UM, Supersample, airy_encircled_energy, airy_first_zero_um,
-    airy_intensity, airy_kernel, airy_kernel_with, auto_supersample, fill_airy,
+    AiryOptions, DEFAULT_WAVELENGTH_UM, MAX_AUTO_SUPERSAMPLE, MIN_AIRY_RADIUS_PX, Supersample,
+    airy_encircled_energy, airy_first_zero_um, airy_intensity, airy_kernel, airy_kernel_with,
+    auto_supersample, check_airy_resolved, fill_airy, max_na_ks,
 };
 pub use compose::{compose, compose_cropped};
-pub use defocus::{DefocusMixture, defocus_kernel, gaussian_kernel, gaussian_profile_into};
-pub use error::{OpticsError, Result};
+pub use defocus::{
+    DefocusMixture, MAX_SIGMA_PX, defocus_kernel, gaussian_kernel, gaussian_profile_into,
+};
+pub use error::{OpticsError, Result, check_kernel_size, num};
+
+/// The largest kernel side (pixels) any kernel of this crate may have:
+/// `2 · 4096 − 1`, a kernel that, centred on any pixel of a 4096-pixel image
+/// (the largest `dgmn synth` makes), covers the whole image. Renderers
+/// bound kernels by their image too (see `dgmn_degrade`); this limit keeps
+/// image-free uses (`dgmn kernel`) from asking for gigabytes.
+pub const MAX_KERNEL_SIZE: usize = 8191;
 pub use fft::{
     ConvWork, FftConvolver, Spectrum, convolve_direct, convolve_full, convolve_sparse_into,
     good_fft_size,

@@ -227,3 +227,48 @@ fn crop_negligible_keeps_mass() {
     let mc = c.moments();
     assert!((m.var_x - mc.var_x).abs() < 1e-6);
 }
+
+/// The default mixture's weights are the volume fractions of three slabs of
+/// equal thickness of a sphere, checked independently of the closed form in
+/// `defocus.rs`: by counting the points of a 3-D lattice inside the unit
+/// ball per slab, and against the exact fractions 7/27, 13/27, 7/27.
+#[test]
+fn default_mixture_weights_are_sphere_slab_volumes() {
+    let n = 240usize; // lattice points per axis over [-1, 1]
+    let step = 2.0 / n as f64;
+    let mut counts = [0u64; 3];
+    for a in 0..n {
+        let z = -1.0 + (a as f64 + 0.5) * step;
+        let slab = (((z + 1.0) / (2.0 / 3.0)) as usize).min(2);
+        for b in 0..n {
+            let y = -1.0 + (b as f64 + 0.5) * step;
+            for c in 0..n {
+                let x = -1.0 + (c as f64 + 0.5) * step;
+                if x * x + y * y + z * z <= 1.0 {
+                    counts[slab] += 1;
+                }
+            }
+        }
+    }
+    let total: u64 = counts.iter().sum();
+    let mix = DefocusMixture::default();
+    let exact = [7.0 / 27.0, 13.0 / 27.0, 7.0 / 27.0];
+    for m in 0..3 {
+        let lattice = counts[m] as f64 / total as f64;
+        assert!(
+            (mix.weights()[m] - lattice).abs() < 2e-3,
+            "slab {m}: code {} vs lattice {lattice}",
+            mix.weights()[m]
+        );
+        assert!(
+            (mix.weights()[m] - exact[m]).abs() < 1e-12,
+            "slab {m}: code {} vs exact {}",
+            mix.weights()[m],
+            exact[m]
+        );
+    }
+    let scales = [2.0 / 3.0, 1.0, 4.0 / 3.0];
+    for (s, e) in mix.scales().iter().zip(scales) {
+        assert!((s - e).abs() < 1e-12, "{s} vs {e}");
+    }
+}

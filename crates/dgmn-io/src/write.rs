@@ -1,0 +1,372 @@
+//! Encoding and atomic writing.
+
+use std::fs;
+use std::io::{Cursor, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::codecs::tiff::TiffEncoder;
+use image::{ExtendedColorType, ImageEncoder};
+use ndarray::Array2;
+use ndarray_npy::WriteNpyExt;
+
+use crate::read::{check_finite, check_nonempty};
+use crate::{
+    BitDepth, FileKind, INCOMPRESSIBLE_MEAN_DIFF_16, IoError, PNG_FILTER, PngCompression, io_err,
+    memory_path,
+};
+
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Whether a file name is one of [`write_atomic`]'s temporary names (`.<name>.<pid>-<n>.tmp`),
+/// so that a resuming job can ignore or delete leftovers of a killed run.
+pub fn is_temporary_name(file_name: &str) -> bool {
+    file_name.starts_with('.') && file_name.ends_with(".tmp")
+}
+
+/// Write `bytes` to `path` atomically: write a temporary file in the same directory, then rename
+/// it over `path`. Readers never see a partial file under `path`. No `fsync` (fast; a power cut
+/// may lose the data but not leave it half-written under the final name on journalled file
+/// systems); use [`write_atomic_synced`] for that.
+pub fn write_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    write_atomic_impl(path.as_ref(), bytes, false)
+}
+
+/// As [`write_atomic`], but `fsync`s the temporary file before the rename.
+pub fn write_atomic_synced(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    write_atomic_impl(path.as_ref(), bytes, true)
+}
+
+fn write_atomic_impl(path: &Path, bytes: &[u8], sync: bool) -> Result<(), IoError> {
+    let (dir, tmp) = temporary_for(path)?;
+    let result = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        if sync {
+            f.sync_all()?;
+        }
+        drop(f);
+        fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = fs::remove_file(&tmp);
+        return Err(create_err(path, &dir, e));
+    }
+    Ok(())
+}
+
+/// A file written in pieces and published atomically: the data go to a temporary name in the
+/// same directory (as [`write_atomic`]'s), and [`AtomicFile::commit`] renames it over the final
+/// name. Dropped without a commit, the temporary is removed. For files too large to build in
+/// memory first (the manifest of a large dataset).
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<fs::File>>,
+}
+
+impl std::fmt::Debug for AtomicFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "AtomicFile({})", self.path.display())
+    }
+}
+
+impl AtomicFile {
+    /// Start writing `path`.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] when the temporary cannot be created (missing directory, permissions).
+    pub fn create(path: impl AsRef<Path>) -> Result<Self, IoError> {
+        let path = path.as_ref().to_path_buf();
+        let (dir, tmp) = temporary_for(&path)?;
+        let f = fs::File::create(&tmp).map_err(|e| create_err(&path, &dir, e))?;
+        Ok(AtomicFile {
+            path,
+            tmp,
+            out: Some(std::io::BufWriter::with_capacity(1 << 16, f)),
+        })
+    }
+
+    /// Append bytes.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the final path (a full disk, …).
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), IoError> {
+        let out = self.out.as_mut().expect("not committed");
+        out.write_all(bytes).map_err(|e| io_err(&self.path, e))
+    }
+
+    /// Flush and rename the temporary over the final name.
+    ///
+    /// # Errors
+    /// [`IoError::Io`] naming the final path.
+    pub fn commit(mut self) -> Result<(), IoError> {
+        let out = self.out.take().expect("not committed");
+        let r = out.into_inner().map_err(|e| e.into_error()).and_then(|f| {
+            drop(f);
+            fs::rename(&self.tmp, &self.path)
+        });
+        r.map_err(|e| io_err(&self.path, e))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.out.is_some() {
+            self.out = None;
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// The directory and a fresh temporary name for `path`.
+fn temporary_for(path: &Path) -> Result<(PathBuf, PathBuf), IoError> {
+    let file_name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| IoError::Encode {
+            path: path.to_path_buf(),
+            detail: "the path has no (UTF-8) file name".into(),
+        })?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
+    let tmp = dir.join(format!(".{file_name}.{}-{n}.tmp", std::process::id()));
+    Ok((dir, tmp))
+}
+
+fn create_err(path: &Path, dir: &Path, e: std::io::Error) -> IoError {
+    if e.kind() == std::io::ErrorKind::NotFound {
+        IoError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                e.kind(),
+                format!("cannot create the file (does {} exist?)", dir.display()),
+            ),
+        }
+    } else {
+        io_err(path, e)
+    }
+}
+
+fn check_image(path: &Path, img: &Array2<f32>) -> Result<(), IoError> {
+    check_nonempty(path, img.dim())?;
+    check_finite(path, img.iter().map(|&v| v as f64), img.ncols())
+}
+
+/// Quantise one value: clamp to `[0, 1]`, scale by `max`, round to nearest (half up).
+///
+/// The value `v·max + 0.5` is non-negative, so truncating it (`as`) is its floor: exactly the
+/// same result as `.floor()`, without the libm call that `f32::floor` compiles to on baseline
+/// x86-64 (a stored 16-bit 230×230 encode went from 225 to 199 µs).
+#[inline]
+pub(crate) fn quantise(v: f32, max: f32) -> f32 {
+    ((v.clamp(0.0, 1.0) * max + 0.5) as u32) as f32
+}
+
+/// Fill `samples` with the quantised image in native-endian byte order (what the `image`
+/// encoders take).
+fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
+    samples.clear();
+    match depth {
+        BitDepth::Eight => {
+            samples.reserve(img.len());
+            samples.extend(img.iter().map(|&v| quantise(v, 255.0) as u8));
+        }
+        BitDepth::Sixteen => {
+            samples.reserve(img.len() * 2);
+            for &v in img.iter() {
+                samples.extend_from_slice(&(quantise(v, 65535.0) as u16).to_ne_bytes());
+            }
+        }
+    }
+}
+
+fn color_type(depth: BitDepth) -> ExtendedColorType {
+    match depth {
+        BitDepth::Eight => ExtendedColorType::L8,
+        BitDepth::Sixteen => ExtendedColorType::L16,
+    }
+}
+
+/// Encode a gray image as PNG in memory (clamped to `[0, 1]`, rounded to `depth`), with the
+/// fast settings ([`PngCompression::Auto`], filter [`PNG_FILTER`]).
+///
+/// # Errors
+/// [`IoError::Empty`] and [`IoError::NonFinite`] (NaN/inf pixels), [`IoError::Encode`].
+pub fn encode_png(img: &Array2<f32>, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+    let mut samples = Vec::new();
+    let mut out = Vec::new();
+    encode_png_into(img, depth, &mut samples, &mut out)?;
+    Ok(out)
+}
+
+/// As [`encode_png`], reusing two buffers (`samples`: the quantised pixels; `out`: the PNG
+/// bytes, cleared first) so that a loop writing many images does not reallocate.
+pub fn encode_png_into(
+    img: &Array2<f32>,
+    depth: BitDepth,
+    samples: &mut Vec<u8>,
+    out: &mut Vec<u8>,
+) -> Result<(), IoError> {
+    encode_png_with(img, depth, PngCompression::Auto, samples, out)
+}
+
+/// Mean absolute horizontal difference over every 8th row, in units of one sample step.
+fn sampled_mean_diff(img: &Array2<f32>, max: f32) -> f32 {
+    let (h, w) = img.dim();
+    if w < 2 {
+        return 0.0;
+    }
+    let (mut sum, mut n) = (0.0f32, 0usize);
+    for r in (0..h).step_by(8) {
+        let row = img.row(r);
+        let mut acc = 0.0f32;
+        for c in 1..w {
+            acc += (row[c].clamp(0.0, 1.0) - row[c - 1].clamp(0.0, 1.0)).abs();
+        }
+        sum += acc;
+        n += w - 1;
+    }
+    sum / n as f32 * max
+}
+
+/// PNG encoding with an explicit deflate strategy (see [`PngCompression`]).
+pub fn encode_png_with(
+    img: &Array2<f32>,
+    depth: BitDepth,
+    compression: PngCompression,
+    samples: &mut Vec<u8>,
+    out: &mut Vec<u8>,
+) -> Result<(), IoError> {
+    let path = memory_path();
+    check_image(&path, img)?;
+    let (comp, filter) = match compression {
+        PngCompression::Auto => {
+            if depth == BitDepth::Sixteen
+                && sampled_mean_diff(img, 65535.0) > INCOMPRESSIBLE_MEAN_DIFF_16
+            {
+                (CompressionType::Uncompressed, FilterType::NoFilter)
+            } else {
+                (CompressionType::Fast, PNG_FILTER)
+            }
+        }
+        PngCompression::Fast => (CompressionType::Fast, PNG_FILTER),
+        PngCompression::Stored => (CompressionType::Uncompressed, FilterType::NoFilter),
+        PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
+    };
+    quantise_into(img, depth, samples);
+    out.clear();
+    let (h, w) = img.dim();
+    let enc = PngEncoder::new_with_quality(&mut *out, comp, filter);
+    enc.write_image(samples, w as u32, h as u32, color_type(depth))
+        .map_err(|e| IoError::Encode {
+            path,
+            detail: e.to_string(),
+        })
+}
+
+/// Encode a gray image as TIFF in memory (clamped, rounded to `depth`, uncompressed).
+pub fn encode_tiff(img: &Array2<f32>, depth: BitDepth) -> Result<Vec<u8>, IoError> {
+    let path = memory_path();
+    check_image(&path, img)?;
+    let mut samples = Vec::new();
+    quantise_into(img, depth, &mut samples);
+    let (h, w) = img.dim();
+    let mut cur = Cursor::new(Vec::new());
+    TiffEncoder::new(&mut cur)
+        .write_image(&samples, w as u32, h as u32, color_type(depth))
+        .map_err(|e| IoError::Encode {
+            path,
+            detail: e.to_string(),
+        })?;
+    Ok(cur.into_inner())
+}
+
+/// Write a gray image, the format chosen by the extension: `.png` or `.tif`/`.tiff` (clamped to
+/// `[0, 1]`, rounded to `depth`), or `.npy` (`float32`, values as they are; `depth` ignored).
+/// Written atomically ([`write_atomic`]).
+///
+/// # Errors
+/// [`IoError::UnsupportedExtension`], [`IoError::Empty`], [`IoError::NonFinite`] (NaN/inf pixels
+/// are refused for every format), [`IoError::Io`].
+pub fn write_gray(
+    path: impl AsRef<Path>,
+    img: &Array2<f32>,
+    depth: BitDepth,
+) -> Result<(), IoError> {
+    let path = path.as_ref();
+    let kind = FileKind::from_path(path)?;
+    check_image(path, img)?;
+    let with_path = |e: IoError| match e {
+        IoError::Encode { detail, .. } => IoError::Encode {
+            path: path.to_path_buf(),
+            detail,
+        },
+        other => other,
+    };
+    let bytes = match kind {
+        FileKind::Png => encode_png(img, depth).map_err(with_path)?,
+        FileKind::Tiff => encode_tiff(img, depth).map_err(with_path)?,
+        FileKind::Npy => {
+            let mut buf = Vec::with_capacity(img.len() * 4 + 128);
+            img.as_standard_layout()
+                .write_npy(&mut buf)
+                .map_err(|e| IoError::Encode {
+                    path: path.to_path_buf(),
+                    detail: e.to_string(),
+                })?;
+            buf
+        }
+    };
+    write_atomic(path, &bytes)
+}
+
+/// Write a 2-D `f64` array (e.g. a kernel) as a `float64` `.npy` file, atomically. Values are
+/// written as they are (NaN/inf refused). The extension is not checked.
+pub fn write_npy_f64(path: impl AsRef<Path>, arr: &Array2<f64>) -> Result<(), IoError> {
+    let path = path.as_ref();
+    check_nonempty(path, arr.dim())?;
+    check_finite(path, arr.iter().copied(), arr.ncols())?;
+    let mut buf = Vec::with_capacity(arr.len() * 8 + 128);
+    arr.as_standard_layout()
+        .write_npy(&mut buf)
+        .map_err(|e| IoError::Encode {
+            path: path.to_path_buf(),
+            detail: e.to_string(),
+        })?;
+    write_atomic(path, &buf)
+}
+
+/// Write an 8-bit RGB image (`rgb` is row-major `R, G, B` bytes, `width × height × 3` of them)
+/// as PNG, atomically (for panels and figures).
+pub fn write_rgb_png(
+    path: impl AsRef<Path>,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+) -> Result<(), IoError> {
+    let path = path.as_ref();
+    check_nonempty(path, (height as usize, width as usize))?;
+    let expected = width as usize * height as usize * 3;
+    if rgb.len() != expected {
+        return Err(IoError::Encode {
+            path: path.to_path_buf(),
+            detail: format!(
+                "buffer has {} bytes, {width}×{height} RGB needs {expected}",
+                rgb.len()
+            ),
+        });
+    }
+    let mut out = Vec::new();
+    PngEncoder::new_with_quality(&mut out, CompressionType::Default, FilterType::Adaptive)
+        .write_image(rgb, width, height, ExtendedColorType::Rgb8)
+        .map_err(|e| IoError::Encode {
+            path: path.to_path_buf(),
+            detail: e.to_string(),
+        })?;
+    write_atomic(path, &out)
+}

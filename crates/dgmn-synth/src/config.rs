@@ -10,6 +10,12 @@ use crate::SynthError;
 pub const MAX_SIZE: usize = 4096;
 /// Smallest accepted image side (pixels).
 pub const MIN_SIZE: usize = 16;
+/// Largest accepted number of samples: ten million pairs (about 1.2 TB of
+/// 230×230 16-bit PNGs, ten million files per directory). The manifest of
+/// a dataset is written in one piece and merged in memory (about 250 bytes
+/// per row), and the indices to do are listed before a run; far larger
+/// counts are a mistake rather than a dataset (split them into datasets).
+pub const MAX_COUNT: u64 = 10_000_000;
 
 /// One centre of the parameter cloud: a fit (or a hand-written parameter file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,6 +83,13 @@ impl SynthConfig {
         if self.count == 0 {
             return bad("--count must be at least 1 (got 0)".into());
         }
+        if self.count > MAX_COUNT {
+            return bad(format!(
+                "--count {} is above the limit of {MAX_COUNT} samples per dataset (ten million \
+                 pairs, about 1.2 TB at 230×230 16-bit); split it into several datasets",
+                self.count
+            ));
+        }
         if !(MIN_SIZE..=MAX_SIZE).contains(&self.size) {
             return bad(format!(
                 "--size {} must be between {MIN_SIZE} and {MAX_SIZE} pixels",
@@ -102,6 +115,13 @@ impl SynthConfig {
         self.render
             .validate()
             .map_err(|e| SynthError::Settings(format!("render options: {e}")))?;
+        dgmn_degrade::check_ranges_resolvable(&self.ranges, &self.render)
+            .map_err(|e| SynthError::Settings(format!("parameter ranges: {e}")))?;
+        for c in &self.centres {
+            c.params
+                .validate()
+                .map_err(|e| SynthError::Settings(format!("fit {}: {e}", c.name)))?;
+        }
         Ok(())
     }
 }
@@ -218,6 +238,57 @@ impl DatasetInfo {
         let mut diffs = Vec::new();
         diff_values("", &a, &b, &mut diffs);
         (!diffs.is_empty()).then(|| diffs.join(", "))
+    }
+}
+
+/// What to do with a dataset directory's `dataset.toml` before a run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Identity {
+    /// No `dataset.toml` and no samples: a new dataset; write ours.
+    New,
+    /// The existing `dataset.toml` describes the same samples: resume.
+    Same,
+}
+
+impl DatasetInfo {
+    /// Decide whether a run with `self` may use a directory that holds
+    /// `existing` (the text of its `dataset.toml`, if there is one) and
+    /// `sample_files` sample images. Samples without a `dataset.toml` are
+    /// refused: nothing tells which settings made them, and keeping them
+    /// would mix datasets silently.
+    ///
+    /// # Errors
+    /// [`SynthError::Identity`]: other settings (naming them), a malformed
+    /// `dataset.toml`, or samples without one (saying what to do).
+    pub fn check_identity(
+        &self,
+        dir: &str,
+        existing: Option<&str>,
+        sample_files: u64,
+    ) -> Result<Identity, SynthError> {
+        match existing {
+            Some(text) => {
+                let theirs = DatasetInfo::from_toml(text).map_err(|e| {
+                    SynthError::Identity(format!(
+                        "{dir}/dataset.toml is malformed ({e}); restore it, or use a new --out"
+                    ))
+                })?;
+                match self.differences(&theirs) {
+                    Some(diff) => Err(SynthError::Identity(format!(
+                        "{dir} was generated with other settings ({diff}); use a new --out \
+                         directory or the same settings"
+                    ))),
+                    None => Ok(Identity::Same),
+                }
+            }
+            None if sample_files > 0 => Err(SynthError::Identity(format!(
+                "{dir} holds {sample_files} sample files but no dataset.toml, so nothing tells \
+                 which settings made them (a rerun would keep them as if they were ours). \
+                 Restore {dir}/dataset.toml, or delete {dir}/sharp and {dir}/degraded (or use a \
+                 new --out) to start over"
+            ))),
+            None => Ok(Identity::New),
+        }
     }
 }
 

@@ -10,9 +10,12 @@
 //! depend on the number of threads, on sharding ([`shard`]) or on the order
 //! of generation, and any one can be regenerated bit-identically.
 //!
-//! This crate does no file I/O; the command line (`dgmn synth`) owns the
-//! directories, atomic writes, resume and merging of manifests
-//! ([`manifest`]).
+//! This crate does no file I/O; it decides, and the command line (`dgmn
+//! synth`) reads and writes: the directories, atomic writes, resume and
+//! merging of manifests ([`manifest`]) are the CLI's, while the rules are
+//! here: which samples a rerun may keep ([`verify`]), whether a directory
+//! holds this dataset ([`DatasetInfo::check_identity`]), and how a parallel
+//! run stops and counts what it finished ([`run`]).
 
 pub mod config;
 pub mod generate;
@@ -20,13 +23,18 @@ pub mod jitter;
 pub mod manifest;
 pub mod plan;
 pub mod render;
+pub mod run;
 pub mod seed;
 pub mod shard;
+pub mod verify;
 
-pub use config::{Centre, DatasetInfo, SynthConfig, parse_params, parse_ranges, parse_shapes};
+pub use config::{
+    Centre, DatasetInfo, Identity, MAX_COUNT, SynthConfig, parse_params, parse_ranges, parse_shapes,
+};
 pub use generate::Generator;
 pub use plan::{Planner, SamplePlan, file_name};
 pub use render::SampleRenderer;
+pub use run::{RunFailure, RunReport, run_samples};
 pub use shard::Shard;
 
 /// Errors of dataset planning and generation.
@@ -44,4 +52,8 @@ pub enum SynthError {
     /// Manifest parts that cannot be joined.
     #[error("cannot merge manifests: {0}")]
     Merge(String),
+    /// A dataset directory that holds another dataset, or samples of
+    /// unknown settings.
+    #[error("{0}")]
+    Identity(String),
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use dgmn_degrade::{DgmnParams, Model, MotionModel, NoiseModel, RenderOptions};
 use dgmn_io::BitDepth;
 use serde_json::json;
@@ -64,16 +64,18 @@ impl ParamArgs {
     /// The parameters from the file and overrides, validated.
     pub fn load(&self) -> anyhow::Result<DgmnParams> {
         if self.params.is_none() && self.set.is_empty() {
-            bail!("give the parameters with --params FILE.toml and/or --set name=value,...");
+            return Err(crate::exit::usage(
+                "give the parameters with --params FILE.toml and/or --set name=value,...",
+            ));
         }
         let mut p = match &self.params {
             Some(path) => load_params_file(path)?,
             None => DgmnParams::default(),
         };
-        for list in &self.set {
-            p.apply_overrides(list)
-                .with_context(|| format!("--set {list:?}"))?;
-        }
+        // One list over every --set, so that a parameter given twice is an error.
+        let joined = self.set.join(",");
+        p.apply_overrides(&joined)
+            .with_context(|| format!("--set {}", self.set.join(" --set ")))?;
         Ok(p)
     }
 
@@ -82,7 +84,7 @@ impl ParamArgs {
         let motion: MotionModel = self
             .motion
             .parse()
-            .map_err(|e| anyhow::anyhow!("--motion: {e}"))?;
+            .map_err(|e| crate::exit::usage(format!("--motion: {e}")))?;
         let o = RenderOptions {
             motion,
             wavelength_um: self.wavelength,
@@ -102,16 +104,19 @@ fn load_params_file(path: &Path) -> anyhow::Result<DgmnParams> {
 /// Run `dgmn degrade`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = degrade(&args)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     Ok(())
 }
 
 fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
-    let model: Model = args.model.parse().context("--model")?;
+    let model: Model = args
+        .model
+        .parse()
+        .map_err(|e| crate::exit::usage(format!("--model: {e}")))?;
     let bits: BitDepth = args
         .bits
         .parse()
-        .map_err(|e: String| anyhow::anyhow!("--bits: {e}"))?;
+        .map_err(|e: String| crate::exit::usage(format!("--bits: {e}")))?;
     dgmn_io::FileKind::from_path(&args.out).context("--out")?;
     let params = args.params.load()?;
     let mut options = args.params.options()?;
@@ -122,7 +127,11 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
     let seed = match args.noise.trim().to_ascii_lowercase().as_str() {
         "model" => Some(args.seed),
         "none" => None,
-        other => bail!("--noise must be `model` or `none`, got {other:?}"),
+        other => {
+            return Err(crate::exit::usage(format!(
+                "--noise must be `model` or `none`, got {other:?}"
+            )));
+        }
     };
     let ideal = dgmn_io::read_gray(&args.ideal).context("--ideal")?;
     let out = dgmn_degrade::degrade(ideal.view(), &params, model, &options, seed)

@@ -3,7 +3,6 @@
 //! from a real photograph (`--from real.png`). Prints one JSON object describing
 //! what was written.
 
-use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
@@ -121,17 +120,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let bits: BitDepth = args
         .bits
         .parse()
-        .map_err(|e: String| anyhow::anyhow!("--bits: {e}"))?;
+        .map_err(|e: String| crate::exit::usage(format!("--bits: {e}")))?;
     dgmn_io::FileKind::from_path(&args.out).context("--out")?;
     let summary = match &args.from {
         Some(real) => from_real(&args, real, bits)?,
         None => generate(&args, bits)?,
     };
-    let mut stdout = std::io::stdout().lock();
-    match writeln!(stdout, "{}", serde_json::to_string_pretty(&summary)?) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => Ok(other?),
-    }
+    crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
+    Ok(())
 }
 
 fn generate(args: &Args, bits: BitDepth) -> anyhow::Result<serde_json::Value> {

@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use dgmn_degrade::{Model, psf, psf_parts};
 use dgmn_io::BitDepth;
 use serde_json::json;
@@ -35,12 +35,15 @@ pub struct Args {
 /// Run `dgmn kernel`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = kernel(&args)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     Ok(())
 }
 
 fn kernel(args: &Args) -> anyhow::Result<serde_json::Value> {
-    let model: Model = args.model.parse().context("--model")?;
+    let model: Model = args
+        .model
+        .parse()
+        .map_err(|e| crate::exit::usage(format!("--model: {e}")))?;
     let kind = args.kind.trim().to_ascii_lowercase();
     let out_kind = dgmn_io::FileKind::from_path(&args.out).context("--out")?;
     let params = args.params.load()?;
@@ -52,7 +55,11 @@ fn kernel(args: &Args) -> anyhow::Result<serde_json::Value> {
             .motion
             .context("motion kernel missing")?,
         "composite" => psf(&params, model, &options)?,
-        other => bail!("--kind must be diffraction, defocus, motion or composite, got {other:?}"),
+        other => {
+            return Err(crate::exit::usage(format!(
+                "--kind must be diffraction, defocus, motion or composite, got {other:?}"
+            )));
+        }
     };
     match out_kind {
         dgmn_io::FileKind::Npy => dgmn_io::write_npy_f64(&args.out, k.array())?,

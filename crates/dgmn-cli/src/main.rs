@@ -1,8 +1,16 @@
 //! `dgmn`: the command line of the DGMN droplet-image toolkit.
 //!
-//! `main` only parses and dispatches; each subcommand lives in its own module.
+//! `main` only parses, dispatches and maps the outcome to the exit code
+//! (0 done, 1 error, 2 usage, 130 interrupted; see [`exit`], where a
+//! subcommand finds [`exit::Interrupted`], [`exit::Usage`], `outln!` and
+//! `note!`); each subcommand lives in its own module.
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+#[macro_use]
+pub mod exit;
 
 mod degrade;
 mod fit;
@@ -38,9 +46,21 @@ enum Command {
     Synth(synth::Args),
 }
 
-fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    match cli.command {
+fn main() -> ExitCode {
+    exit::install_panic_hook();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout (code 0), errors to stderr (code 2).
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() {
+                exit::USAGE
+            } else {
+                exit::SUCCESS
+            });
+        }
+    };
+    let result = match cli.command {
         Command::Optimize(a) => optimize::run(a),
         Command::Ideal(a) => ideal::run(a),
         Command::Degrade(a) => degrade::run(a),
@@ -48,5 +68,10 @@ fn main() -> anyhow::Result<()> {
         Command::Metric(a) => metric::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
+    }
+    .and_then(|()| Ok(exit::flush_stdout()?));
+    match result {
+        Ok(()) => ExitCode::from(exit::SUCCESS),
+        Err(e) => ExitCode::from(exit::report(&e)),
     }
 }

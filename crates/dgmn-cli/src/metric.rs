@@ -42,12 +42,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let value = if similarity { 1.0 - distance } else { distance };
     if args.json {
         let orientation = if similarity { "similarity" } else { "distance" };
-        println!(
+        crate::outln!(
             "{}",
             serde_json::json!({ "metric": metric.name(), "orientation": orientation, "value": value })
-        );
+        )?;
     } else {
-        println!("{value:.6}");
+        crate::outln!("{value:.6}")?;
     }
     Ok(())
 }

@@ -6,7 +6,6 @@ use dgmn_benchfns::{BenchFn, Benchmark, DEFAULT_SHIFT_FRACTION};
 use dgmn_optim::algorithms::{AlgoSpec, SaboVariant};
 use dgmn_optim::{Budget, EvalMode, NoObserver, Optimizer};
 use serde::Serialize;
-use std::io::Write;
 
 /// Arguments of `dgmn optimize`.
 #[derive(Debug, clap::Args)]
@@ -131,14 +130,18 @@ fn build(
 
 /// Run `dgmn optimize`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let func: BenchFn = args.func.parse()?;
-    let spec: AlgoSpec = args.algo.parse()?;
-    let mode = parse_mode(&args.mode)?;
+    use crate::exit::usage;
+    let func: BenchFn = args.func.parse().map_err(|e| usage(format!("--fn: {e}")))?;
+    let spec: AlgoSpec = args
+        .algo
+        .parse()
+        .map_err(|e| usage(format!("--algo: {e}")))?;
+    let mode = parse_mode(&args.mode).map_err(usage)?;
     if args.iters == 0 {
-        bail!("--iters must be at least 1");
+        return Err(usage("--iters must be at least 1"));
     }
     if args.max_evals == Some(0) {
-        bail!("--max-evals must be at least 1");
+        return Err(usage("--max-evals must be at least 1"));
     }
     let bench = if args.shifted {
         Benchmark::shifted_by(
@@ -176,9 +179,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         stop_reason: res.stop_reason,
         history: res.history,
     };
-    let mut stdout = std::io::stdout().lock();
-    serde_json::to_writer(&mut stdout, &out)?;
-    writeln!(stdout)?;
+    crate::outln!("{}", serde_json::to_string(&out)?)?;
     Ok(())
 }
 

@@ -14,10 +14,14 @@
 //! manifest.part-K-of-M.csv     the rows of shard K of M
 //! ```
 //!
+//! Identity: a rerun checks `dataset.toml` against its settings and
+//! refuses other settings; samples without a `dataset.toml` are refused
+//! (`dgmn_synth::DatasetInfo::check_identity`).
+//!
 //! Resume rule: a sample is complete when both of its PNGs exist under their
-//! final names and each is a whole PNG of the dataset's size and bit depth
-//! (signature, `IHDR` and the final `IEND` chunk are checked, which catches
-//! truncated files). Files are written by `dgmn_io::write_atomic` (a hidden
+//! final names and each passes `dgmn_synth::verify::check_sample_png`: every
+//! byte is read and every chunk CRC checked, the header is the dataset's size
+//! and bit depth. Files are written by `dgmn_io::write_atomic` (a hidden
 //! `.<name>.<pid>-<n>.tmp` in the same directory, then a rename), so a killed
 //! job leaves at most stray temporaries, which a rerun of the shard that owns
 //! them removes. Manifest rows are rebuilt from the deterministic
@@ -25,20 +29,21 @@
 //! uninterrupted one.
 
 use std::fs;
-use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use dgmn_io::BitDepth;
 use dgmn_synth::manifest::{self, MANIFEST_FILE};
 use dgmn_synth::shard::Shard;
-use dgmn_synth::{Centre, DatasetInfo, Generator, Planner, SynthConfig};
+use dgmn_synth::{Centre, DatasetInfo, Generator, Identity, Planner, SynthConfig};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ndarray::Array2;
 use rayon::prelude::*;
+
+use crate::exit::{Interrupted, usage};
 
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
@@ -112,56 +117,65 @@ pub fn run(args: Args) -> Result<()> {
         .clone()
         .expect("clap requires --out without --merge");
     let shard = match &args.shard {
-        Some(s) => s.parse::<Shard>()?,
+        Some(s) => s
+            .parse::<Shard>()
+            .map_err(|e| usage(format!("--shard: {e}")))?,
         None => Shard::WHOLE,
     };
     let bit_depth = match args.bit_depth {
         8 => BitDepth::Eight,
         16 => BitDepth::Sixteen,
-        b => bail!("--bit-depth {b}: only 8 and 16 are supported"),
+        b => {
+            return Err(usage(format!(
+                "--bit-depth {b}: only 8 and 16 are supported"
+            )));
+        }
     };
     let config = build_config(&args)?;
     let planner = Planner::new(config)?;
     if let Some(i) = args.index
         && i >= planner.config().count
     {
-        bail!(
+        return Err(usage(format!(
             "--index {i} is outside the dataset (--count {} gives indices 0..{})",
             planner.config().count,
             planner.config().count
-        );
+        )));
     }
-    let info = DatasetInfo::new(planner.config().clone(), args.bit_depth);
-    prepare_dataset(&out, &info)?;
-
+    // Plan one renderer before touching the directory: kernels too large
+    // for the image or for memory are refused here, not in the workers.
+    Generator::new(&planner)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("starting the worker threads")?;
+    let info = DatasetInfo::new(planner.config().clone(), args.bit_depth);
     let layout = Layout {
         root: out.clone(),
         size: planner.config().size,
         bits: args.bit_depth,
     };
+    prepare_dataset(&layout, &info)?;
 
     let count = planner.config().count;
-    let wanted: Vec<u64> = match args.index {
-        Some(i) => vec![i],
-        None => shard.indices(count).collect(),
+    let single = args.index;
+    layout.remove_stray_temporaries(shard, single)?;
+    let wanted = match single {
+        Some(_) => 1,
+        None => shard.len(count),
     };
-    pool.install(|| layout.remove_stray_temporaries(&wanted, shard, args.index.is_some()))?;
-    let todo: Vec<u64> = if args.index.is_some() {
-        wanted.clone()
-    } else {
-        pool.install(|| {
-            wanted
+    let todo: Vec<u64> = match single {
+        Some(i) => vec![i],
+        None => pool.install(|| {
+            let owned: Vec<u64> = shard.indices(count).collect();
+            owned
                 .par_iter()
                 .copied()
                 .filter(|&i| !layout.is_complete(i))
                 .collect()
-        })
+        }),
     };
-    let skipped = wanted.len() - todo.len();
+    let skipped = wanted - todo.len() as u64;
 
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -169,23 +183,22 @@ pub fn run(args: Args) -> Result<()> {
         // A second handler cannot be installed in one process; ignore that case.
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let bar = progress_bar(todo.len() as u64, args.quiet || args.index.is_some());
+    let bar = progress_bar(todo.len() as u64, args.quiet || single.is_some());
     if skipped > 0 {
-        eprintln!(
-            "resuming: {skipped} of {} samples already complete",
-            wanted.len()
+        crate::note!(
+            "resuming: {skipped} of {wanted} samples already complete (every byte of their \
+             files checked)"
         );
     }
     let t0 = Instant::now();
-    let result: Result<()> = pool.install(|| {
-        todo.par_iter().try_for_each_init(
-            || Worker::new(&planner),
-            |worker, &i| -> Result<()> {
-                if stop.load(Ordering::Relaxed) {
-                    bail!(Interrupted);
-                }
-                let worker = worker.as_mut().map_err(|e| anyhow!("{e}"))?;
-                worker.sample(&planner, &layout, i, bit_depth)?;
+    let outcome = pool.install(|| {
+        dgmn_synth::run_samples(
+            &planner,
+            &todo,
+            &stop,
+            Buffers::default,
+            |buf, plan, sharp, degraded| -> Result<()> {
+                buf.write(&layout, plan.index, sharp, degraded, bit_depth)?;
                 bar.inc(1);
                 Ok(())
             },
@@ -193,23 +206,32 @@ pub fn run(args: Args) -> Result<()> {
     });
     bar.finish_and_clear();
     let elapsed = t0.elapsed().as_secs_f64();
-    let done = bar.position();
-    if let Err(e) = result {
-        if e.is::<Interrupted>() {
-            eprintln!(
-                "interrupted after {done} new samples; rerun the same command to resume \
-                 (complete samples are kept)"
-            );
-            std::process::exit(130);
+    let report = match outcome {
+        Ok(r) => r,
+        Err(f) => {
+            return Err(f.error.context(format!(
+                "{} new samples were finished and are kept ({skipped} were already complete); \
+                 rerun the same command to go on",
+                f.written
+            )));
         }
-        return Err(e);
+    };
+    let done = report.written;
+    if report.stopped {
+        return Err(Interrupted::new(format!(
+            "{done} new samples written in this run ({} of {wanted} complete, {} to go); rerun \
+             the same command to resume (complete samples are kept)",
+            skipped + done,
+            wanted - skipped - done
+        ))
+        .into());
     }
 
-    if let Some(i) = args.index {
+    if let Some(i) = single {
         let plan = planner.plan(i)?;
-        println!("{}", planner.manifest_header());
-        println!("{}", planner.manifest_row(&plan));
-        eprintln!(
+        crate::outln!("{}", planner.manifest_header())?;
+        crate::outln!("{}", planner.manifest_row(&plan))?;
+        crate::note!(
             "sample {i} written to {} and {}",
             layout.sharp(i).display(),
             layout.degraded(i).display()
@@ -217,34 +239,39 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
 
-    let mut text = planner.manifest_header();
-    text.push('\n');
-    for i in shard.indices(count) {
-        text.push_str(&planner.manifest_row(&planner.plan(i)?));
-        text.push('\n');
-    }
     let manifest_path = if shard.is_whole() {
         out.join(MANIFEST_FILE)
     } else {
         out.join(manifest::part_file_name(shard))
     };
-    dgmn_io::write_atomic(&manifest_path, text.as_bytes())?;
+    // Streamed: a large dataset's manifest is not built in memory.
+    let mut file = dgmn_io::AtomicFile::create(&manifest_path)?;
+    let mut text = planner.manifest_header();
+    text.push('\n');
+    for i in shard.indices(count) {
+        text.push_str(&planner.manifest_row(&planner.plan(i)?));
+        text.push('\n');
+        if text.len() > 1 << 20 {
+            file.write_all(text.as_bytes())?;
+            text.clear();
+        }
+    }
+    file.write_all(text.as_bytes())?;
+    file.commit()?;
     let rate = if elapsed > 0.0 {
         done as f64 / elapsed
     } else {
         0.0
     };
-    eprintln!(
-        "{} samples in {} ({} new in {elapsed:.2} s, {rate:.0} pairs/s with {} threads, \
+    crate::note!(
+        "{wanted} samples in {} ({done} new in {elapsed:.2} s, {rate:.0} pairs/s with {} threads, \
          {skipped} already complete); manifest: {}",
-        wanted.len(),
         out.display(),
-        done,
         pool.current_num_threads(),
         manifest_path.display()
     );
     if !shard.is_whole() {
-        eprintln!(
+        crate::note!(
             "when all {} shards are done: dgmn synth --merge {}",
             shard.m(),
             out.display()
@@ -253,34 +280,24 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// One thread's generator and PNG buffers, made once per rayon worker.
-struct Worker {
-    generator: Generator,
+/// One worker's PNG buffers.
+#[derive(Default)]
+struct Buffers {
     samples: Vec<u8>,
     sharp_png: Vec<u8>,
     degraded_png: Vec<u8>,
 }
 
-impl Worker {
-    fn new(planner: &Planner) -> Result<Self> {
-        Ok(Worker {
-            generator: Generator::new(planner)?,
-            samples: Vec::new(),
-            sharp_png: Vec::new(),
-            degraded_png: Vec::new(),
-        })
-    }
-
-    /// Generate, encode and write sample `i` (degraded first, sharp last).
-    fn sample(
+impl Buffers {
+    /// Encode and write sample `i` (degraded first, sharp last).
+    fn write(
         &mut self,
-        planner: &Planner,
         layout: &Layout,
         i: u64,
+        sharp: &Array2<f32>,
+        degraded: &Array2<f32>,
         depth: BitDepth,
     ) -> Result<()> {
-        let plan = planner.plan(i)?;
-        let (sharp, degraded): (&Array2<f32>, &Array2<f32>) = self.generator.generate(&plan)?;
         dgmn_io::encode_png_into(sharp, depth, &mut self.samples, &mut self.sharp_png)?;
         dgmn_io::encode_png_into(degraded, depth, &mut self.samples, &mut self.degraded_png)?;
         dgmn_io::write_atomic(layout.degraded(i), &self.degraded_png)?;
@@ -288,18 +305,6 @@ impl Worker {
         Ok(())
     }
 }
-
-/// Ctrl-C was pressed: stop taking new samples.
-#[derive(Debug)]
-struct Interrupted;
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("interrupted")
-    }
-}
-
-impl std::error::Error for Interrupted {}
 
 fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(
@@ -367,9 +372,12 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
     config.seed = args.seed;
     config.count = args.count;
     config.size = args.size;
-    config.model = args.model.parse()?;
+    config.model = args
+        .model
+        .parse()
+        .map_err(|e| usage(format!("--model: {e}")))?;
     config.jitter = args.jitter;
-    config.shapes = dgmn_synth::parse_shapes(&args.shapes)?;
+    config.shapes = dgmn_synth::parse_shapes(&args.shapes).map_err(usage)?;
     config.ranges = ranges;
     if let Some(px) = args.px_per_um {
         config.droplet.px_per_um = px;
@@ -378,31 +386,27 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
 }
 
 /// Create the directories and write or check `dataset.toml`.
-fn prepare_dataset(out: &Path, info: &DatasetInfo) -> Result<()> {
+fn prepare_dataset(layout: &Layout, info: &DatasetInfo) -> Result<()> {
+    let out = &layout.root;
+    let path = out.join("dataset.toml");
+    let existing = match fs::read_to_string(&path) {
+        Ok(t) => Some(t),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+    };
+    let files = if existing.is_none() {
+        layout.count_dataset_files()?
+    } else {
+        0
+    };
+    let identity = info.check_identity(&out.display().to_string(), existing.as_deref(), files)?;
     for d in [out.to_path_buf(), out.join("sharp"), out.join("degraded")] {
         fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
     }
-    let path = out.join("dataset.toml");
-    let ours = info.to_toml()?;
-    match fs::read_to_string(&path) {
-        Ok(existing) => {
-            let theirs = DatasetInfo::from_toml(&existing)
-                .with_context(|| format!("{} is malformed", path.display()))?;
-            if let Some(diff) = info.differences(&theirs) {
-                bail!(
-                    "{} was generated with other settings ({diff}); use a new --out directory \
-                     or the same settings",
-                    out.display()
-                );
-            }
-            Ok(())
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            dgmn_io::write_atomic(&path, ours.as_bytes())?;
-            Ok(())
-        }
-        Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
+    if identity == Identity::New {
+        dgmn_io::write_atomic(&path, info.to_toml()?.as_bytes())?;
     }
+    Ok(())
 }
 
 /// Where the files of a dataset live, and how complete ones are recognised.
@@ -421,12 +425,40 @@ impl Layout {
         self.root.join("degraded").join(dgmn_synth::file_name(i))
     }
 
+    /// Sample images and manifests already in the directory (for the
+    /// identity check when `dataset.toml` is missing).
+    fn count_dataset_files(&self) -> Result<u64> {
+        let mut n = 0u64;
+        for (dir, ext) in [
+            (self.root.clone(), ".csv"),
+            (self.root.join("sharp"), ".png"),
+            (self.root.join("degraded"), ".png"),
+        ] {
+            let entries = match fs::read_dir(&dir) {
+                Ok(e) => e,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(e).with_context(|| format!("listing {}", dir.display())),
+            };
+            for entry in entries {
+                let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
+                if let Some(name) = entry.file_name().to_str()
+                    && name.ends_with(ext)
+                    && !dgmn_io::is_temporary_name(name)
+                    && (ext == ".png" || name.starts_with("manifest"))
+                {
+                    n += 1;
+                }
+            }
+        }
+        Ok(n)
+    }
+
     /// Remove temporaries left by a killed run for the samples this run owns.
-    fn remove_stray_temporaries(&self, wanted: &[u64], shard: Shard, single: bool) -> Result<()> {
+    fn remove_stray_temporaries(&self, shard: Shard, single: Option<u64>) -> Result<()> {
         for sub in ["sharp", "degraded"] {
             let dir = self.root.join(sub);
             for entry in fs::read_dir(&dir).with_context(|| format!("listing {}", dir.display()))? {
-                let entry = entry?;
+                let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
                 let name = entry.file_name();
                 let Some(name) = name.to_str() else { continue };
                 // dgmn-io's temporaries: `.<final name>.<pid>-<n>.tmp`.
@@ -439,10 +471,9 @@ impl Layout {
                 else {
                     continue;
                 };
-                let ours = if single {
-                    wanted.contains(&idx)
-                } else {
-                    shard.contains(idx)
+                let ours = match single {
+                    Some(i) => i == idx,
+                    None => shard.contains(idx),
                 };
                 if ours {
                     let p = entry.path();
@@ -454,36 +485,25 @@ impl Layout {
         Ok(())
     }
 
+    /// Whether sample `i` may be kept: both files pass
+    /// [`dgmn_synth::verify::check_sample_png`] (every byte read, every chunk
+    /// CRC checked).
     fn is_complete(&self, i: u64) -> bool {
-        png_is_complete(&self.sharp(i), self.size, self.bits)
-            && png_is_complete(&self.degraded(i), self.size, self.bits)
+        self.file_ok(&self.degraded(i)) && self.file_ok(&self.sharp(i))
     }
-}
 
-/// Whether `path` is a whole grayscale PNG of `size`×`size` and `bits` bits:
-/// signature, `IHDR` (width, height, bit depth, colour type 0) and a final
-/// `IEND` chunk. Reads 33 + 12 bytes, not the image.
-fn png_is_complete(path: &Path, size: usize, bits: u8) -> bool {
-    const SIG: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
-    const IEND: [u8; 12] = [0, 0, 0, 0, b'I', b'E', b'N', b'D', 0xAE, 0x42, 0x60, 0x82];
-    let check = || -> std::io::Result<bool> {
-        let mut f = fs::File::open(path)?;
-        let mut head = [0u8; 33];
-        f.read_exact(&mut head)?;
-        if head[..8] != SIG || &head[12..16] != b"IHDR" {
-            return Ok(false);
+    fn file_ok(&self, path: &Path) -> bool {
+        match fs::read(path) {
+            Ok(bytes) => dgmn_synth::verify::check_sample_png(
+                &path.display().to_string(),
+                &bytes,
+                self.size,
+                self.bits,
+            )
+            .is_ok(),
+            Err(_) => false,
         }
-        let w = u32::from_be_bytes([head[16], head[17], head[18], head[19]]) as usize;
-        let h = u32::from_be_bytes([head[20], head[21], head[22], head[23]]) as usize;
-        if w != size || h != size || head[24] != bits || head[25] != 0 {
-            return Ok(false);
-        }
-        let mut tail = [0u8; 12];
-        f.seek(SeekFrom::End(-12))?;
-        f.read_exact(&mut tail)?;
-        Ok(tail == IEND)
-    };
-    check().unwrap_or(false)
+    }
 }
 
 /// `dgmn synth --merge DATASET`.
@@ -561,7 +581,7 @@ fn merge(dir: &Path) -> Result<()> {
     }
     let out = dir.join(MANIFEST_FILE);
     dgmn_io::write_atomic(&out, merged.as_bytes())?;
-    eprintln!(
+    crate::note!(
         "merged {} parts into {} ({count} samples)",
         parts.len(),
         out.display()

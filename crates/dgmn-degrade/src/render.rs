@@ -576,8 +576,11 @@ pub fn degrade(
     seed: Option<u64>,
 ) -> Result<Array2<f32>> {
     p.validate()?;
+    dgmn_optics::check_airy_resolved(p.na, p.ks, options.wavelength_um)?;
     let mut ranges = ParamRanges::table3().including(p);
-    // Plan only as large as needed.
+    // Plan only as large as needed (and check only these parameters).
+    ranges.na = [p.na, p.na];
+    ranges.ks = [p.ks, p.ks];
     ranges.kd[1] = p.kd;
     ranges.gk[1] = p.gk;
     ranges.kd[0] = ranges.kd[0].min(p.kd);

@@ -23,8 +23,9 @@ pub enum OpticsError {
     },
     /// A kernel size above [`crate::MAX_KERNEL_SIZE`].
     #[error(
-        "kernel size `{name}` = {value} is above the limit of {max} pixels (a {max}-pixel kernel \
-         centred on any pixel of the largest image dgmn generates, 4096 pixels, already covers all of it)"
+        "kernel size `{name}` = {value} is above the limit of {max} pixels (twice the largest \
+         image side dgmn generates, 4096 pixels: a kernel that size centred on any pixel already \
+         covers the whole image)"
     )]
     KernelSizeLimit {
         /// Parameter name.
@@ -41,9 +42,9 @@ pub enum OpticsError {
          {} px the kernel's pixel integration resolves (1/{} px sub-samples); at this NA and \
          λ = {} µm use ks <= {} (NA·ks <= {}): the diffraction pattern is then a point \
          within one pixel anyway",
-        num(*ks), num(*na), num(*radius_px), num(crate::airy::MIN_AIRY_RADIUS_PX),
-        crate::airy::MAX_AUTO_SUPERSAMPLE, num(*wavelength_um), num(*max_na_ks / *na),
-        num(*max_na_ks)
+        num(*ks), num(*na), sig(*radius_px), sig(crate::airy::MIN_AIRY_RADIUS_PX),
+        crate::airy::MAX_AUTO_SUPERSAMPLE, num(*wavelength_um), sig(*max_na_ks / *na),
+        sig(*max_na_ks)
     )]
     AiryUnresolved {
         /// Numerical aperture.
@@ -135,6 +136,26 @@ pub fn check_kernel_size(name: &'static str, value: usize) -> Result<()> {
     Ok(())
 }
 
+/// A derived number for a message, to 4 significant digits (`2.221e-20`,
+/// `0.1667`, `13.33`).
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-4..1e9).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// A number for an error message: as it is, except that very large or very
 /// small magnitudes use scientific notation (`1e308`, not 309 digits).
 pub fn num(v: f64) -> String {
@@ -163,4 +184,23 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_for_messages() {
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(100001.0), "100001");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(1e-20), "1e-20");
+        assert_eq!(sig(2.2212531132337007e-308), "2.221e-308");
+        assert_eq!(sig(1.0 / 6.0), "0.1667");
+        assert_eq!(sig(13.327518679402203), "13.33");
+        assert_eq!(sig(2.0124553205897326), "2.012");
+        assert_eq!(sig(1234.7), "1235");
+        assert_eq!(sig(f64::NAN), "NaN");
+    }
 }

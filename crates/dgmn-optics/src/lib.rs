@@ -35,7 +35,7 @@ pub use compose::{compose, compose_cropped};
 pub use defocus::{
     DefocusMixture, MAX_SIGMA_PX, defocus_kernel, gaussian_kernel, gaussian_profile_into,
 };
-pub use error::{OpticsError, Result, check_kernel_size, num};
+pub use error::{OpticsError, Result, check_kernel_size, num, sig};
 
 /// The largest kernel side (pixels) any kernel of this crate may have:
 /// `2 · 4096 − 1`, a kernel that, centred on any pixel of a 4096-pixel image

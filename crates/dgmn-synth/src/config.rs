@@ -282,8 +282,9 @@ impl DatasetInfo {
                 }
             }
             None if sample_files > 0 => Err(SynthError::Identity(format!(
-                "{dir} holds {sample_files} sample files but no dataset.toml, so nothing tells \
-                 which settings made them (a rerun would keep them as if they were ours). \
+                "{dir} holds {sample_files} dataset files (sample images, manifests) but no \
+                 dataset.toml, so nothing tells which settings made them (a rerun would keep \
+                 them as if they were ours). \
                  Restore {dir}/dataset.toml, or delete {dir}/sharp and {dir}/degraded (or use a \
                  new --out) to start over"
             ))),

@@ -77,7 +77,7 @@ fn a_directory_of_unknown_or_other_settings_is_refused() {
     // Samples but no dataset.toml: refused, saying what to do.
     let e = info.check_identity("d", None, 30).unwrap_err().to_string();
     assert!(
-        e.contains("30 sample files") && e.contains("no dataset.toml") && e.contains("--out"),
+        e.contains("30 dataset files") && e.contains("no dataset.toml") && e.contains("--out"),
         "{e}"
     );
     // Another seed.

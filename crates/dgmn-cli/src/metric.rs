@@ -32,8 +32,8 @@ pub struct Args {
 /// Run `dgmn metric`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let metric = dgmn_iqa::metric_by_name(&args.metric, args.dists_weights.as_deref())?;
-    let a = dgmn_io::read_gray(&args.a).with_context(|| format!("reading {}", args.a.display()))?;
-    let b = dgmn_io::read_gray(&args.b).with_context(|| format!("reading {}", args.b.display()))?;
+    let a = dgmn_io::read_gray(&args.a).context("first image")?;
+    let b = dgmn_io::read_gray(&args.b).context("second image")?;
     let prepared = metric.prepare(&a)?;
     let distance = prepared
         .distance(&b)

@@ -128,6 +128,46 @@ fn build(
     }
 }
 
+/// The largest `--dim`: far beyond the benchmark suites' 1000.
+const MAX_DIM: usize = 100_000;
+/// The largest `--iters` (the convergence history keeps one value per iteration).
+const MAX_ITERS: usize = 100_000_000;
+/// The most memory the populations, the history and (CMA-ES) the
+/// covariance may need, estimated before anything is allocated.
+const MAX_BYTES: u128 = 4 << 30;
+
+/// Refuse sizes that cannot run: the dimension and iteration limits, and a
+/// memory estimate (8 copies of the population for the population methods'
+/// archives and trial vectors, three `dim × dim` matrices for CMA-ES, one
+/// `f64` per iteration of history).
+fn check_size(args: &Args, spec: AlgoSpec) -> anyhow::Result<()> {
+    if args.dim > MAX_DIM {
+        bail!("--dim {} is above the limit of {MAX_DIM}", args.dim);
+    }
+    if args.iters > MAX_ITERS {
+        bail!(
+            "--iters {} is above the limit of {MAX_ITERS} (the history keeps one value per \
+             iteration); use --max-evals for long runs",
+            args.iters
+        );
+    }
+    let (d, n) = (args.dim as u128, args.pop as u128);
+    let mut bytes = 8 * 8 * n * d + 8 * args.iters as u128;
+    if spec == AlgoSpec::CmaEs {
+        bytes += 3 * 8 * d * d;
+    }
+    if bytes > MAX_BYTES {
+        bail!(
+            "--pop {} with --dim {} would need about {:.1} GiB of memory (limit 4 GiB, estimated \
+             before allocating)",
+            args.pop,
+            args.dim,
+            bytes as f64 / (1u64 << 30) as f64
+        );
+    }
+    Ok(())
+}
+
 /// Run `dgmn optimize`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     use crate::exit::usage;
@@ -143,6 +183,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.max_evals == Some(0) {
         return Err(usage("--max-evals must be at least 1"));
     }
+    check_size(&args, spec)?;
     let bench = if args.shifted {
         Benchmark::shifted_by(
             func,

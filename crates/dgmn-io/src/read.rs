@@ -20,6 +20,12 @@ pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let path = path.as_ref();
     let kind = FileKind::from_path(path)?;
     let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    if bytes.is_empty() {
+        return Err(IoError::Corrupt {
+            path: path.to_path_buf(),
+            detail: "empty file (0 bytes)".into(),
+        });
+    }
     let img = match kind {
         FileKind::Png => decode_image(path, &bytes, ImageFormat::Png)?,
         FileKind::Tiff => decode_image(path, &bytes, ImageFormat::Tiff)?,

@@ -83,6 +83,10 @@ fn otsu_and_smoothing_match_scikit_image_on_synthetic_images() {
 }
 
 #[test]
+#[cfg_attr(
+    not(dgmn_photos),
+    ignore = "real photographs not found at ../shared/droplets or $DGMN_DROPLETS (see build.rs)"
+)]
 fn otsu_and_smoothing_match_scikit_image_on_the_real_photographs() {
     let Some(dir) = common::photos_dir("otsu goldens on real photographs") else {
         return;

@@ -63,6 +63,10 @@ fn median(mut v: Vec<f32>) -> f32 {
 }
 
 #[test]
+#[cfg_attr(
+    not(dgmn_photos),
+    ignore = "real photographs not found at ../shared/droplets or $DGMN_DROPLETS (see build.rs)"
+)]
 fn ideal_from_real_segments_the_nine_photographs() {
     let Some(dir) = common::photos_dir("ideal_from_real on real photographs") else {
         return;

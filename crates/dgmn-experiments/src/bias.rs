@@ -5,7 +5,10 @@
 //! `f − f_min` (floored at `error_floor`, 1e-300 by default, so that exact
 //! zeros have a logarithm) in both variants and their ratio
 //! shifted / centred; a ratio above `threshold` (10) flags the algorithm as
-//! centre-biased on that function.
+//! centre-biased on that function. The same is reported a second time
+//! with errors floored at `target_floor` (COCO's 1e-8 target precision):
+//! at the 1e-300 floor two solved results (1e-20 centred, 1e-15 shifted)
+//! give a ratio of 1e5 and a flag, at 1e-8 both count as solved.
 //!
 //! The shift of run `r` of a function is the same for every algorithm
 //! ([`crate::seed::stream_seed`]). Outputs: `<out>/bias.md`,
@@ -50,6 +53,10 @@ pub struct BiasRow {
     pub ratio: f64,
     /// `ratio > threshold`.
     pub biased: bool,
+    /// `ratio` with errors floored at the protocol's `target_floor` (1e-8).
+    pub ratio_target: f64,
+    /// `ratio_target > threshold`.
+    pub biased_target: bool,
     /// Median evaluations spent per run (both variants).
     pub evals: u64,
 }
@@ -129,21 +136,22 @@ impl BiasStudy {
         let mut rows = Vec::new();
         for &func in &self.fns {
             for &algo in &self.algos {
-                let get = |shifted: bool| -> (f64, Vec<u64>) {
+                let get = |shifted: bool, floor: f64| -> (f64, Vec<u64>) {
                     let recs = cells
                         .get(&(func, algo, shifted))
                         .map_or(&[][..], Vec::as_slice);
                     let errs: Vec<f64> = recs.iter().map(|r| r.error).collect();
                     (
-                        geometric_mean_floored(&errs, p.error_floor).unwrap_or(f64::NAN),
+                        geometric_mean_floored(&errs, floor).unwrap_or(f64::NAN),
                         recs.iter().map(|r| r.evaluations).collect(),
                     )
                 };
-                let (gm_centred, mut ev) = get(false);
-                let (gm_shifted, ev2) = get(true);
+                let (gm_centred, mut ev) = get(false, p.error_floor);
+                let (gm_shifted, ev2) = get(true, p.error_floor);
                 ev.extend(ev2);
                 ev.sort_unstable();
                 let ratio = gm_shifted / gm_centred;
+                let ratio_target = get(true, p.target_floor).0 / get(false, p.target_floor).0;
                 rows.push(BiasRow {
                     func,
                     algo,
@@ -151,6 +159,8 @@ impl BiasStudy {
                     gm_shifted,
                     ratio,
                     biased: ratio > p.threshold,
+                    ratio_target,
+                    biased_target: ratio_target > p.threshold,
                     evals: ev.get(ev.len() / 2).copied().unwrap_or(0),
                 });
             }
@@ -162,17 +172,18 @@ impl BiasStudy {
 /// Render `bias.md` and `bias.csv` (deterministic).
 pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
     let p = &study.protocol;
-    let header: Vec<String> = [
-        "Function",
-        "Algorithm",
-        "GM error centred",
-        "GM error shifted",
-        "ratio shifted/centred",
-        "centre-biased",
-        "evals/run",
-    ]
-    .map(String::from)
-    .to_vec();
+    let at = format!("at {}", sci(p.target_floor));
+    let header: Vec<String> = vec![
+        "Function".into(),
+        "Algorithm".into(),
+        "GM error centred".into(),
+        "GM error shifted".into(),
+        "ratio shifted/centred".into(),
+        "centre-biased".into(),
+        format!("ratio {at}"),
+        format!("centre-biased {at}"),
+        "evals/run".into(),
+    ];
     let grid_rows: Vec<Vec<String>> = rows
         .iter()
         .map(|r| {
@@ -183,6 +194,12 @@ pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
                 sci(r.gm_shifted),
                 sci(r.ratio),
                 if r.biased { "yes".into() } else { "no".into() },
+                sci(r.ratio_target),
+                if r.biased_target {
+                    "yes".into()
+                } else {
+                    "no".into()
+                },
                 r.evals.to_string(),
             ]
         })
@@ -197,6 +214,8 @@ pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
             "functions flagged".into(),
             "flagged on".into(),
             "median ratio".into(),
+            format!("functions flagged {at}"),
+            format!("flagged on {at}"),
         ],
         rows: Vec::new(),
     };
@@ -205,6 +224,11 @@ pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
         let flagged: Vec<String> = mine
             .iter()
             .filter(|r| r.biased)
+            .map(|r| r.func.to_string())
+            .collect();
+        let flagged_target: Vec<String> = mine
+            .iter()
+            .filter(|r| r.biased_target)
             .map(|r| r.func.to_string())
             .collect();
         let mut ratios: Vec<f64> = mine.iter().map(|r| r.ratio).collect();
@@ -219,6 +243,12 @@ pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
                 flagged.join(", ")
             },
             sci(med),
+            format!("{} of {}", flagged_target.len(), mine.len()),
+            if flagged_target.is_empty() {
+                "—".into()
+            } else {
+                flagged_target.join(", ")
+            },
         ]);
     }
     let mut md = String::new();
@@ -240,10 +270,14 @@ pub fn render_bias(study: &BiasStudy, rows: &[BiasRow]) -> (String, String) {
     md.push_str(&format!(
         "GM error: geometric mean over the runs of the final error f − f_min, each floored at {} \
          (so exact zeros have a logarithm; a GM of {} means every run reached the floor). \
-         An algorithm is flagged centre-biased on a function where GM(shifted) / GM(centred) > {}.\n\n",
+         An algorithm is flagged centre-biased on a function where GM(shifted) / GM(centred) > {}. \
+         The columns \"{at}\" repeat the test with every error floored at {} (COCO's target \
+         precision): there a run below it counts as solved, so that two solved results (1e-20 \
+         centred, 1e-15 shifted) are not read as bias.\n\n",
         sci(p.error_floor),
         sci(p.error_floor),
-        p.threshold
+        p.threshold,
+        sci(p.target_floor),
     ));
     md.push_str("## Summary\n\n");
     md.push_str(&summary.markdown());
@@ -263,4 +297,54 @@ pub fn write_bias(study: &BiasStudy, rows: &[BiasRow], out: &Path) -> Result<(Pa
     write_atomic(&mdp, md.as_bytes())?;
     write_atomic(&csvp, csv.as_bytes())?;
     Ok((mdp, csvp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::protocol::BiasProtocol;
+
+    /// Two solved results, 1e-20 centred and 1e-15 shifted: a flag at the
+    /// 1e-300 floor, none at COCO's 1e-8.
+    #[test]
+    fn solved_results_are_not_bias_at_the_target_floor() {
+        let mut p = BiasProtocol::kudela().quick();
+        p.runs = 1;
+        p.algos = vec!["sabo".into()];
+        p.fns = vec!["F1".into()];
+        let study = BiasStudy::new(p).unwrap();
+        let jobs = study.jobs();
+        assert_eq!(jobs.len(), 2);
+        let records: Vec<BenchRecord> = jobs
+            .iter()
+            .map(|j| BenchRecord {
+                key: j.key.clone(),
+                algo: "sabo".into(),
+                function: "F1".into(),
+                run: 0,
+                seed: 0,
+                shift_seed: None,
+                best_f: 0.0,
+                f_min: 0.0,
+                error: if j.spec.shift_fraction.is_some() {
+                    1e-15
+                } else {
+                    1e-20
+                },
+                evaluations: 10,
+                iterations: 1,
+                wall_s: 0.0,
+                history: vec![],
+                history_evals: vec![],
+            })
+            .collect();
+        let rows = study.rows(&jobs, &records);
+        assert_eq!(rows.len(), 1);
+        let r = &rows[0];
+        assert!((r.ratio / 1e5 - 1.0).abs() < 1e-9 && r.biased, "{r:?}");
+        assert!(
+            (r.ratio_target - 1.0).abs() < 1e-12 && !r.biased_target,
+            "{r:?}"
+        );
+    }
 }

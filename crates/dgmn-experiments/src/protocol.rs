@@ -164,6 +164,11 @@ pub struct BiasProtocol {
     pub shift_fraction: f64,
     /// Errors below this are counted as this value in geometric means.
     pub error_floor: f64,
+    /// A second floor, COCO's target precision (1e-8): the audit is also
+    /// reported with errors below it counted as it, so that two solved
+    /// results (say 1e-20 centred and 1e-15 shifted) are not read as bias.
+    #[serde(default = "default_target_floor")]
+    pub target_floor: f64,
     /// Ratio (shifted / centred geometric mean error) above which an
     /// algorithm is flagged centre-biased on a function.
     pub threshold: f64,
@@ -188,6 +193,7 @@ impl BiasProtocol {
             fns: (1..=8).map(|i| format!("F{i}")).collect(),
             shift_fraction: default_shift_fraction(),
             error_floor: 1e-300,
+            target_floor: default_target_floor(),
             threshold: 10.0,
             pop_by_algo: peer_defaults(),
         }
@@ -213,11 +219,19 @@ impl BiasProtocol {
         if !(self.error_floor > 0.0 && self.error_floor.is_finite()) {
             return Err(invalid("error_floor", "must be a positive finite number"));
         }
+        if !(self.target_floor > 0.0 && self.target_floor.is_finite()) {
+            return Err(invalid("target_floor", "must be a positive finite number"));
+        }
         if !(self.threshold > 1.0 && self.threshold.is_finite()) {
             return Err(invalid("threshold", "must be a finite number above 1"));
         }
         check_shift(self.shift_fraction)
     }
+}
+
+/// COCO's final target precision, `1e-8`.
+fn default_target_floor() -> f64 {
+    1e-8
 }
 
 /// CMA-ES and L-SHADE at their authors' default population sizes.

@@ -205,10 +205,13 @@ fn quick_bias_audit_resumes() {
     for r in &rows {
         assert!(r.gm_centred > 0.0 && r.gm_shifted > 0.0, "{r:?}");
         assert_eq!(r.biased, r.ratio > 10.0);
+        assert_eq!(r.biased_target, r.ratio_target > 10.0);
+        assert!(r.ratio_target > 0.0 && r.ratio_target.is_finite(), "{r:?}");
         assert!(r.evals <= 3000);
     }
     let (md, csv) = write_bias(&study, &rows, dir.path()).unwrap();
     let md1 = std::fs::read_to_string(&md).unwrap();
+    assert!(md1.contains("centre-biased at 1.00E-08"), "{md1}");
     assert_eq!(
         std::fs::read_to_string(&csv).unwrap().lines().count(),
         1 + rows.len()

@@ -15,7 +15,9 @@ network access once for torchvision to download VGG16 IMAGENET1K_V1 (about 528 M
     python tools/export_dists_weights.py --out dists_vgg16.safetensors --check a.png b.png
 
 `--check A B` prints DISTS_pytorch's score of two images with the exported weights, to compare
-with `dgmn metric --metric dists --dists-weights FILE A B`. `--random-init` uses a randomly
+with `dgmn metric --metric dists --dists-weights FILE A B`; the images are read as dgmn reads them
+(tools/dgmn_gray.py: 16-bit samples / 65535, colour by Rec. 709 luma), not with PIL's
+`convert('L')` (8 bits, Rec. 601). `--random-init` uses a randomly
 initialised VGG16 instead of the pretrained one (to test this script without a download; the
 result is not a perceptual metric).
 """
@@ -96,9 +98,7 @@ def main():
     print(f"wrote {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB, {'random-init' if args.random_init else 'IMAGENET1K_V1'} VGG16)")
 
     if args.check:
-        import numpy as np
         from DISTS_pytorch import DISTS_pt
-        from PIL import Image
 
         real_vgg16 = DISTS_pt.models.vgg16
         DISTS_pt.models.vgg16 = lambda *a, **k: vgg
@@ -110,9 +110,13 @@ def main():
             model.alpha.copy_(torch.from_numpy(tensors["alpha"]).view(1, -1, 1, 1))
             model.beta.copy_(torch.from_numpy(tensors["beta"]).view(1, -1, 1, 1))
 
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from dgmn_gray import read_gray
+
         def load(p):
-            # Grayscale as dgmn's reader does for 8-bit gray PNGs: value / 255, repeated to 3 channels.
-            g = np.asarray(Image.open(p).convert("L"), dtype=np.float32) / 255.0
+            # Gray exactly as dgmn reads it (16-bit / 65535, Rec. 709 luma for colour; see
+            # tools/dgmn_gray.py), repeated to 3 channels as dgmn's DISTS does.
+            g = read_gray(p)
             return torch.from_numpy(g)[None, None].repeat(1, 3, 1, 1)
 
         with torch.no_grad():

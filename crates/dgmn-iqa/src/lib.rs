@@ -97,7 +97,7 @@ pub enum IqaError {
         cols: usize,
     },
     /// No metric of that name.
-    #[error("unknown metric {0:?}; known metrics: sdists (default), ssim, ms-ssim, dists")]
+    #[error("unknown metric {0:?}; known metrics: ms-ssim, ssim, sdists, dists (needs weights)")]
     UnknownMetric(String),
     /// `dists` was asked for without a weights file.
     #[error(

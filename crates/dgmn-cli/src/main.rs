@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 #[macro_use]
 pub mod exit;
 
+mod compare;
 mod degrade;
 mod fit;
 mod ideal;
@@ -42,6 +43,8 @@ enum Command {
     Metric(metric::Args),
     /// Fit DGMN parameters so that a synthetic image matches a real one.
     Fit(fit::Args),
+    /// Realism report of a synthetic image against a photograph (noise, edges, structure).
+    Compare(compare::Args),
     /// Generate a paired (sharp, degraded) dataset for restoration training.
     Synth(synth::Args),
 }
@@ -68,10 +71,16 @@ fn main() -> ExitCode {
         Command::Metric(a) => metric::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Compare(a) => compare::run(a),
     }
     .and_then(|()| Ok(exit::flush_stdout()?));
     match result {
         Ok(()) => ExitCode::from(exit::SUCCESS),
+        // `fit` has its own interruption type; `exit::Interrupted` is the shared one.
+        Err(e) if e.chain().any(|c| c.is::<fit::Interrupted>()) => {
+            note!("dgmn: {e:#}");
+            ExitCode::from(exit::INTERRUPTED)
+        }
         Err(e) => ExitCode::from(exit::report(&e)),
     }
 }

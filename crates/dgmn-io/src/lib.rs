@@ -39,8 +39,8 @@ mod write;
 
 pub use read::{PngHeader, check_png, decode_gray, read_gray, read_npy_f64};
 pub use write::{
-    AtomicFile, encode_png, encode_png_into, encode_png_with, encode_tiff, is_temporary_name,
-    write_atomic, write_atomic_synced, write_gray, write_npy_f64, write_rgb_png,
+    AtomicFile, encode_png, encode_png_into, encode_png_with, encode_rgb_png, encode_tiff,
+    is_temporary_name, write_atomic, write_atomic_synced, write_gray, write_npy_f64, write_rgb_png,
 };
 
 /// The most memory a decoded image may take (512 MiB, the `image` crate's default; about

@@ -20,6 +20,7 @@
 
 pub mod airy;
 pub mod compose;
+pub mod deconv;
 pub mod defocus;
 pub mod error;
 pub mod fft;
@@ -32,6 +33,7 @@ pub use airy::{
     auto_supersample, check_airy_resolved, fill_airy, max_na_ks,
 };
 pub use compose::{compose, compose_cropped};
+pub use deconv::richardson_lucy;
 pub use defocus::{
     DefocusMixture, MAX_SIGMA_PX, defocus_kernel, gaussian_kernel, gaussian_profile_into,
 };

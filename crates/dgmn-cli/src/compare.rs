@@ -6,7 +6,6 @@
 use anyhow::{Context, Result};
 use dgmn_droplet::SegmentOptions;
 use dgmn_measure::{RealismOptions, compare_images};
-use std::io::Write;
 use std::path::PathBuf;
 
 /// Arguments of `dgmn compare`.
@@ -71,8 +70,6 @@ pub fn run(args: Args) -> Result<()> {
         let rgb = dgmn_fit::report::realism_panel(&real, &synth, &report, &title)?;
         dgmn_io::write_rgb_png(dir.join("realism.png"), rgb.width, rgb.height, &rgb.data)?;
     }
-    let mut out = std::io::stdout().lock();
-    writeln!(out, "{json}")?;
-    out.flush()?;
+    crate::outln!("{json}")?;
     Ok(())
 }

@@ -136,6 +136,14 @@ pub fn report(e: &anyhow::Error) -> u8 {
         err_line(format_args!("dgmn: {s}"));
         return ERROR;
     }
+    // `EPIPE` from a plain `writeln!(stdout)`: only a pipe or socket whose
+    // reader went away gives it, and files are never pipes here.
+    if e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    }) {
+        return SUCCESS;
+    }
     if e.chain().any(|c| c.is::<Interrupted>()) {
         err_line(format_args!("dgmn: {e:#}"));
         return INTERRUPTED;

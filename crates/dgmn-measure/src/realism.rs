@@ -166,6 +166,15 @@ pub fn lowpass_error(
             reason: format!("{contrast} (must be > 0)"),
         });
     }
+    // The kernel of the smoothing grows with σ: one wider than the image only
+    // takes its mean (and at 1e308 its length would overflow).
+    let side = a.nrows().max(a.ncols()) as f64;
+    if !(sigma.is_finite() && sigma > 0.0 && sigma <= side) {
+        return Err(MeasureError::InvalidOption {
+            name: "lowpass_sigma",
+            reason: format!("{sigma} (must be > 0 and at most the image's larger side, {side} px)"),
+        });
+    }
     let (sa, sb) = (gaussian_smooth(a, sigma), gaussian_smooth(b, sigma));
     let mut s = 0.0;
     for r in r0..r1 {

@@ -27,6 +27,7 @@ fn config() -> SynthConfig {
             kv: 40.0,
             theta: 90.0,
         },
+        noise: None,
     }]);
     c.size = 48;
     c.count = 40;

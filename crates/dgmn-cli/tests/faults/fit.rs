@@ -51,6 +51,6 @@ fn fit_fault_corpus() {
     assert_eq!(r.code, 0, "closed stdout: {}", r.stderr);
     assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
     if let Some(r) = with_full(&args, false) {
-        fault_code(&r, "standard output", Some(1));
+        fault_code(&r, "No space left", Some(1));
     }
 }

@@ -9,6 +9,7 @@
 //! Exit codes checked: 0 done, 1 error, 2 usage, 130 interrupted.
 
 mod common;
+mod compare;
 mod degrade;
 mod fit;
 mod ideal;

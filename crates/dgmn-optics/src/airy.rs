@@ -90,8 +90,8 @@ pub fn check_airy_resolved(na: f64, ks: f64, wavelength_um: f64) -> Result<()> {
     check_positive("ks", ks)?;
     check_positive("wavelength_um", wavelength_um)?;
     let radius_px = airy_first_zero_um(na, wavelength_um) / ks;
-    // Written so that overflow (na·ks = inf) and underflow both fail.
-    if !(radius_px >= MIN_AIRY_RADIUS_PX) {
+    // NaN (0/0 cannot happen here, but overflow to inf·0 could) fails too.
+    if radius_px.is_nan() || radius_px < MIN_AIRY_RADIUS_PX {
         return Err(OpticsError::AiryUnresolved {
             na,
             ks,

@@ -38,8 +38,8 @@ pub use noise::{DEFAULT_FIXED_SIGMA, NoiseModel, PAPER_SIGMA_MAX, PAPER_SIGMA_MI
 pub use params::{DgmnParams, MAX_BLUR_PX, PARAM_NAMES, ParamRanges, parse_overrides};
 pub use params_file::ParamsFile;
 pub use render::{
-    PsfParts, RenderOptions, RenderScratch, Renderer, check_ranges_resolvable, degrade, psf,
-    psf_parts,
+    PsfParts, RenderOptions, RenderScratch, Renderer, check_ranges_resolvable, degrade,
+    planning_ranges, psf, psf_parts,
 };
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
 

@@ -575,6 +575,29 @@ pub fn psf(p: &DgmnParams, model: Model, options: &RenderOptions) -> Result<Kern
     })
 }
 
+/// The ranges [`degrade`] plans its renderer for: Table 3 widened to
+/// contain `p`, with kernel capacities exactly those `p` needs (no motion
+/// capacity without motion blur). A renderer planned with
+/// [`Renderer::planned`] for these ranges renders bit for bit what
+/// [`degrade`] returns (the Python `dgmn.Renderer` relies on it). `na` and
+/// `ks` are `p`'s own (they do not change the plan), so that the planning
+/// checks of the Airy pattern judge these parameters, not Table 3's corner.
+pub fn planning_ranges(p: &DgmnParams, model: Model) -> ParamRanges {
+    let mut ranges = ParamRanges::table3().including(p);
+    ranges.na = [p.na, p.na];
+    ranges.ks = [p.ks, p.ks];
+    ranges.kd[1] = p.kd;
+    ranges.gk[1] = p.gk;
+    ranges.kd[0] = ranges.kd[0].min(p.kd);
+    ranges.gk[0] = ranges.gk[0].min(p.gk);
+    ranges.kv = if model.has_motion() {
+        [p.kv.min(ranges.kv[0]), p.kv]
+    } else {
+        [0.0, 0.0]
+    };
+    ranges
+}
+
 /// One-off convenience (allocating, plans a renderer for exactly these
 /// parameters): degrade `ideal` with `p` under `model`; `seed = None` for
 /// noise-free.
@@ -590,19 +613,7 @@ pub fn degrade(
 ) -> Result<Array2<f32>> {
     p.validate()?;
     dgmn_optics::check_airy_resolved(p.na, p.ks, options.wavelength_um)?;
-    let mut ranges = ParamRanges::table3().including(p);
-    // Plan only as large as needed (and check only these parameters).
-    ranges.na = [p.na, p.na];
-    ranges.ks = [p.ks, p.ks];
-    ranges.kd[1] = p.kd;
-    ranges.gk[1] = p.gk;
-    ranges.kd[0] = ranges.kd[0].min(p.kd);
-    ranges.gk[0] = ranges.gk[0].min(p.gk);
-    ranges.kv = if model.has_motion() {
-        [p.kv.min(ranges.kv[0]), p.kv]
-    } else {
-        [0.0, 0.0]
-    };
+    let ranges = planning_ranges(p, model);
     let r = Renderer::new(ideal, &ranges, options.clone())?;
     let mut s = r.scratch();
     let mut out = Array2::zeros(r.dim());

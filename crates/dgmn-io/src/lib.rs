@@ -11,6 +11,11 @@
 //!   16-bit floats, palettes, CMYK) are refused with a message naming the type. Decoding is
 //!   bounded: an image whose pixels would need more than [`MAX_DECODE_BYTES`] is refused before
 //!   it is decoded (a small "decompression bomb" file cannot take the memory).
+//! * **JPEG** (`.jpg`, `.jpeg`; read only: the sharp photographs of public image sets), 8-bit
+//!   gray or colour, by the same rules.
+//! * [`read_planes`] keeps the colour channels apart (`C × H × W`, alpha dropped) instead of
+//!   converting to gray; [`list_images`] lists the readable images under a folder in a fixed
+//!   order and [`image_size`] reads an image's size from its header.
 //! * **Colour → gray** uses the Rec. 709 / sRGB luma weights on the stored (gamma-encoded)
 //!   values, `Y = 0.2126 R + 0.7152 G + 0.0722 B` ([`LUMA_WEIGHTS`]), the same weights as the
 //!   `image` crate and scikit-image's `rgb2gray` (to 1e-4). An alpha channel is ignored
@@ -37,7 +42,10 @@ use image::codecs::png::FilterType;
 mod read;
 mod write;
 
-pub use read::{PngHeader, check_png, decode_gray, read_gray, read_npy_f64};
+pub use read::{
+    PngHeader, check_png, decode_gray, image_size, list_images, read_gray, read_npy_f64,
+    read_planes,
+};
 pub use write::{
     AtomicFile, encode_png, encode_png_into, encode_png_with, encode_rgb_png, encode_tiff,
     is_temporary_name, write_atomic, write_atomic_synced, write_gray, write_npy_f64, write_rgb_png,
@@ -139,7 +147,7 @@ pub enum IoError {
         source: std::io::Error,
     },
     /// The extension is not one this crate reads or writes.
-    #[error("{}: unsupported file extension {ext:?} (expected .png, .tif, .tiff or .npy)", path.display())]
+    #[error("{}: unsupported file extension {ext:?} (reads .png, .tif, .tiff, .jpg, .jpeg, .npy; writes .png, .tif, .tiff, .npy)", path.display())]
     UnsupportedExtension {
         /// The file.
         path: PathBuf,
@@ -230,6 +238,8 @@ pub enum FileKind {
     Tiff,
     /// `.npy`
     Npy,
+    /// `.jpg` or `.jpeg` (read only).
+    Jpeg,
 }
 
 impl FileKind {
@@ -244,6 +254,7 @@ impl FileKind {
             "png" => Ok(FileKind::Png),
             "tif" | "tiff" => Ok(FileKind::Tiff),
             "npy" => Ok(FileKind::Npy),
+            "jpg" | "jpeg" => Ok(FileKind::Jpeg),
             _ => Err(IoError::UnsupportedExtension {
                 path: path.to_path_buf(),
                 ext,

@@ -2,10 +2,10 @@
 
 use std::fs;
 use std::io::Cursor;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use image::{DynamicImage, ImageError, ImageFormat};
-use ndarray::{Array2, ArrayD, Ix2};
+use ndarray::{Array2, Array3, ArrayD, Axis, Ix2};
 use ndarray_npy::{ReadNpyError, ReadNpyExt};
 
 use crate::{FileKind, IoError, LUMA_WEIGHTS, MAX_DECODE_BYTES, io_err};
@@ -29,6 +29,7 @@ pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let img = match kind {
         FileKind::Png => decode_image(path, &bytes, ImageFormat::Png)?,
         FileKind::Tiff => decode_image(path, &bytes, ImageFormat::Tiff)?,
+        FileKind::Jpeg => decode_image(path, &bytes, ImageFormat::Jpeg)?,
         FileKind::Npy => decode_npy_f32(path, &bytes)?,
     };
     check_nonempty(path, img.dim())?;
@@ -47,11 +48,129 @@ pub fn decode_gray(
     let img = match kind {
         FileKind::Png => decode_image(path, bytes, ImageFormat::Png)?,
         FileKind::Tiff => decode_image(path, bytes, ImageFormat::Tiff)?,
+        FileKind::Jpeg => decode_image(path, bytes, ImageFormat::Jpeg)?,
         FileKind::Npy => decode_npy_f32(path, bytes)?,
     };
     check_nonempty(path, img.dim())?;
     check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
     Ok(img)
+}
+
+/// Read an image keeping its colour channels apart: `C × H × W` values in `[0, 1]` (`C` = 1 for
+/// gray, 3 for colour; alpha dropped), integer samples scaled as in [`read_gray`]. A `.npy` file
+/// or a single-channel 32/64-bit TIFF gives one plane. Channel 0 of a gray image equals
+/// [`read_gray`]'s result.
+///
+/// # Errors
+/// As [`read_gray`].
+pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
+    let path = path.as_ref();
+    let kind = FileKind::from_path(path)?;
+    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    if bytes.is_empty() {
+        return Err(IoError::Corrupt {
+            path: path.to_path_buf(),
+            detail: "empty file (0 bytes)".into(),
+        });
+    }
+    let format = match kind {
+        FileKind::Png => ImageFormat::Png,
+        FileKind::Tiff => ImageFormat::Tiff,
+        FileKind::Jpeg => ImageFormat::Jpeg,
+        FileKind::Npy => {
+            let img = decode_npy_f32(path, &bytes)?;
+            check_nonempty(path, img.dim())?;
+            check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
+            return Ok(img.insert_axis(Axis(0)));
+        }
+    };
+    check_format(path, &bytes, format)?;
+    if format == ImageFormat::Png {
+        check_png(path, &bytes)?;
+    }
+    if format == ImageFormat::Tiff
+        && let Some(img) = decode_tiff_direct(path, &bytes)?
+    {
+        check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
+        return Ok(img.insert_axis(Axis(0)));
+    }
+    let dynimg =
+        image::load_from_memory_with_format(&bytes, format).map_err(|e| image_err(path, e))?;
+    let planes = dynamic_to_planes(path, dynimg)?;
+    check_finite(
+        path,
+        planes.iter().map(|&v| v as f64),
+        planes.len_of(Axis(2)) * planes.len_of(Axis(0)),
+    )?;
+    Ok(planes)
+}
+
+/// The size `(rows, cols)` of an image file, read from its header (the pixels are not decoded;
+/// a `.npy` file is read whole).
+///
+/// # Errors
+/// As [`read_gray`] for a missing, unsupported or unreadable file.
+pub fn image_size(path: impl AsRef<Path>) -> Result<(usize, usize), IoError> {
+    let path = path.as_ref();
+    let format = match FileKind::from_path(path)? {
+        FileKind::Png => ImageFormat::Png,
+        FileKind::Tiff => ImageFormat::Tiff,
+        FileKind::Jpeg => ImageFormat::Jpeg,
+        FileKind::Npy => return read_gray(path).map(|a| a.dim()),
+    };
+    let file = fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let reader = image::ImageReader::with_format(std::io::BufReader::new(file), format);
+    let (w, h) = reader.into_dimensions().map_err(|e| image_err(path, e))?;
+    check_nonempty(path, (h as usize, w as usize))?;
+    Ok((h as usize, w as usize))
+}
+
+/// The image files under `dir` (PNG, TIFF, JPEG by extension, case-insensitive; sub-folders
+/// included; hidden files and folders, such as [`crate::write_atomic`]'s temporaries, skipped),
+/// as paths relative to `dir` sorted by their UTF-8 text: the same order on every machine.
+///
+/// # Errors
+/// [`IoError::NotFound`] when `dir` does not exist, [`IoError::Io`] when it cannot be listed,
+/// [`IoError::UnsupportedFormat`] for a non-UTF-8 file name.
+pub fn list_images(dir: impl AsRef<Path>) -> Result<Vec<PathBuf>, IoError> {
+    let dir = dir.as_ref();
+    let meta = fs::metadata(dir).map_err(|e| io_err(dir, e))?;
+    if !meta.is_dir() {
+        return Err(IoError::Io {
+            path: dir.to_path_buf(),
+            source: std::io::Error::other("not a directory"),
+        });
+    }
+    let mut out: Vec<PathBuf> = Vec::new();
+    let mut stack: Vec<PathBuf> = vec![PathBuf::new()];
+    while let Some(rel) = stack.pop() {
+        let here = dir.join(&rel);
+        for entry in fs::read_dir(&here).map_err(|e| io_err(&here, e))? {
+            let entry = entry.map_err(|e| io_err(&here, e))?;
+            let name = entry.file_name();
+            let Some(name) = name.to_str() else {
+                return Err(IoError::UnsupportedFormat {
+                    path: entry.path(),
+                    detail: "file name is not UTF-8".into(),
+                });
+            };
+            if name.starts_with('.') {
+                continue;
+            }
+            let path = entry.path();
+            let meta = fs::metadata(&path).map_err(|e| io_err(&path, e))?;
+            if meta.is_dir() {
+                stack.push(rel.join(name));
+            } else if matches!(
+                FileKind::from_path(Path::new(name)),
+                Ok(FileKind::Png | FileKind::Tiff | FileKind::Jpeg)
+            ) {
+                out.push(rel.join(name));
+            }
+        }
+    }
+    out.sort_by(|a, b| a.to_string_lossy().cmp(&b.to_string_lossy()));
+    Ok(out)
 }
 
 /// Read a 2-D `float64` or `float32` `.npy` array as `f64` (e.g. a kernel written by
@@ -231,8 +350,8 @@ pub fn check_png(name: impl AsRef<Path>, bytes: &[u8]) -> Result<PngHeader, IoEr
     }
 }
 
-fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2<f32>, IoError> {
-    // A clearer message when the content is another format than the extension says.
+/// A clearer message when the content is another format than the extension says.
+fn check_format(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<(), IoError> {
     if let Ok(found) = image::guess_format(bytes)
         && found != format
     {
@@ -245,6 +364,11 @@ fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2
             ),
         });
     }
+    Ok(())
+}
+
+fn decode_image(path: &Path, bytes: &[u8], format: ImageFormat) -> Result<Array2<f32>, IoError> {
+    check_format(path, bytes, format)?;
     if format == ImageFormat::Png {
         check_png(path, bytes)?;
     }
@@ -408,6 +532,43 @@ fn dynamic_to_gray(path: &Path, img: DynamicImage) -> Result<Array2<f32>, IoErro
     Array2::from_shape_vec((h, w), vec).map_err(|e| IoError::Corrupt {
         path: path.to_path_buf(),
         detail: e.to_string(),
+    })
+}
+
+/// Convert a decoded image to `C × H × W` planes in `[0, 1]` (alpha dropped).
+fn dynamic_to_planes(path: &Path, img: DynamicImage) -> Result<Array3<f32>, IoError> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    check_nonempty(path, (h, w))?;
+    fn planes<T: Copy + Into<f64>>(
+        raw: &[T],
+        (h, w): (usize, usize),
+        stride: usize,
+        keep: usize,
+        max: f64,
+    ) -> Array3<f32> {
+        Array3::from_shape_fn((keep, h, w), |(c, r, col)| {
+            let v: f64 = raw[(r * w + col) * stride + c].into();
+            (v / max) as f32
+        })
+    }
+    let hw = (h, w);
+    Ok(match img {
+        DynamicImage::ImageLuma8(b) => planes(&b.into_raw(), hw, 1, 1, 255.0),
+        DynamicImage::ImageLumaA8(b) => planes(&b.into_raw(), hw, 2, 1, 255.0),
+        DynamicImage::ImageLuma16(b) => planes(&b.into_raw(), hw, 1, 1, 65535.0),
+        DynamicImage::ImageLumaA16(b) => planes(&b.into_raw(), hw, 2, 1, 65535.0),
+        DynamicImage::ImageRgb8(b) => planes(&b.into_raw(), hw, 3, 3, 255.0),
+        DynamicImage::ImageRgba8(b) => planes(&b.into_raw(), hw, 4, 3, 255.0),
+        DynamicImage::ImageRgb16(b) => planes(&b.into_raw(), hw, 3, 3, 65535.0),
+        DynamicImage::ImageRgba16(b) => planes(&b.into_raw(), hw, 4, 3, 65535.0),
+        DynamicImage::ImageRgb32F(b) => planes(&b.into_raw(), hw, 3, 3, 1.0),
+        DynamicImage::ImageRgba32F(b) => planes(&b.into_raw(), hw, 4, 3, 1.0),
+        other => {
+            return Err(IoError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                detail: format!("sample layout {:?}", other.color()),
+            });
+        }
     })
 }
 

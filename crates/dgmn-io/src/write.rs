@@ -309,6 +309,17 @@ pub fn write_gray(
         other => other,
     };
     let bytes = match kind {
+        FileKind::Jpeg => {
+            // Lossy: never written (the extension error lists what is).
+            return Err(IoError::UnsupportedExtension {
+                path: path.to_path_buf(),
+                ext: path
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .unwrap_or("")
+                    .to_ascii_lowercase(),
+            });
+        }
         FileKind::Png => encode_png(img, depth).map_err(with_path)?,
         FileKind::Tiff => encode_tiff(img, depth).map_err(with_path)?,
         FileKind::Npy => {

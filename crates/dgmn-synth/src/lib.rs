@@ -17,7 +17,9 @@
 //! holds this dataset ([`DatasetInfo::check_identity`]), and how a parallel
 //! run stops and counts what it finished ([`run`]).
 
+pub mod cluster;
 pub mod config;
+pub mod folder;
 pub mod generate;
 pub mod jitter;
 pub mod manifest;
@@ -31,6 +33,7 @@ pub mod verify;
 pub use config::{
     Centre, DatasetInfo, Identity, MAX_COUNT, SynthConfig, parse_params, parse_ranges, parse_shapes,
 };
+pub use folder::{CropMode, FolderGenerator, FolderPlan, FolderPlanner, SourceImage};
 pub use generate::Generator;
 pub use plan::{Planner, SamplePlan, file_name};
 pub use render::SampleRenderer;

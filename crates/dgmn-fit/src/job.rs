@@ -414,7 +414,13 @@ fn refined_problem(
     let photo = ndarray::Zip::from(&sharp)
         .and(b)
         .map_collect(|&t, &bb| (t * bb).clamp(0.0, 1.0));
-    let Ok(scene2) = ideal_from_real(&photo, &prep.settings.ideal) else {
+    // The deconvolved core is back at the droplet's level (the blur no longer lightens it) but
+    // carries the amplified noise: its median is the level, a low quantile would be too dark.
+    let opts = dgmn_droplet::SegmentOptions {
+        droplet_quantile: 0.5,
+        ..prep.settings.ideal.clone()
+    };
+    let Ok(scene2) = ideal_from_real(&photo, &opts) else {
         return Ok(None);
     };
     let ideal = quantise16(&scene2.ideal);

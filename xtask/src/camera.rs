@@ -46,7 +46,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             continue;
         }
         let v = camera::list_images(d)?;
-        sources.push_str(&format!("- `{}`: {} images\n", d.display(), v.len()));
+        let shown = d
+            .canonicalize()
+            .ok()
+            .and_then(|c| {
+                let root = repo().canonicalize().ok()?;
+                let parent = root.parent()?.to_path_buf();
+                c.strip_prefix(&root)
+                    .map(std::path::Path::to_path_buf)
+                    .or_else(|_| c.strip_prefix(&parent).map(|p| PathBuf::from("..").join(p)))
+                    .ok()
+            })
+            .unwrap_or_else(|| d.clone());
+        sources.push_str(&format!("- `{}`: {} images\n", shown.display(), v.len()));
         if std::fs::read_to_string(d.join("README.md"))
             .unwrap_or_default()
             .contains("InkJetDroplet")

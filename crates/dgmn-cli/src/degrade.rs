@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 use dgmn_degrade::{DgmnParams, Model, MotionModel, NoiseModel, ParamsFile, RenderOptions};
 use dgmn_io::BitDepth;
 use serde_json::json;
@@ -69,16 +69,20 @@ impl ParamArgs {
     /// besides them: model, noise model, noise seed).
     pub fn load(&self) -> anyhow::Result<ParamsFile> {
         if self.params.is_none() && self.set.is_empty() {
-            bail!("give the parameters with --params FILE.toml and/or --set name=value,...");
+            return Err(crate::exit::usage(
+                "give the parameters with --params FILE.toml and/or --set name=value,...",
+            ));
         }
         let mut f = match &self.params {
             Some(path) => load_params_file(path)?,
             None => ParamsFile::from_params(DgmnParams::default()),
         };
-        for list in &self.set {
+        // One list over every --set, so that a parameter given twice is an error.
+        if !self.set.is_empty() {
+            let joined = self.set.join(",");
             f.params
-                .apply_overrides(list)
-                .with_context(|| format!("--set {list:?}"))?;
+                .apply_overrides(&joined)
+                .with_context(|| format!("--set {}", self.set.join(" --set ")))?;
         }
         Ok(f)
     }
@@ -88,7 +92,7 @@ impl ParamArgs {
         let motion: MotionModel = self
             .motion
             .parse()
-            .map_err(|e| anyhow::anyhow!("--motion: {e}"))?;
+            .map_err(|e| crate::exit::usage(format!("--motion: {e}")))?;
         let o = RenderOptions {
             motion,
             wavelength_um: self.wavelength,
@@ -108,7 +112,7 @@ fn load_params_file(path: &Path) -> anyhow::Result<ParamsFile> {
 /// Run `dgmn degrade`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = degrade(&args)?;
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    crate::outln!("{}", serde_json::to_string_pretty(&summary)?)?;
     Ok(())
 }
 
@@ -116,12 +120,14 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
     let bits: BitDepth = args
         .bits
         .parse()
-        .map_err(|e: String| anyhow::anyhow!("--bits: {e}"))?;
+        .map_err(|e: String| crate::exit::usage(format!("--bits: {e}")))?;
     dgmn_io::FileKind::from_path(&args.out).context("--out")?;
     let file = args.params.load()?;
     let params = file.params;
     let model: Model = match &args.model {
-        Some(m) => m.parse().context("--model")?,
+        Some(m) => m
+            .parse()
+            .map_err(|e| crate::exit::usage(format!("--model: {e}")))?,
         None => file.model.unwrap_or_default(),
     };
     let mut options = args.params.options()?;
@@ -133,7 +139,11 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
         }
         "paper" => Some(noise_seed),
         "none" => None,
-        other => bail!("--noise must be `model`, `paper` or `none`, got {other:?}"),
+        other => {
+            return Err(crate::exit::usage(format!(
+                "--noise must be `model`, `paper` or `none`, got {other:?}"
+            )));
+        }
     };
     if let Some(s) = args.fixed_sigma {
         options.fixed_sigma = s;

@@ -21,6 +21,43 @@ pub enum OpticsError {
         /// The offending size.
         value: usize,
     },
+    /// A kernel size above [`crate::MAX_KERNEL_SIZE`].
+    #[error(
+        "kernel size `{name}` = {value} is above the limit of {max} pixels (twice the largest \
+         image side dgmn generates, 4096 pixels: a kernel that size centred on any pixel already \
+         covers the whole image)"
+    )]
+    KernelSizeLimit {
+        /// Parameter name.
+        name: &'static str,
+        /// The offending size.
+        value: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// The Airy pattern is too small for the kernel's pixel integration to
+    /// resolve (see [`crate::airy::MIN_AIRY_RADIUS_PX`]).
+    #[error(
+        "`ks` = {} µm/px with `na` = {} puts the Airy first dark ring at {} px, below the \
+         {} px the kernel's pixel integration resolves (1/{} px sub-samples); at this NA and \
+         λ = {} µm use ks <= {} (NA·ks <= {}): the diffraction pattern is then a point \
+         within one pixel anyway",
+        num(*ks), num(*na), sig(*radius_px), sig(crate::airy::MIN_AIRY_RADIUS_PX),
+        crate::airy::MAX_AUTO_SUPERSAMPLE, num(*wavelength_um), sig(*max_na_ks / *na),
+        sig(*max_na_ks)
+    )]
+    AiryUnresolved {
+        /// Numerical aperture.
+        na: f64,
+        /// Kernel scale, µm per pixel.
+        ks: f64,
+        /// Wavelength, µm.
+        wavelength_um: f64,
+        /// First-dark-ring radius in pixels.
+        radius_px: f64,
+        /// The largest `NA · ks` at this wavelength.
+        max_na_ks: f64,
+    },
     /// A kernel array does not satisfy the kernel contract.
     #[error("invalid kernel: {0}")]
     InvalidKernel(String),
@@ -82,6 +119,54 @@ pub(crate) fn check_odd(name: &'static str, value: usize) -> Result<()> {
     }
 }
 
+/// Check that a kernel size is a positive odd integer no larger than
+/// [`crate::MAX_KERNEL_SIZE`].
+///
+/// # Errors
+/// [`OpticsError::EvenKernelSize`], [`OpticsError::KernelSizeLimit`].
+pub fn check_kernel_size(name: &'static str, value: usize) -> Result<()> {
+    check_odd(name, value)?;
+    if value > crate::MAX_KERNEL_SIZE {
+        return Err(OpticsError::KernelSizeLimit {
+            name,
+            value,
+            max: crate::MAX_KERNEL_SIZE,
+        });
+    }
+    Ok(())
+}
+
+/// A derived number for a message, to 4 significant digits (`2.221e-20`,
+/// `0.1667`, `13.33`).
+pub fn sig(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-4..1e9).contains(&a) {
+        let digits = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// A number for an error message: as it is, except that very large or very
+/// small magnitudes use scientific notation (`1e308`, not 309 digits).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && v != 0.0 && !(1e-4..1e9).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Check that a value is finite and strictly positive.
 pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<()> {
     if !value.is_finite() {
@@ -99,4 +184,23 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_for_messages() {
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(100001.0), "100001");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(1e-20), "1e-20");
+        assert_eq!(sig(2.2212531132337007e-308), "2.221e-308");
+        assert_eq!(sig(1.0 / 6.0), "0.1667");
+        assert_eq!(sig(13.327518679402203), "13.33");
+        assert_eq!(sig(2.0124553205897326), "2.012");
+        assert_eq!(sig(1234.7), "1235");
+        assert_eq!(sig(f64::NAN), "NaN");
+    }
 }

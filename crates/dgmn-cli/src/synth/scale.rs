@@ -17,11 +17,18 @@
 //! temporary and renamed when whole; on a rerun a shard whose member list is
 //! complete is kept, any other is redone. With `--shard K/M` machine `K`
 //! writes the tar shards `t` with `t mod M = K − 1`.
+//!
+//! Resume and interruption follow the parent module's rules: a kept PNG
+//! passes `dgmn_synth::verify::check_sample_png` (every chunk CRC), a kept
+//! tar shard lists exactly its members and every PNG in it passes the same
+//! check; Ctrl-C stops taking new samples (or tar shards), exits 130 and says
+//! how many were finished.
 
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -36,6 +43,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{Args, Layout};
+use crate::exit::Interrupted;
 
 /// The extra layout record of a dataset.
 pub(super) const LAYOUT_FILE: &str = "layout.toml";
@@ -250,9 +258,17 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
         shard_size: webdataset.then_some(args.shard_size),
         folder,
     };
+    // Plan one generator before touching the directory (kernels too large
+    // for the image or for memory are refused here).
+    Gen::new(&source)?;
     let info = DatasetInfo::new(config, args.bit_depth);
     let fresh = !out.join("dataset.toml").exists();
-    super::prepare_dataset(out, &info)?;
+    let layout = Layout {
+        root: out.to_path_buf(),
+        size: info.config.size,
+        bits: args.bit_depth,
+    };
+    super::prepare_dataset(&layout, &info)?;
     match read_layout(out)? {
         Some(l) if l != layout_info => bail!(
             "{} was generated with another layout ({} differs: format, shard size, crop or the \
@@ -284,6 +300,12 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
         src: &source,
         free: Mutex::new(Vec::new()),
     };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler cannot be installed in one process; ignore that case.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
     let t0 = Instant::now();
     let (owned, done, skipped): (Vec<u64>, u64, u64) = if webdataset {
         let n = args.shard_size;
@@ -299,10 +321,26 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
         let bar = super::progress_bar(tars.len() as u64, args.quiet || args.index.is_some());
         for &t in &tars {
             let range = t * n..((t + 1) * n).min(count);
-            if args.index.is_none() && tar_is_complete(&tar_path(out, t), range.clone()) {
+            if args.index.is_none() && tar_is_complete(&tar_path(out, t), range.clone(), &layout) {
                 skipped += 1;
             } else {
-                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, bits))?;
+                if stop.load(Ordering::SeqCst) {
+                    bar.finish_and_clear();
+                    return Err(Interrupted::new(format!(
+                        "{done} new tar shards written in this run ({} of {} complete); rerun \
+                         the same command to resume (complete shards are kept)",
+                        done + skipped,
+                        tars.len()
+                    ))
+                    .into());
+                }
+                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, bits))
+                    .with_context(|| {
+                        format!(
+                            "{done} new tar shards were finished and are kept; rerun the same \
+                             command to go on"
+                        )
+                    })?;
                 done += 1;
             }
             bar.inc(1);
@@ -314,16 +352,11 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
             .collect();
         (owned, done, skipped)
     } else {
-        let layout = Layout {
-            root: out.to_path_buf(),
-            size: info.config.size,
-            bits: args.bit_depth,
-        };
         let wanted: Vec<u64> = match args.index {
             Some(i) => vec![i],
             None => shard.indices(count).collect(),
         };
-        pool.install(|| layout.remove_stray_temporaries(&wanted, shard, args.index.is_some()))?;
+        layout.remove_stray_temporaries(shard, args.index)?;
         let todo: Vec<u64> = if args.index.is_some() {
             wanted.clone()
         } else {
@@ -336,26 +369,48 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
             })
         };
         let bar = super::progress_bar(todo.len() as u64, args.quiet || args.index.is_some());
-        pool.install(|| {
+        // Counted once both files are written: the honest count after Ctrl-C or an error.
+        let written = AtomicU64::new(0);
+        let result = pool.install(|| {
             todo.par_iter().try_for_each(|&i| -> Result<()> {
+                if stop.load(Ordering::SeqCst) {
+                    bail!(Interrupted::new(String::new()));
+                }
                 let (s, d) = gens.render(i)?;
                 let dp = dgmn_io::encode_png(&d, bits)?;
                 let sp = dgmn_io::encode_png(&s, bits)?;
                 dgmn_io::write_atomic(layout.degraded(i), &dp)?;
                 dgmn_io::write_atomic(layout.sharp(i), &sp)?;
+                written.fetch_add(1, Ordering::SeqCst);
                 bar.inc(1);
                 Ok(())
             })
-        })?;
+        });
         bar.finish_and_clear();
         let skipped = (wanted.len() - todo.len()) as u64;
-        (wanted, todo.len() as u64, skipped)
+        let done = written.load(Ordering::SeqCst);
+        if let Err(e) = result {
+            if e.is::<Interrupted>() {
+                return Err(Interrupted::new(format!(
+                    "{done} new samples written in this run ({} of {} complete); rerun the same \
+                     command to resume (complete samples are kept)",
+                    done + skipped,
+                    wanted.len()
+                ))
+                .into());
+            }
+            return Err(e.context(format!(
+                "{done} new samples were finished and are kept ({skipped} were already \
+                 complete); rerun the same command to go on"
+            )));
+        }
+        (wanted, done, skipped)
     };
     let elapsed = t0.elapsed().as_secs_f64();
 
     if let Some(i) = args.index {
-        println!("{}", source.header());
-        println!("{}", source.row(i)?);
+        crate::outln!("{}", source.header())?;
+        crate::outln!("{}", source.row(i)?)?;
         return Ok(());
     }
     let mut text = source.header();
@@ -371,7 +426,7 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
     };
     dgmn_io::write_atomic(&manifest_path, text.as_bytes())?;
     let unit = if webdataset { "tar shards" } else { "samples" };
-    eprintln!(
+    crate::note!(
         "{} samples in {} ({done} {unit} written in {elapsed:.2} s, {skipped} already complete); \
          manifest: {}",
         owned.len(),
@@ -379,7 +434,7 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
         manifest_path.display()
     );
     if !shard.is_whole() {
-        eprintln!(
+        crate::note!(
             "when all {} shards are done: dgmn synth --merge {}",
             shard.m(),
             out.display()
@@ -410,15 +465,29 @@ fn member_names(range: std::ops::Range<u64>) -> Vec<String> {
         .collect()
 }
 
-/// Whether a tar shard exists and lists exactly the members of `range`.
-fn tar_is_complete(path: &Path, range: std::ops::Range<u64>) -> bool {
+/// Whether a tar shard exists, lists exactly the members of `range`, and
+/// every PNG in it passes the resume check (every chunk CRC, the dataset's
+/// size and bit depth).
+fn tar_is_complete(path: &Path, range: std::ops::Range<u64>, layout: &Layout) -> bool {
     let check = || -> std::io::Result<bool> {
+        use std::io::Read;
         let f = fs::File::open(path)?;
         let mut ar = tar::Archive::new(std::io::BufReader::new(f));
         let mut names = Vec::new();
+        let mut bytes = Vec::new();
         for e in ar.entries()? {
-            let e = e?;
-            names.push(e.path()?.to_string_lossy().into_owned());
+            let mut e = e?;
+            let name = e.path()?.to_string_lossy().into_owned();
+            if name.ends_with(".png") {
+                bytes.clear();
+                e.read_to_end(&mut bytes)?;
+                if dgmn_synth::verify::check_sample_png(&name, &bytes, layout.size, layout.bits)
+                    .is_err()
+                {
+                    return Ok(false);
+                }
+            }
+            names.push(name);
         }
         Ok(names == member_names(range.clone()))
     };
@@ -602,23 +671,23 @@ pub(super) fn merge(dir: &Path, info: &DatasetInfo) -> Result<bool> {
     }
     let count = info.config.count;
     let merged = manifest::merge_parts(&texts, count)?;
+    let layout = Layout {
+        root: dir.to_path_buf(),
+        size: info.config.size,
+        bits: info.bit_depth,
+    };
     let incomplete: Vec<String> = match l.shard_size {
         Some(n) => (0..count.div_ceil(n))
-            .filter(|&t| !tar_is_complete(&tar_path(dir, t), t * n..((t + 1) * n).min(count)))
+            .filter(|&t| {
+                !tar_is_complete(&tar_path(dir, t), t * n..((t + 1) * n).min(count), &layout)
+            })
             .map(tar_name)
             .collect(),
-        None => {
-            let layout = Layout {
-                root: dir.to_path_buf(),
-                size: info.config.size,
-                bits: info.bit_depth,
-            };
-            (0..count)
-                .into_par_iter()
-                .filter(|&i| !layout.is_complete(i))
-                .map(|i| format!("sample {i}"))
-                .collect()
-        }
+        None => (0..count)
+            .into_par_iter()
+            .filter(|&i| !layout.is_complete(i))
+            .map(|i| format!("sample {i}"))
+            .collect(),
     };
     if !incomplete.is_empty() {
         bail!(
@@ -629,7 +698,7 @@ pub(super) fn merge(dir: &Path, info: &DatasetInfo) -> Result<bool> {
     }
     let out = dir.join(MANIFEST_FILE);
     dgmn_io::write_atomic(&out, merged.as_bytes())?;
-    eprintln!(
+    crate::note!(
         "merged {} parts into {} ({count} samples)",
         parts.len(),
         out.display()

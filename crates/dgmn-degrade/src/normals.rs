@@ -31,7 +31,7 @@ const M3: u128 = M2.wrapping_mul(MULTIPLIER);
 const M4: u128 = M2.wrapping_mul(M2);
 
 /// Words per block (4 KiB, in L1).
-const BLOCK: usize = 512;
+const BLOCK: usize = NormalStream::BLOCK_WORDS;
 
 /// The state of `Pcg64Mcg` as `seed_from_u64` makes it: `rand_core`'s default
 /// `seed_from_u64` (a PCG32 filling the 16 seed bytes) applied to a seed type whose
@@ -69,6 +69,10 @@ impl std::fmt::Debug for NormalStream {
 }
 
 impl NormalStream {
+    /// Words generated per block (4 KiB, in L1); a draw that needs more words than its
+    /// block has left continues in the next block.
+    pub const BLOCK_WORDS: usize = 512;
+
     /// The stream of `Pcg64Mcg::seed_from_u64(seed)`.
     pub fn new(seed: u64) -> Self {
         let s = McgSeed::seed_from_u64(seed).0;

@@ -7,7 +7,7 @@ use dgmn_io::{
     write_gray, write_npy_f64, write_rgb_png,
 };
 use image::{ImageBuffer, Luma, Rgb, Rgba};
-use ndarray::{Array2, ArrayD, IxDyn};
+use ndarray::{Array2, ArrayD, IxDyn, ShapeBuilder};
 use ndarray_npy::WriteNpyExt;
 
 /// A smooth test image with the full range and some structure (values in [0, 1]).
@@ -386,5 +386,72 @@ fn stored_png_decodes_exactly_at_both_depths_and_many_sizes() {
                 "{h}x{w} {depth:?}: corruption not detected"
             );
         }
+    }
+}
+
+/// The same pixels in column-major memory order (not standard layout).
+fn column_major(img: &Array2<f32>) -> Array2<f32> {
+    let mut f = Array2::zeros(img.dim().f());
+    f.assign(img);
+    assert!(!f.is_standard_layout() && f.as_slice().is_none());
+    f
+}
+
+#[test]
+fn non_finite_pixels_are_found_anywhere_and_extreme_finite_ones_pass() {
+    // The write path's vectorised pre-check (exponent bits all ones) and the search that names
+    // the pixel: every position, NaN of any payload and ±inf, in both memory orders.
+    let (h, w) = (5, 7);
+    let quiet_nan_with_payload = f32::from_bits(0x7fc0_1234);
+    let negative_nan = f32::from_bits(0xffc0_0000);
+    let signalling_nan = f32::from_bits(0x7f80_0001);
+    for bad in [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        quiet_nan_with_payload,
+        negative_nan,
+        signalling_nan,
+    ] {
+        for (r, c) in [(0, 0), (h - 1, w - 1), (2, 3), (0, w - 1), (h - 1, 0)] {
+            let mut img = test_image(h, w);
+            img[[r, c]] = bad;
+            let fortran = column_major(&img);
+            for (which, a) in [("standard", &img), ("column-major", &fortran)] {
+                match encode_png(a, BitDepth::Sixteen) {
+                    Err(IoError::NonFinite { row, col, .. }) => {
+                        assert_eq!((row, col), (r, c), "{which}, {bad}")
+                    }
+                    other => panic!("{which}, {bad} at {r},{c}: {other:?}"),
+                }
+            }
+        }
+    }
+    // Finite extremes are written (clamped), not refused.
+    let mut img = test_image(h, w);
+    img[[0, 0]] = f32::MAX;
+    img[[1, 1]] = -f32::MAX;
+    img[[2, 2]] = f32::from_bits(1); // the smallest subnormal
+    img[[3, 3]] = -0.0;
+    let bytes = encode_png(&img, BitDepth::Sixteen).unwrap();
+    let back = decode_gray(Path::new("mem.png"), &bytes, FileKind::Png).unwrap();
+    assert_eq!(back[[0, 0]], 1.0);
+    assert_eq!(back[[1, 1]], 0.0);
+    assert_eq!(back[[2, 2]], 0.0);
+    assert_eq!(back[[3, 3]], 0.0);
+}
+
+#[test]
+fn quantised_samples_do_not_depend_on_memory_order() {
+    // The contiguous fast path and the element-wise path of the sample quantiser give the
+    // same PNG bytes, at both depths.
+    let img = test_image(31, 45);
+    let fortran = column_major(&img);
+    assert_eq!(fortran, img);
+    for depth in [BitDepth::Eight, BitDepth::Sixteen] {
+        assert_eq!(
+            encode_png(&img, depth).unwrap(),
+            encode_png(&fortran, depth).unwrap()
+        );
     }
 }

@@ -865,3 +865,7 @@ pub fn convolve_full(a: ArrayView2<'_, f64>, b: ArrayView2<'_, f64>) -> Array2<f
     });
     out
 }
+
+#[cfg(test)]
+#[path = "fft_tests.rs"]
+mod tests;

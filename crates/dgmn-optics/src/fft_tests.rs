@@ -1,0 +1,84 @@
+//! [`FftConvolver::image_spectrum`] (only the image's own rows transformed, the padded rows'
+//! spectra copied) against the transform of the whole edge-replicated grid that it replaced.
+
+use super::*;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+/// The spectrum the old `image_spectrum` computed: every row of the padded grid filled
+/// (nearest image pixel) and transformed.
+fn full_grid_spectrum(conv: &FftConvolver, image: ArrayView2<'_, f32>) -> Spectrum {
+    let mut out = conv.new_spectrum();
+    let mut work = conv.new_work();
+    let (h, w, pr, pc) = (
+        conv.h as isize,
+        conv.w as isize,
+        conv.pad_r as isize,
+        conv.pad_c as isize,
+    );
+    conv.fft
+        .forward(&mut out.data, &mut work.inner, |p, row| {
+            let src = (p as isize - pr).clamp(0, h - 1) as usize;
+            for (q, v) in row.iter_mut().enumerate() {
+                *v = image[[src, (q as isize - pc).clamp(0, w - 1) as usize]];
+            }
+            true
+        })
+        .unwrap();
+    out
+}
+
+#[test]
+fn replicated_rows_give_the_full_grid_spectrum_bit_for_bit() {
+    let mut rng = Pcg64Mcg::seed_from_u64(1);
+    // (height, width, max kernel rows, max kernel cols): one-pixel images, no padding at all,
+    // padding on one axis only, the generator's 230×230 with params_example's and Table 3's
+    // largest kernels.
+    for (h, w, kr, kc) in [
+        (1, 1, 1, 1),
+        (1, 7, 5, 3),
+        (6, 1, 9, 1),
+        (9, 11, 1, 1),
+        (9, 11, 1, 7),
+        (9, 11, 7, 1),
+        (17, 12, 15, 15),
+        (64, 48, 31, 61),
+        (230, 230, 131, 131),
+    ] {
+        let conv = FftConvolver::new(h, w, kr, kc).unwrap();
+        let image = Array2::from_shape_fn((h, w), |_| rng.random::<f32>());
+        let want = full_grid_spectrum(&conv, image.view());
+        let mut got = conv.new_spectrum();
+        conv.image_spectrum(image.view(), &mut conv.new_work(), &mut got)
+            .unwrap();
+        // A transposed view of the same pixels (rows not contiguous) takes the same path.
+        let t = image.t().to_owned();
+        let mut got_t = conv.new_spectrum();
+        conv.image_spectrum(t.t(), &mut conv.new_work(), &mut got_t)
+            .unwrap();
+        for (k, ((a, b), c)) in got.data.iter().zip(&want.data).zip(&got_t.data).enumerate() {
+            assert!(
+                a.re.to_bits() == b.re.to_bits() && a.im.to_bits() == b.im.to_bits(),
+                "{h}x{w}, kernel {kr}x{kc}: bin {k}: {a} vs {b}"
+            );
+            assert!(a.re.to_bits() == c.re.to_bits() && a.im.to_bits() == c.im.to_bits());
+        }
+    }
+}
+
+#[test]
+fn replicated_row_range_is_checked() {
+    let conv = FftConvolver::new(4, 4, 3, 3).unwrap();
+    let mut out = conv.new_spectrum();
+    let mut work = conv.new_work();
+    let nr = conv.fft.nr;
+    for rows in [0..0, 2..2, 0..nr + 1] {
+        let r = conv
+            .fft
+            .forward_replicated(&mut out.data, &mut work.inner, rows.clone(), |_, _| true);
+        assert!(
+            matches!(r, Err(OpticsError::ShapeMismatch { .. })),
+            "{rows:?}: {r:?}"
+        );
+    }
+}

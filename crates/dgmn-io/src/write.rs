@@ -175,7 +175,21 @@ fn check_image(path: &Path, img: &Array2<f32>) -> Result<(), IoError> {
 /// x86-64 (a stored 16-bit 230×230 encode went from 225 to 199 µs).
 #[inline]
 pub(crate) fn quantise(v: f32, max: f32) -> f32 {
-    ((v.clamp(0.0, 1.0) * max + 0.5) as u32) as f32
+    quantise_int(v, max) as f32
+}
+
+/// [`quantise`] as an integer, without a float-to-integer conversion: `y = v·max + 0.5` lies
+/// in `[0.5, max + 0.5]` (NaN clamps to 0 here, as `as` maps it to 0), so `y + 2²³` rounds
+/// `y` to the nearest integer in its low mantissa bits, and one comparison turns that into the
+/// floor. The same value as truncating `y` with `as u32` (tested over a spread of all bit
+/// patterns), but a few vector instructions on baseline x86-64, where the saturating
+/// `f32 → u32` (or `i32`) conversion is a scalar sequence per value (15 % of `dgmn synth`).
+#[inline(always)]
+pub(crate) fn quantise_int(v: f32, max: f32) -> i32 {
+    const TWO_POW_23: f32 = 8_388_608.0;
+    let y = v.max(0.0).min(1.0) * max + 0.5;
+    let nearest = (y + TWO_POW_23).to_bits() as i32 - TWO_POW_23.to_bits() as i32;
+    nearest - i32::from(nearest as f32 > y)
 }
 
 /// Fill `samples` with the quantised image in native-endian byte order (what the `image`
@@ -192,22 +206,22 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
     match (img.as_slice(), depth) {
         (Some(src), BitDepth::Eight) => {
             for (d, &v) in samples.iter_mut().zip(src) {
-                *d = quantise(v, 255.0) as u8;
+                *d = quantise_int(v, 255.0) as u8;
             }
         }
         (Some(src), BitDepth::Sixteen) => {
             for (d, &v) in samples.chunks_exact_mut(2).zip(src) {
-                d.copy_from_slice(&(quantise(v, 65535.0) as u16).to_ne_bytes());
+                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
             }
         }
         (None, BitDepth::Eight) => {
             for (d, &v) in samples.iter_mut().zip(img.iter()) {
-                *d = quantise(v, 255.0) as u8;
+                *d = quantise_int(v, 255.0) as u8;
             }
         }
         (None, BitDepth::Sixteen) => {
             for (d, &v) in samples.chunks_exact_mut(2).zip(img.iter()) {
-                d.copy_from_slice(&(quantise(v, 65535.0) as u16).to_ne_bytes());
+                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
             }
         }
     }

@@ -1,6 +1,10 @@
 //! Standard normals for the noise field, batched: bit for bit the numbers of
 //! `Pcg64Mcg::seed_from_u64(seed)` sampled with `rand_distr::StandardNormal` (the noise
-//! stream of every dataset, fit and fixture so far), about four times faster.
+//! stream of every dataset, fit and fixture so far), faster: 1.1–1.9× for the field alone
+//! (`degrade/normals_230` against `degrade/normals_230_ndarray_rand` in the same run, medians
+//! 0.15–0.21 ms against 0.22–0.29 ms per 230×230 field in three runs on the shared 2-core VM
+//! at load 3–4), and the whole noise
+//! step of a dataset sample (normals, min/max, eq. 1) 1.6–2.8× (`synth_*/degrade_noise`).
 //!
 //! # Why not `rng.sample(StandardNormal)` (or `ndarray-rand`) per pixel
 //!
@@ -9,7 +13,7 @@
 //! Drawn one at a time from `Pcg64Mcg`, each word waits for the previous state's 128-bit
 //! multiply (a dependency chain of ~5 cycles), and the branchy sampler sits in the same loop.
 //! `ndarray-rand`'s `Array::random_using(shape, StandardNormal, rng)` is that same loop (and
-//! allocates a new array per call); `crates/bench-suite/benches/degrade.rs` measures both.
+//! allocates a new array per call); `bench-suite/benches/degrade.rs` measures both side by side.
 //!
 //! Here the generator is the same MCG (`state ← state · M`, output XSL-RR) stepped in four
 //! interleaved lanes (`state·M, state·M², state·M³, state·M⁴`, each advanced by `M⁴`), which

@@ -1,9 +1,10 @@
 //! Side-by-side timing of DISTS per candidate: 16 single forwards against one
 //! batched pass of the same 16 candidates, alternated so both see the same
 //! machine load: `cargo run --release -p dgmn-iqa --example dists_batch_timing
-//! [rounds] [batch]`. Closed-form weights (speed does not depend on them).
+//! [rounds] [batch] [winograd|im2col|both]`. Closed-form weights (speed does not
+//! depend on them). `tools/dists_vs_pytorch.sh` runs it beside DISTS_pytorch.
 
-use dgmn_iqa::{Dists, DistsWeights, PreparedMetric};
+use dgmn_iqa::{ConvPath, Dists, DistsWeights, PreparedMetric};
 use ndarray::Array2;
 use std::time::Instant;
 
@@ -18,25 +19,55 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let rounds: usize = args.get(1).map_or(3, |s| s.parse().expect("rounds"));
     let batch: usize = args.get(2).map_or(16, |s| s.parse().expect("batch"));
-    let p = Dists::new(DistsWeights::closed_form())
-        .prepare_dists(&droplet(1.5, 0.0))
-        .unwrap();
+    let paths = match args.get(3).map_or("winograd", String::as_str) {
+        "winograd" => vec![ConvPath::Winograd],
+        "im2col" => vec![ConvPath::Im2col],
+        "both" => vec![ConvPath::Winograd, ConvPath::Im2col],
+        other => panic!("path {other:?}: winograd, im2col or both"),
+    };
+    let weights = DistsWeights::closed_form();
     let cands: Vec<Array2<f32>> = (0..batch).map(|k| droplet(3.0, 0.1 * k as f64)).collect();
     let refs: Vec<&Array2<f32>> = cands.iter().collect();
+    let prepared: Vec<_> = paths
+        .iter()
+        .map(|&path| {
+            let t = Instant::now();
+            let p = Dists::new(weights.clone())
+                .with_conv_path(path)
+                .prepare_dists(&droplet(1.5, 0.0))
+                .unwrap();
+            println!("{path:?}: prepare {:.3} s", t.elapsed().as_secs_f64());
+            (path, p)
+        })
+        .collect();
+    let mut first: Option<Vec<f64>> = None;
     for r in 0..rounds {
-        let t = Instant::now();
-        let single: Vec<f64> = cands.iter().map(|c| p.distance(c).unwrap()).collect();
-        let ts = t.elapsed().as_secs_f64() / batch as f64;
-        let t = Instant::now();
-        let many = p.distance_many(&refs);
-        let tb = t.elapsed().as_secs_f64() / batch as f64;
-        let maxdiff = single
-            .iter()
-            .zip(&many)
-            .map(|(a, b)| (a - b.as_ref().unwrap()).abs())
-            .fold(0.0, f64::max);
-        println!(
-            "round {r}: single {ts:.3} s/candidate, batch{batch} {tb:.3} s/candidate (max |diff| {maxdiff:.1e})"
-        );
+        for (path, p) in &prepared {
+            let t = Instant::now();
+            let single: Vec<f64> = cands.iter().map(|c| p.distance(c).unwrap()).collect();
+            let ts = t.elapsed().as_secs_f64() / batch as f64;
+            let t = Instant::now();
+            let many: Vec<f64> = p
+                .distance_many(&refs)
+                .into_iter()
+                .map(Result::unwrap)
+                .collect();
+            let tb = t.elapsed().as_secs_f64() / batch as f64;
+            let maxdiff = single
+                .iter()
+                .zip(&many)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let vs_first = first.get_or_insert_with(|| many.clone());
+            let path_diff = vs_first
+                .iter()
+                .zip(&many)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            println!(
+                "round {r} {path:?}: single {ts:.3} s/candidate, batch{batch} {tb:.3} s/candidate \
+                 (max |single - batch| {maxdiff:.1e}, max |Δ| to the first path {path_diff:.1e})"
+            );
+        }
     }
 }

@@ -30,7 +30,7 @@ use std::path::Path;
 
 use ndarray::Array2;
 
-pub use dists::{Dists, DistsWeights, PreparedDists};
+pub use dists::{ConvPath, Dists, DistsWeights, PreparedDists};
 pub use ms_ssim::{MsSsim, ms_ssim};
 pub use sdists::{Sdists, sdists};
 pub use ssim::{Ssim, ssim};

@@ -3,7 +3,7 @@
 
 mod common;
 
-use dgmn_iqa::{Dists, DistsWeights, IqaError, Metric};
+use dgmn_iqa::{ConvPath, Dists, DistsWeights, IqaError, Metric};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -17,6 +17,7 @@ struct Doc {
     cases: Vec<Golden>,
 }
 
+/// Both convolution paths within 1e-6 of DISTS_pytorch (in f64) on every golden pair.
 #[test]
 fn dists_matches_dists_pytorch() {
     let text =
@@ -25,8 +26,17 @@ fn dists_matches_dists_pytorch() {
     let images = common::cases();
     // Through the safetensors loader, as a user's weights file would come in.
     let bytes = DistsWeights::closed_form().to_safetensors();
-    let dists = Dists::from_safetensors(&bytes).unwrap();
     assert!(doc.cases.len() >= 5);
+    for path in [ConvPath::Winograd, ConvPath::Im2col] {
+        let dists = Dists::from_safetensors(&bytes)
+            .unwrap()
+            .with_conv_path(path);
+        let worst = worst_error(&dists, &doc, &images);
+        eprintln!("DISTS {path:?}: worst |rust - DISTS_pytorch| = {worst:e}");
+    }
+}
+
+fn worst_error(dists: &Dists, doc: &Doc, images: &[common::Case]) -> f64 {
     let mut worst = 0f64;
     for g in &doc.cases {
         let case = images
@@ -39,13 +49,14 @@ fn dists_matches_dists_pytorch() {
         let err = (got - g.dists_pytorch_f64).abs();
         worst = worst.max(err);
         assert!(
-            err < 1e-5,
-            "{}: rust {got} DISTS_pytorch {} (err {err:e})",
+            err <= 1e-6,
+            "{:?} {}: rust {got} DISTS_pytorch {} (err {err:e})",
+            dists.conv_path(),
             g.name,
             g.dists_pytorch_f64
         );
     }
-    eprintln!("DISTS worst |rust - DISTS_pytorch| = {worst:e}");
+    worst
 }
 
 #[test]

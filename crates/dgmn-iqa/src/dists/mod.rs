@@ -33,13 +33,17 @@
 //! the reference's features and statistics, so a candidate costs one forward pass. Feature
 //! statistics are accumulated in `f64`.
 
-use std::path::Path;
-use std::sync::{Arc, Mutex};
+mod net;
+mod winograd;
 
-use ndarray::linalg::general_mat_mul;
-use ndarray::{Array2, ArrayView2, ArrayViewMut2, Axis, Slice};
+use std::path::Path;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use ndarray::Array2;
 use rayon::prelude::*;
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+
+use net::{Net, Workspace};
 
 use crate::{IqaError, Metric, PreparedMetric, check_candidate, check_image, check_pair};
 
@@ -73,8 +77,21 @@ pub const STD: [f32; 3] = [0.229, 0.224, 0.225];
 pub const C1: f64 = 1e-6;
 /// Texture-term constant.
 pub const C2: f64 = 1e-6;
-/// Elements of an im2col band (bands of output rows are sized to stay near this).
-const BAND_ELEMS: usize = 1 << 21;
+
+/// How the 3×3 convolutions are computed. Both give the same network to f32 rounding (the paths
+/// agree to ≈ 1e-7 relative per feature map, and both stay within 1e-6 of the
+/// DISTS_pytorch goldens).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ConvPath {
+    /// Winograd F(2×2, 3×3) (the default): per layer 16 GEMMs of the transformed filters
+    /// (`cout × cin`, computed once per weights and cached) by the transformed 4×4 input tiles,
+    /// 2.25× fewer multiply-adds than im2col. The first convolution (3 input channels) stays on
+    /// im2col.
+    #[default]
+    Winograd,
+    /// im2col + one GEMM per band of output rows: the direct convolution, kept as the reference.
+    Im2col,
+}
 
 /// One 3×3 convolution: weights `[out, in·9]` (row-major `[out][in][ky][kx]`) and biases.
 #[derive(Debug, Clone)]
@@ -83,6 +100,8 @@ struct Conv {
     cout: usize,
     w: Array2<f32>,
     b: Vec<f32>,
+    /// Winograd-transformed filters `[16][out][in]`, made on first use.
+    wino: OnceLock<Vec<f32>>,
 }
 
 /// The DISTS parameters: 13 VGG16 convolutions and the 1475 alpha and beta weights.
@@ -164,6 +183,7 @@ impl DistsWeights {
                 cout,
                 w: Array2::from_shape_vec((cout, cin * 9), w).expect("checked length"),
                 b,
+                wino: OnceLock::new(),
             });
         }
         if alpha.len() != N_CHANNELS || beta.len() != N_CHANNELS {
@@ -296,6 +316,7 @@ impl DistsWeights {
 #[derive(Debug, Clone)]
 pub struct Dists {
     weights: Arc<DistsWeights>,
+    path: ConvPath,
 }
 
 impl Dists {
@@ -303,7 +324,19 @@ impl Dists {
     pub fn new(weights: DistsWeights) -> Self {
         Self {
             weights: Arc::new(weights),
+            path: ConvPath::default(),
         }
+    }
+
+    /// The same metric computing its convolutions by `path` (the weights are shared).
+    pub fn with_conv_path(mut self, path: ConvPath) -> Self {
+        self.path = path;
+        self
+    }
+
+    /// How this metric computes its convolutions.
+    pub fn conv_path(&self) -> ConvPath {
+        self.path
     }
 
     /// DISTS from the bytes of a safetensors weights file (layout in the module docs).
@@ -331,7 +364,10 @@ impl Dists {
     pub fn prepare_dists(&self, reference: &Array2<f32>) -> Result<PreparedDists, IqaError> {
         check_image(reference, "reference")?;
         let (rows, cols) = reference.dim();
-        let net = Net { w: &self.weights };
+        let net = Net {
+            w: &self.weights,
+            path: self.path,
+        };
         let mut ws = Workspace::default();
         let img = reference.as_standard_layout();
         let x = img.as_slice().expect("standard");
@@ -348,6 +384,7 @@ impl Dists {
         });
         Ok(PreparedDists {
             weights: self.weights.clone(),
+            path: self.path,
             rows,
             cols,
             image: x.to_vec(),
@@ -365,14 +402,6 @@ impl Metric for Dists {
     fn prepare(&self, reference: &Array2<f32>) -> Result<Box<dyn PreparedMetric>, IqaError> {
         Ok(Box::new(self.prepare_dists(reference)?))
     }
-}
-
-/// Reusable buffers of one forward pass.
-#[derive(Debug, Default)]
-struct Workspace {
-    a: Vec<f32>,
-    b: Vec<f32>,
-    col: Vec<f32>,
 }
 
 /// Per-channel sums: `(Σx, Σx², Σx·y, n)`.
@@ -433,165 +462,11 @@ fn channel_stats(y: &[f32], x: Option<&[f32]>) -> Stats {
     }
 }
 
-struct Net<'a> {
-    w: &'a DistsWeights,
-}
-
-impl Net<'_> {
-    /// Runs VGG16 on `batch` grayscale images stored one after another in `x`
-    /// (each repeated to 3 channels) and calls `on_stage(stage 1..5, features, c, (h, w))` after
-    /// each stage. Features are laid out `[c][batch][h·w]`: the batch is processed as one tall
-    /// image of `batch·h` rows whose convolutions never reach across an image boundary, so every
-    /// layer is one im2col and one GEMM per band of rows over all images.
-    fn forward(
-        &self,
-        x: &[f32],
-        batch: usize,
-        rows: usize,
-        cols: usize,
-        ws: &mut Workspace,
-        mut on_stage: impl FnMut(usize, &[f32], usize, (usize, usize)),
-    ) {
-        let (mut h, mut w) = (rows, cols);
-        let Workspace { a, b, col } = ws;
-        // Normalised 3-channel input.
-        a.clear();
-        for c in 0..3 {
-            a.extend(x.iter().map(|&v| (v - MEAN[c]) / STD[c]));
-        }
-        let mut ch = 3;
-        let mut conv_idx = 0;
-        for (stage, &n_convs) in STAGE_CONVS.iter().enumerate() {
-            if stage > 0 {
-                let (h2, w2) = l2pool(&a[..ch * batch * h * w], ch * batch, h, w, b);
-                std::mem::swap(a, b);
-                (h, w) = (h2, w2);
-            }
-            for _ in 0..n_convs {
-                let conv = &self.w.convs[conv_idx];
-                debug_assert_eq!(conv.cin, ch);
-                conv3x3_relu(&a[..ch * batch * h * w], batch, h, w, conv, b, col);
-                std::mem::swap(a, b);
-                ch = conv.cout;
-                conv_idx += 1;
-            }
-            on_stage(stage + 1, &a[..ch * batch * h * w], ch, (h, w));
-        }
-    }
-}
-
-/// 3×3 convolution (zero padding 1) + bias + ReLU of `input` (`cin × batch × h × w`) into `out`
-/// (`cout × batch × h × w`), by im2col over bands of the `batch·h` output rows and a GEMM per band.
-fn conv3x3_relu(
-    input: &[f32],
-    batch: usize,
-    h: usize,
-    w: usize,
-    conv: &Conv,
-    out: &mut Vec<f32>,
-    col: &mut Vec<f32>,
-) {
-    let (cin, cout) = (conv.cin, conv.cout);
-    let n = batch * h * w;
-    let total_rows = batch * h;
-    let k = cin * 9;
-    out.resize(cout * n, 0.0);
-    let band_rows = (BAND_ELEMS / (k * w)).clamp(1, total_rows);
-    col.resize(k * band_rows * w, 0.0);
-    let mut out_view = ArrayViewMut2::from_shape((cout, n), &mut out[..cout * n]).expect("sized");
-    let mut t0 = 0;
-    while t0 < total_rows {
-        let t1 = (t0 + band_rows).min(total_rows);
-        let np = (t1 - t0) * w;
-        let colb = &mut col[..k * np];
-        colb.par_chunks_mut(9 * np)
-            .enumerate()
-            .for_each(|(ci, dst)| {
-                let src = &input[ci * n..(ci + 1) * n];
-                for ky in 0..3 {
-                    for kx in 0..3 {
-                        let d = &mut dst[(ky * 3 + kx) * np..(ky * 3 + kx + 1) * np];
-                        for t in t0..t1 {
-                            let drow = &mut d[(t - t0) * w..(t - t0 + 1) * w];
-                            // Row r of image b; its source row must stay inside image b.
-                            let (img, r) = (t / h, t % h);
-                            let sr = r as isize + ky as isize - 1;
-                            if sr < 0 || sr >= h as isize {
-                                drow.fill(0.0);
-                                continue;
-                            }
-                            let s0 = (img * h + sr as usize) * w;
-                            let srow = &src[s0..s0 + w];
-                            match kx {
-                                0 => {
-                                    drow[0] = 0.0;
-                                    drow[1..].copy_from_slice(&srow[..w - 1]);
-                                }
-                                1 => drow.copy_from_slice(srow),
-                                _ => {
-                                    drow[..w - 1].copy_from_slice(&srow[1..]);
-                                    drow[w - 1] = 0.0;
-                                }
-                            }
-                        }
-                    }
-                }
-            });
-        let colv = ArrayView2::from_shape((k, np), &*colb).expect("sized");
-        let mut o = out_view.slice_axis_mut(Axis(1), Slice::from(t0 * w..t1 * w));
-        general_mat_mul(1.0, &conv.w, &colv, 0.0, &mut o);
-        t0 = t1;
-    }
-    out[..cout * n]
-        .par_chunks_mut(n)
-        .zip(conv.b.par_iter())
-        .for_each(|(ch, &b)| {
-            for v in ch {
-                *v = (*v + b).max(0.0);
-            }
-        });
-}
-
-/// L2 pooling of `input` (`c × h × w`) into `out`: `sqrt(conv(x², hann3) + 1e-12)`, stride 2, zero
-/// padding 1. Returns the output size `((h − 1)/2 + 1, (w − 1)/2 + 1)`.
-fn l2pool(input: &[f32], c: usize, h: usize, w: usize, out: &mut Vec<f32>) -> (usize, usize) {
-    const G: [f32; 3] = [0.25, 0.5, 0.25];
-    let (h2, w2) = ((h - 1) / 2 + 1, (w - 1) / 2 + 1);
-    out.resize(c * h2 * w2, 0.0);
-    out[..c * h2 * w2]
-        .par_chunks_mut(h2 * w2)
-        .enumerate()
-        .for_each(|(ci, o)| {
-            let src = &input[ci * h * w..(ci + 1) * h * w];
-            for i in 0..h2 {
-                for j in 0..w2 {
-                    let mut acc = 0f32;
-                    for (a, &ga) in G.iter().enumerate() {
-                        let r = (2 * i + a) as isize - 1;
-                        if r < 0 || r >= h as isize {
-                            continue;
-                        }
-                        let row = &src[r as usize * w..(r as usize + 1) * w];
-                        for (b, &gb) in G.iter().enumerate() {
-                            let cc = (2 * j + b) as isize - 1;
-                            if cc < 0 || cc >= w as isize {
-                                continue;
-                            }
-                            let v = row[cc as usize];
-                            acc += (ga * gb) * (v * v);
-                        }
-                    }
-                    o[i * w2 + j] = (acc + 1e-12).sqrt();
-                }
-            }
-        });
-    (h2, w2)
-}
-
 /// DISTS with a prepared reference: the reference's features (all six stages) and their
 /// statistics are cached; a candidate costs one VGG16 forward pass.
 pub struct PreparedDists {
     weights: Arc<DistsWeights>,
+    path: ConvPath,
     rows: usize,
     cols: usize,
     image: Vec<f32>,
@@ -695,7 +570,10 @@ impl PreparedDists {
                     v
                 })
                 .collect();
-            let net = Net { w: &self.weights };
+            let net = Net {
+                w: &self.weights,
+                path: self.path,
+            };
             net.forward(&x, bsz, self.rows, self.cols, &mut ws, |stage, f, c, _| {
                 let hw = f.len() / (c * bsz);
                 let r = &self.feats[stage - 1];
@@ -729,7 +607,10 @@ impl PreparedMetric for PreparedDists {
         let mut ws = self.workspace();
         let mut cand_stats = Vec::with_capacity(N_CHANNELS - 2);
         cand_stats.push(channel_stats(y, Some(&self.image)));
-        let net = Net { w: &self.weights };
+        let net = Net {
+            w: &self.weights,
+            path: self.path,
+        };
         net.forward(y, 1, self.rows, self.cols, &mut ws, |stage, f, c, _| {
             let hw = f.len() / c;
             let r = &self.feats[stage - 1];
@@ -795,6 +676,48 @@ mod tests {
             assert!((single - g).abs() <= 1e-9, "{single} vs {g}");
         }
         assert!(got[0].abs() < 1e-12 && got[1] > 0.0);
+    }
+
+    /// Feature maps of the two convolution paths, stage by stage: the largest difference
+    /// relative to the stage's largest feature.
+    #[test]
+    fn winograd_features_match_im2col_features() {
+        let w = DistsWeights::closed_form();
+        let (rows, cols) = (47, 53);
+        let img: Vec<f32> = (0..rows * cols)
+            .map(|i| ((i * 7919 % 1009) as f32 / 1009.0) * 0.6 + 0.2)
+            .collect();
+        let run = |path| {
+            let mut feats = Vec::new();
+            let net = Net { w: &w, path };
+            net.forward(
+                &img,
+                1,
+                rows,
+                cols,
+                &mut Workspace::default(),
+                |_, f, _, _| feats.push(f.to_vec()),
+            );
+            feats
+        };
+        let (a, b) = (run(ConvPath::Winograd), run(ConvPath::Im2col));
+        for (stage, (fa, fb)) in a.iter().zip(&b).enumerate() {
+            let scale = fb.iter().fold(0f32, |m, v| m.max(v.abs()));
+            let diff = fa
+                .iter()
+                .zip(fb)
+                .fold(0f32, |m, (x, y)| m.max((x - y).abs()));
+            eprintln!(
+                "stage {}: max |Δ| / max |f| = {:e}",
+                stage + 1,
+                diff / scale
+            );
+            assert!(
+                scale > 0.0 && diff <= 1e-5 * scale,
+                "stage {}: {diff} of {scale}",
+                stage + 1
+            );
+        }
     }
 
     #[test]

@@ -4,8 +4,9 @@
 //! recorded run, a torn last line is redone, and the recovery study refuses
 //! a folder without hidden parameters.
 
+use dgmn_degrade::{Model, ParamRanges};
 use dgmn_experiments::droplets::recovery::recovery;
-use dgmn_experiments::droplets::study::{DropletProtocol, ImageSet, raw_path};
+use dgmn_experiments::droplets::study::{DropletProtocol, ImageSet, manual_params, raw_path};
 use dgmn_experiments::droplets::tables::{fig9, table4, table5, table6};
 use dgmn_experiments::runner::RunOptions;
 use std::path::{Path, PathBuf};
@@ -72,6 +73,54 @@ fn quick_table4_writes_a_complete_table_and_resumes() {
     assert!(repaired.stats.repaired_tail, "{:?}", repaired.stats);
     assert_eq!(repaired.stats.executed, 1);
     assert_eq!(repaired.markdown, out.markdown);
+}
+
+/// A sharp backlit droplet photograph (edge ≈ 2 px, mild deterministic texture), as the
+/// real photographs are: its camera ranges stop far below Table 3's blur.
+fn sharp_photo(shift: f64) -> ndarray::Array2<f32> {
+    ndarray::Array2::from_shape_fn((160, 160), |(r, c)| {
+        let d = ((r as f64 - 80.0).powi(2) + (c as f64 - 80.0 - shift).powi(2)).sqrt();
+        let hash = ((r * 7919 + c * 104_729) % 97) as f64 / 97.0 - 0.5;
+        (0.2 + 0.6 * 0.5 * (1.0 + ((d - 30.0) / 1.0).tanh()) + 0.02 * hash) as f32
+    })
+}
+
+/// A camera set (`--camera`: each image's own ranges and noise, as `dgmn fit` sets it up) of
+/// sharp photographs runs Table 4 and Figure 9 with the manual baseline at Table 3's centre,
+/// outside the images' ranges (its renderer is planned for both).
+#[test]
+fn quick_camera_set_runs_table4_and_figure9() {
+    let proto = DropletProtocol::default().quick();
+    let photos = tempfile::tempdir().unwrap();
+    for k in 0..2 {
+        let p = photos.path().join(format!("x{}.png", k + 1));
+        dgmn_io::write_gray(&p, &sharp_photo(k as f64 * 3.0), dgmn_io::BitDepth::Eight).unwrap();
+    }
+    let set = ImageSet::load_camera(photos.path(), proto.max_images).unwrap();
+    assert!(
+        set.camera && set.label.ends_with("-camera"),
+        "{}",
+        set.label
+    );
+    assert!(set.images.iter().all(|c| c.noise.is_some()));
+    let manual = manual_params(Model::Dgmn, &ParamRanges::table3()).unwrap();
+    for c in &set.images {
+        assert!(
+            c.ranges.kd[1] < manual.kd,
+            "{}: kd range {:?} should stop below Table 3's centre {}",
+            c.name,
+            c.ranges.kd,
+            manual.kd
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = table4(&set, &proto, dir.path(), RunOptions::default()).unwrap();
+    assert_eq!(out.stats.executed, out.stats.total);
+    assert!(out.markdown.contains("manual M1") && !out.markdown.contains("NaN"));
+    let f9 = fig9(&set, &proto, dir.path(), RunOptions::default()).unwrap();
+    for f in out.files.iter().chain(&f9.files) {
+        exists_nonempty(f);
+    }
 }
 
 #[test]

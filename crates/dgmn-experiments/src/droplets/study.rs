@@ -313,6 +313,17 @@ impl ImageSet {
         Ok(set)
     }
 
+    /// The ranges a renderer for `method` on `case` is planned for: the case's own, and for a
+    /// camera set's manual baseline (Table 3's centre, usually outside the image's own
+    /// ranges) their hull with Table 3.
+    pub fn planned_ranges(&self, case: &ImageCase, method: &Method) -> ParamRanges {
+        if self.camera && matches!(method, Method::Manual) {
+            case.ranges.hull(&ParamRanges::table3())
+        } else {
+            case.ranges
+        }
+    }
+
     /// Markdown lines describing the source (with the citation).
     pub fn describe(&self) -> String {
         let mut s = format!(
@@ -487,10 +498,11 @@ pub fn run_fits(
         let s = &job.spec;
         let case = &set.images[s.image];
         let ns = noise_seed(proto, &case.name, s.run);
+        let planned = set.planned_ranges(case, &s.method);
         let problem = inputs::prepare(
             &case.inputs,
             s.model,
-            &case.ranges,
+            &planned,
             &s.metric,
             None,
             ns,

@@ -577,10 +577,15 @@ pub fn fig9(
                     name: "fig9",
                     reason: format!("no {label} run of {model} on {}", case.name),
                 })?;
+            let method = if label == "manual" {
+                Method::Manual
+            } else {
+                Method::Fit(AlgoSpec::Misabo)
+            };
             let problem = inputs::prepare(
                 &case.inputs,
                 model,
-                &case.ranges,
+                &set.planned_ranges(case, &method),
                 &proto.metric,
                 None,
                 best.noise_seed,

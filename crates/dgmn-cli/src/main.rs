@@ -1,8 +1,16 @@
 //! `dgmn`: the command line of the DGMN droplet-image toolkit.
 //!
-//! `main` only parses and dispatches; each subcommand lives in its own module.
+//! `main` only parses, dispatches and maps the outcome to the exit code
+//! (0 done, 1 error, 2 usage, 130 interrupted; see [`exit`], where a
+//! subcommand finds [`exit::Interrupted`], [`exit::Usage`], `outln!` and
+//! `note!`); each subcommand lives in its own module.
+
+use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+#[macro_use]
+pub mod exit;
 
 mod compare;
 mod degrade;
@@ -41,23 +49,21 @@ enum Command {
     Synth(synth::Args),
 }
 
-fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
-    match dispatch(cli) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) if e.downcast_ref::<fit::Interrupted>().is_some() => {
-            eprintln!("{e}");
-            std::process::ExitCode::from(130)
-        }
+fn main() -> ExitCode {
+    exit::install_panic_hook();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
+            // Help and version go to stdout (code 0), errors to stderr (code 2).
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() {
+                exit::USAGE
+            } else {
+                exit::SUCCESS
+            });
         }
-    }
-}
-
-fn dispatch(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
+    };
+    let result = match cli.command {
         Command::Optimize(a) => optimize::run(a),
         Command::Ideal(a) => ideal::run(a),
         Command::Degrade(a) => degrade::run(a),
@@ -66,5 +72,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Compare(a) => compare::run(a),
+    }
+    .and_then(|()| Ok(exit::flush_stdout()?));
+    match result {
+        Ok(()) => ExitCode::from(exit::SUCCESS),
+        // `fit` has its own interruption type; `exit::Interrupted` is the shared one.
+        Err(e) if e.chain().any(|c| c.is::<fit::Interrupted>()) => {
+            note!("dgmn: {e:#}");
+            ExitCode::from(exit::INTERRUPTED)
+        }
+        Err(e) => ExitCode::from(exit::report(&e)),
     }
 }

@@ -10,8 +10,6 @@
 
 use std::path::PathBuf;
 
-use std::io::Write;
-
 use anyhow::Context;
 
 /// Arguments of `dgmn metric`.
@@ -39,11 +37,12 @@ pub struct Args {
 /// Run `dgmn metric`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let metric = dgmn_iqa::metric_by_name(&args.metric, args.dists_weights.as_deref())?;
-    let a = dgmn_io::read_gray(&args.a).with_context(|| format!("reading {}", args.a.display()))?;
+    // dgmn-io's errors name the file already.
+    let a = dgmn_io::read_gray(&args.a).context("reference image")?;
     let cands = args
         .b
         .iter()
-        .map(|p| dgmn_io::read_gray(p).with_context(|| format!("reading {}", p.display())))
+        .map(|p| dgmn_io::read_gray(p).context("candidate image"))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let prepared = metric.prepare(&a)?;
     let refs: Vec<&ndarray::Array2<f32>> = cands.iter().collect();
@@ -51,7 +50,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let similarity = dgmn_iqa::is_similarity(metric.name()) && !args.distance;
     let orientation = if similarity { "similarity" } else { "distance" };
     let many = args.b.len() > 1;
-    let mut out = std::io::stdout().lock();
     for (path, d) in args.b.iter().zip(distances) {
         let distance =
             d.with_context(|| format!("scoring {} against {}", path.display(), args.a.display()))?;
@@ -67,7 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             format!("{value:.6}")
         };
-        writeln!(out, "{line}").context("writing to stdout")?;
+        crate::outln!("{line}")?;
     }
     Ok(())
 }

@@ -236,9 +236,7 @@ pub fn fill_standard_normals(mut out: ArrayViewMut2<'_, f32>, seed: u64) {
             for mut row in out.rows_mut() {
                 match row.as_slice_mut() {
                     Some(s) => stream.fill_f32(s),
-                    None => row
-                        .iter_mut()
-                        .for_each(|v| *v = stream.normal_f64() as f32),
+                    None => row.iter_mut().for_each(|v| *v = stream.normal_f64() as f32),
                 }
             }
         }
@@ -267,8 +265,14 @@ mod tests {
     fn normals_are_rand_distr_standard_normal() {
         // Lengths around the block size, and an image's worth (thousands of wedge and
         // dozens of tail draws).
-        for (seed, len) in [(0u64, 1usize), (1, 511), (2, 512), (3, 513), (4, 1537), (5, 52_900)]
-        {
+        for (seed, len) in [
+            (0u64, 1usize),
+            (1, 511),
+            (2, 512),
+            (3, 513),
+            (4, 1537),
+            (5, 52_900),
+        ] {
             let mut ours = vec![0.0f32; len];
             NormalStream::new(seed).fill_f32(&mut ours);
             let mut rng = Pcg64Mcg::seed_from_u64(seed);

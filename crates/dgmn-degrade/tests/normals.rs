@@ -131,7 +131,11 @@ fn f64_draws_and_words_are_the_reference() {
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
         for k in 0..50_000 {
             let want: f64 = rng.sample(StandardNormal);
-            assert_eq!(ours.normal_f64().to_bits(), want.to_bits(), "seed {seed}, {k}");
+            assert_eq!(
+                ours.normal_f64().to_bits(),
+                want.to_bits(),
+                "seed {seed}, {k}"
+            );
         }
         // And the word stream continues in step after them.
         for k in 0..1000 {

@@ -266,7 +266,11 @@ impl FileKind {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::write::quantise;
+    use crate::write::quantise_int;
+
+    fn quantise(v: f32, max: f32) -> f32 {
+        quantise_int(v, max) as f32
+    }
 
     #[test]
     fn quantise_rounds_and_clamps() {
@@ -287,11 +291,18 @@ mod tests {
     #[test]
     fn integer_quantiser_equals_the_unsigned_conversion() {
         // Over a spread of all bit patterns (NaN, ±inf, subnormals, huge values included).
-        for bits in (0..=u32::MAX).step_by(4099).chain([0x7fc0_0000, 0x7f80_0000, 0xff80_0000]) {
+        for bits in (0..=u32::MAX)
+            .step_by(4099)
+            .chain([0x7fc0_0000, 0x7f80_0000, 0xff80_0000])
+        {
             let v = f32::from_bits(bits);
             for max in [255.0f32, 65535.0] {
                 let want = (v.clamp(0.0, 1.0) * max + 0.5) as u32;
-                assert_eq!(crate::write::quantise_int(v, max) as u32, want, "{v:e} {max}");
+                assert_eq!(
+                    crate::write::quantise_int(v, max) as u32,
+                    want,
+                    "{v:e} {max}"
+                );
             }
         }
     }

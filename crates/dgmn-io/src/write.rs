@@ -157,9 +157,9 @@ fn check_image(path: &Path, img: &Array2<f32>) -> Result<(), IoError> {
     // A branch-free pass first (an exponent of all ones is NaN or ±inf; vectorised), the
     // element-wise search that names the pixel only when it finds one.
     let any_non_finite = match img.as_slice() {
-        Some(s) => s
-            .iter()
-            .fold(false, |acc, v| acc | (v.to_bits() & 0x7f80_0000 == 0x7f80_0000)),
+        Some(s) => s.iter().fold(false, |acc, v| {
+            acc | (v.to_bits() & 0x7f80_0000 == 0x7f80_0000)
+        }),
         None => true,
     };
     if !any_non_finite {
@@ -168,23 +168,17 @@ fn check_image(path: &Path, img: &Array2<f32>) -> Result<(), IoError> {
     check_finite(path, img.iter().map(|&v| v as f64), img.ncols())
 }
 
-/// Quantise one value: clamp to `[0, 1]`, scale by `max`, round to nearest (half up).
-///
-/// The value `v·max + 0.5` is non-negative, so truncating it (`as`) is its floor: exactly the
-/// same result as `.floor()`, without the libm call that `f32::floor` compiles to on baseline
-/// x86-64 (a stored 16-bit 230×230 encode went from 225 to 199 µs).
-#[inline]
-pub(crate) fn quantise(v: f32, max: f32) -> f32 {
-    quantise_int(v, max) as f32
-}
-
-/// [`quantise`] as an integer, without a float-to-integer conversion: `y = v·max + 0.5` lies
-/// in `[0.5, max + 0.5]` (NaN clamps to 0 here, as `as` maps it to 0), so `y + 2²³` rounds
-/// `y` to the nearest integer in its low mantissa bits, and one comparison turns that into the
-/// floor. The same value as truncating `y` with `as u32` (tested over a spread of all bit
-/// patterns), but a few vector instructions on baseline x86-64, where the saturating
-/// `f32 → u32` (or `i32`) conversion is a scalar sequence per value (15 % of `dgmn synth`).
+/// Quantise one value: clamp to `[0, 1]`, scale by `max`, round to nearest (half up), i.e.
+/// `floor(v·max + 0.5)`, which is what truncating `v·max + 0.5` with `as u32` gives; computed
+/// without a float-to-integer conversion: `y = v·max + 0.5` lies in `[0.5, max + 0.5]` (NaN
+/// clamps to 0 here, as `as` maps it to 0), so `y + 2²³` rounds `y` to the nearest integer in
+/// its low mantissa bits, and one comparison turns that into the floor. The same value as the
+/// `as u32` truncation (tested over a spread of all bit patterns), but a few vector
+/// instructions on baseline x86-64, where the saturating `f32 → u32` (or `i32`) conversion is
+/// a scalar sequence per value (it was 15 % of `dgmn synth`'s time).
 #[inline(always)]
+// `max`/`min` rather than `clamp`: they map NaN to 0 instead of passing it on.
+#[allow(clippy::manual_clamp)]
 pub(crate) fn quantise_int(v: f32, max: f32) -> i32 {
     const TWO_POW_23: f32 = 8_388_608.0;
     let y = v.max(0.0).min(1.0) * max + 0.5;

@@ -589,7 +589,10 @@ impl FftConvolver {
                 left.fill(img_row[0]);
                 match img_row.as_slice() {
                     Some(src) => mid.copy_from_slice(src),
-                    None => mid.iter_mut().zip(img_row.iter()).for_each(|(d, s)| *d = *s),
+                    None => mid
+                        .iter_mut()
+                        .zip(img_row.iter())
+                        .for_each(|(d, s)| *d = *s),
                 }
                 right.fill(img_row[w - 1]);
                 true

@@ -73,9 +73,9 @@ fn replicated_row_range_is_checked() {
     let mut work = conv.new_work();
     let nr = conv.fft.nr;
     for rows in [0..0, 2..2, 0..nr + 1] {
-        let r = conv
-            .fft
-            .forward_replicated(&mut out.data, &mut work.inner, rows.clone(), |_, _| true);
+        let r =
+            conv.fft
+                .forward_replicated(&mut out.data, &mut work.inner, rows.clone(), |_, _| true);
         assert!(
             matches!(r, Err(OpticsError::ShapeMismatch { .. })),
             "{rows:?}: {r:?}"

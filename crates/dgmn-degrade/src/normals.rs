@@ -1,10 +1,9 @@
 //! Standard normals for the noise field, batched: bit for bit the numbers of
 //! `Pcg64Mcg::seed_from_u64(seed)` sampled with `rand_distr::StandardNormal` (the noise
-//! stream of every dataset, fit and fixture so far), faster: 1.1–1.9× for the field alone
-//! (`degrade/normals_230` against `degrade/normals_230_ndarray_rand` in the same run, medians
-//! 0.15–0.21 ms against 0.22–0.29 ms per 230×230 field in three runs on the shared 2-core VM
-//! at load 3–4), and the whole noise
-//! step of a dataset sample (normals, min/max, eq. 1) 1.6–2.8× (`synth_*/degrade_noise`).
+//! stream of every dataset, fit and fixture so far), somewhat faster: 1.06–1.18× for the
+//! field alone (`degrade/normals_230` against `degrade/normals_230_ndarray_rand` in the same
+//! run, 128–147 µs against 152–158 µs per 230×230 field, three runs on the shared 2-core VM at
+//! load ≈ 1), and no array allocated per call.
 //!
 //! # Why not `rng.sample(StandardNormal)` (or `ndarray-rand`) per pixel
 //!

@@ -22,6 +22,7 @@ pub mod airy;
 pub mod compose;
 pub mod deconv;
 pub mod defocus;
+pub mod direct;
 pub mod error;
 pub mod fft;
 pub mod kernel;

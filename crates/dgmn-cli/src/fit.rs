@@ -165,6 +165,22 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
     set!(noise_seed);
     set!(mode);
     set!(model);
+    // A name on the command line that is not one of the choices is a usage error (exit 2);
+    // the same name in a config file is bad input (1), reported by `validate`/`prepare`.
+    let usage = crate::exit::usage;
+    if let Some(a) = &args.algo {
+        a.parse::<dgmn_optim::algorithms::AlgoSpec>()
+            .map_err(|e| usage(format!("--algo: {e}")))?;
+    }
+    if let Some(m) = &args.model {
+        m.parse::<dgmn_degrade::Model>()
+            .map_err(|e| usage(format!("--model: {e}")))?;
+    }
+    if let Some(m) = &args.metric {
+        if let Err(e @ dgmn_iqa::IqaError::UnknownMetric(_)) = dgmn_iqa::metric_by_name(m, None) {
+            return Err(usage(format!("--metric: {e}")));
+        }
+    }
     if let Some(r) = &args.ranges {
         s.ranges = match r.trim().to_ascii_lowercase().as_str() {
             "camera" => RangesSetting::Named(RangesName::Camera),

@@ -175,9 +175,16 @@ fn fit_bad_inputs_are_clear_errors() {
     fs::write(&corrupt, b"\x89PNG\r\n\x1a\nnot really a png").unwrap();
     fails_with(&run(&[], &corrupt), "corrupt.png");
     let x1 = fixture("X1.png");
-    fails_with(&run(&["--metric", "psnr"], &x1), "psnr");
-    fails_with(&run(&["--algo", "pso"], &x1), "pso");
-    fails_with(&run(&["--model", "m9"], &x1), "m9");
+    // Unknown names on the command line are usage errors (exit 2).
+    for (extra, needle) in [
+        (["--metric", "psnr"], "psnr"),
+        (["--algo", "pso"], "pso"),
+        (["--model", "m9"], "m9"),
+    ] {
+        let o = run(&extra, &x1);
+        fails_with(&o, needle);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+    }
     fails_with(&run(&["--metric", "dists"], &x1), "dists");
     fails_with(&run(&["--set-range", "theta=10:-10"], &x1), "theta");
     fails_with(

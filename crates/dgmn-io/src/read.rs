@@ -19,6 +19,11 @@ use crate::{FileKind, IoError, LUMA_WEIGHTS, MAX_DECODE_BYTES, io_err};
 pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let path = path.as_ref();
     let kind = FileKind::from_path(path)?;
+    decode_gray(path, &read_bytes(path)?, kind)
+}
+
+/// The bytes of `path`; an empty file is [`IoError::Corrupt`].
+fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
     let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
     if bytes.is_empty() {
         return Err(IoError::Corrupt {
@@ -26,15 +31,17 @@ pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
             detail: "empty file (0 bytes)".into(),
         });
     }
-    let img = match kind {
-        FileKind::Png => decode_image(path, &bytes, ImageFormat::Png)?,
-        FileKind::Tiff => decode_image(path, &bytes, ImageFormat::Tiff)?,
-        FileKind::Jpeg => decode_image(path, &bytes, ImageFormat::Jpeg)?,
-        FileKind::Npy => decode_npy_f32(path, &bytes)?,
-    };
-    check_nonempty(path, img.dim())?;
-    check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
-    Ok(img)
+    Ok(bytes)
+}
+
+/// The `image` crate's format of an image kind (`None` for `.npy`).
+fn image_format(kind: FileKind) -> Option<ImageFormat> {
+    match kind {
+        FileKind::Png => Some(ImageFormat::Png),
+        FileKind::Tiff => Some(ImageFormat::Tiff),
+        FileKind::Jpeg => Some(ImageFormat::Jpeg),
+        FileKind::Npy => None,
+    }
 }
 
 /// Decode PNG or TIFF bytes (already in memory) to gray values in `[0, 1]`; `name` is only used
@@ -45,11 +52,9 @@ pub fn decode_gray(
     kind: FileKind,
 ) -> Result<Array2<f32>, IoError> {
     let path = name.as_ref();
-    let img = match kind {
-        FileKind::Png => decode_image(path, bytes, ImageFormat::Png)?,
-        FileKind::Tiff => decode_image(path, bytes, ImageFormat::Tiff)?,
-        FileKind::Jpeg => decode_image(path, bytes, ImageFormat::Jpeg)?,
-        FileKind::Npy => decode_npy_f32(path, bytes)?,
+    let img = match image_format(kind) {
+        Some(format) => decode_image(path, bytes, format)?,
+        None => decode_npy_f32(path, bytes)?,
     };
     check_nonempty(path, img.dim())?;
     check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
@@ -66,23 +71,9 @@ pub fn decode_gray(
 pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
     let path = path.as_ref();
     let kind = FileKind::from_path(path)?;
-    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
-    if bytes.is_empty() {
-        return Err(IoError::Corrupt {
-            path: path.to_path_buf(),
-            detail: "empty file (0 bytes)".into(),
-        });
-    }
-    let format = match kind {
-        FileKind::Png => ImageFormat::Png,
-        FileKind::Tiff => ImageFormat::Tiff,
-        FileKind::Jpeg => ImageFormat::Jpeg,
-        FileKind::Npy => {
-            let img = decode_npy_f32(path, &bytes)?;
-            check_nonempty(path, img.dim())?;
-            check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
-            return Ok(img.insert_axis(Axis(0)));
-        }
+    let bytes = read_bytes(path)?;
+    let Some(format) = image_format(kind) else {
+        return Ok(decode_gray(path, &bytes, kind)?.insert_axis(Axis(0)));
     };
     check_format(path, &bytes, format)?;
     if format == ImageFormat::Png {
@@ -112,11 +103,8 @@ pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
 /// As [`read_gray`] for a missing, unsupported or unreadable file.
 pub fn image_size(path: impl AsRef<Path>) -> Result<(usize, usize), IoError> {
     let path = path.as_ref();
-    let format = match FileKind::from_path(path)? {
-        FileKind::Png => ImageFormat::Png,
-        FileKind::Tiff => ImageFormat::Tiff,
-        FileKind::Jpeg => ImageFormat::Jpeg,
-        FileKind::Npy => return read_gray(path).map(|a| a.dim()),
+    let Some(format) = image_format(FileKind::from_path(path)?) else {
+        return read_gray(path).map(|a| a.dim());
     };
     let file = fs::File::open(path).map_err(|e| io_err(path, e))?;
     let reader = image::ImageReader::with_format(std::io::BufReader::new(file), format);

@@ -95,8 +95,8 @@ pub struct PreparedFit {
     pub ideal_name: Option<String>,
     /// The render options of every render (the noise model among them).
     pub options: RenderOptions,
-    /// The DISTS weights file, if given (to prepare the refined problem's metric).
-    pub dists_weights: Option<std::path::PathBuf>,
+    /// The metric (weights loaded once), to prepare the refined problem.
+    pub metric: Box<dyn dgmn_iqa::Metric>,
     /// The passes of the fit, once run: `(score, evaluations, whether the ideal was the
     /// refined one)`.
     pub passes: Vec<PassSummary>,
@@ -324,7 +324,7 @@ pub fn prepare(
         real_name: input.real_name.clone(),
         ideal_name: input.ideal_name.clone(),
         options,
-        dists_weights: dists_weights.map(Path::to_path_buf),
+        metric,
         passes: Vec::new(),
     })
 }
@@ -424,14 +424,12 @@ fn refined_problem(
         return Ok(None);
     };
     let ideal = quantise16(&scene2.ideal);
-    let metric = dgmn_iqa::metric_by_name(&prep.settings.metric, prep.dists_weights.as_deref())
-        .map_err(|e| invalid("metric", e))?;
     let problem = FitProblem::with_options(
         &ideal,
         &prep.real,
         prep.model,
         &prep.ranges,
-        metric.as_ref(),
+        prep.metric.as_ref(),
         prep.settings.noise_seed,
         prep.options.clone(),
     )?;

@@ -30,7 +30,7 @@ pub use noise::{NlfBin, NoiseEstimate, NoiseOptions, estimate_noise};
 pub use realism::{
     ImageStats, RealismOptions, RealismReport, compare, compare_images, lowpass_error,
 };
-pub use stats::clipped_sigma;
+pub use stats::{clipped_sigma, median};
 
 /// Errors of the measurements.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -41,8 +41,8 @@ pub fn clipped_sigma(values: &[f64]) -> Option<f64> {
     Some(sd / CLIP3_SIGMA_FACTOR)
 }
 
-/// The median (mean of the two middle values for even counts); `None` when empty.
-pub(crate) fn median(v: &mut [f64]) -> Option<f64> {
+/// The median (mean of the two middle values for even counts); `None` when empty. Sorts `v`.
+pub fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
     }

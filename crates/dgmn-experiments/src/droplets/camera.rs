@@ -236,18 +236,10 @@ pub fn run(
     Ok(rows)
 }
 
+/// The median of the finite values (NaN when there are none).
 fn median(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    dgmn_measure::median(&mut v).unwrap_or(f64::NAN)
 }
 
 /// The Markdown report: the default's table per image and the variants' summary.

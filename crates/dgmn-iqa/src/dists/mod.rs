@@ -27,12 +27,15 @@
 //!
 //! (`features.{i}` are torchvision's module indices in `vgg16().features`.)
 //!
-//! **Speed.** Convolutions are im2col over bands of output rows followed by a single-precision
-//! GEMM (`ndarray`'s `general_mat_mul`, i.e. `matrixmultiply`, which uses both cores for large
-//! products); im2col, bias/ReLU, pooling and the statistics run on rayon. The prepared form caches
-//! the reference's features and statistics, so a candidate costs one forward pass. Feature
-//! statistics are accumulated in `f64`.
+//! **Speed.** The 3×3 convolutions after the first run as Winograd F(2×2, 3×3) (`winograd.rs`;
+//! the first, and [`ConvPath::Im2col`], as im2col over bands of output rows); every GEMM is a
+//! single-threaded `faer` product, and the GEMMs of a layer run as column blocks side by side on
+//! rayon (`gemm.rs`), as do the tile transforms, bias/ReLU, pooling and the statistics. A batch of
+//! candidates runs as one tall image, so each layer's GEMMs cover all candidates. The prepared
+//! form caches the reference's features and statistics, so a candidate costs one forward pass.
+//! Feature statistics are accumulated in `f64`.
 
+mod gemm;
 mod net;
 mod winograd;
 

@@ -1,9 +1,9 @@
 //! The VGG16 forward pass of DISTS: the two convolution paths, bias + ReLU, L2 pooling.
 
-use ndarray::linalg::general_mat_mul;
-use ndarray::{ArrayView2, ArrayViewMut2, Axis, Slice};
+use faer::MatRef;
 use rayon::prelude::*;
 
+use super::gemm::{self, Gemm};
 use super::winograd;
 use super::{Conv, ConvPath, DistsWeights, MEAN, STAGE_CONVS, STD};
 
@@ -92,7 +92,6 @@ pub(super) fn conv3x3_relu(
     out.resize(cout * n, 0.0);
     let band_rows = (BAND_ELEMS / (k * w)).clamp(1, total_rows);
     col.resize(k * band_rows * w, 0.0);
-    let mut out_view = ArrayViewMut2::from_shape((cout, n), &mut out[..cout * n]).expect("sized");
     let mut t0 = 0;
     while t0 < total_rows {
         let t1 = (t0 + band_rows).min(total_rows);
@@ -131,9 +130,11 @@ pub(super) fn conv3x3_relu(
                     }
                 }
             });
-        let colv = ArrayView2::from_shape((k, np), &*colb).expect("sized");
-        let mut o = out_view.slice_axis_mut(Axis(1), Slice::from(t0 * w..t1 * w));
-        general_mat_mul(1.0, &conv.w, &colv, 0.0, &mut o);
+        gemm::run(vec![Gemm {
+            a: MatRef::from_row_major_slice(conv.w.as_slice().expect("standard"), cout, k),
+            b: MatRef::from_row_major_slice(colb, k, np),
+            c: gemm::row_major_mut(&mut out[t0 * w..], cout, np, n),
+        }]);
         t0 = t1;
     }
     out[..cout * n]

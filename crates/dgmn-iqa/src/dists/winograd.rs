@@ -18,15 +18,16 @@
 //! binary), and the output transform adds: the method is as well conditioned as the direct
 //! convolution (the two paths agree to ≈ 1e-7 relative per feature, `tests/dists_paths.rs`).
 //!
-//! Every column of a GEMM is one tile of one image and `matrixmultiply` never splits the inner
-//! dimension across threads, so the features of an image do not depend on the other images of a
-//! batch, on where the tile chunks fall, or on the thread count.
+//! Every column of a GEMM is one tile of one image, and the 16 GEMMs of a chunk run as column
+//! blocks side by side on rayon's threads (`gemm.rs`), each over the whole inner dimension, so the
+//! features of an image do not depend on the other images of a batch, on where the tile chunks or
+//! column blocks fall, or on the thread count.
 
-use ndarray::linalg::general_mat_mul;
-use ndarray::{ArrayView2, ArrayViewMut2, ShapeBuilder};
+use faer::{MatMut, MatRef};
 use rayon::prelude::*;
 
 use super::Conv;
+use super::gemm::{self, Gemm};
 
 /// Elements of the transformed input (and of the products) per chunk of tile rows.
 const CHUNK_ELEMS: usize = 1 << 22;
@@ -54,7 +55,7 @@ pub(super) fn suits(conv: &Conv) -> bool {
 pub(super) struct Scratch {
     /// Transformed input tiles, `[cin][ξ][tile]`.
     v: Vec<f32>,
-    /// Products, `[cout][ξ][tile]`.
+    /// Products, `[ξ][cout][tile]`: each ξ's GEMM writes one contiguous block.
     m: Vec<f32>,
 }
 
@@ -127,20 +128,31 @@ fn conv3x3_relu_chunked(
         v.par_chunks_mut(16 * tc).enumerate().for_each(|(ci, vc)| {
             input_tiles(&input[ci * n..(ci + 1) * n], &geom, r0..r1, vc);
         });
-        for xi in 0..16 {
-            let a = ArrayView2::from_shape((cout, cin), &u[xi * cout * cin..(xi + 1) * cout * cin])
-                .expect("sized");
-            let b = ArrayView2::from_shape((cin, tc).strides((16 * tc, 1)), &v[xi * tc..])
-                .expect("sized");
-            let mut c =
-                ArrayViewMut2::from_shape((cout, tc).strides((16 * tc, 1)), &mut m[xi * tc..])
-                    .expect("sized");
-            general_mat_mul(1.0, &a, &b, 0.0, &mut c);
-        }
+        let gemms = m
+            .chunks_exact_mut(cout * tc)
+            .enumerate()
+            .map(|(xi, mx)| Gemm {
+                a: MatRef::from_row_major_slice(
+                    &u[xi * cout * cin..(xi + 1) * cout * cin],
+                    cout,
+                    cin,
+                ),
+                b: MatRef::from_row_major_slice_with_stride(&v[xi * tc..], cin, tc, 16 * tc),
+                c: MatMut::from_row_major_slice_mut(mx, cout, tc),
+            })
+            .collect();
+        gemm::run(gemms);
+        let m = &*m;
         out.par_chunks_mut(n)
-            .zip(m.par_chunks(16 * tc))
             .zip(conv.b.par_iter())
-            .for_each(|((o, mc), &bias)| output_tiles(mc, bias, &geom, r0..r1, o));
+            .enumerate()
+            .for_each(|(co, (o, &bias))| {
+                let mc = std::array::from_fn(|xi| {
+                    let s = (xi * cout + co) * tc;
+                    &m[s..s + tc]
+                });
+                output_tiles(mc, bias, &geom, r0..r1, o);
+            });
         r0 = r1;
     }
 }
@@ -214,12 +226,17 @@ fn input_tiles(plane: &[f32], g: &Geometry, rows: std::ops::Range<usize>, vc: &m
     }
 }
 
-/// `Y = Aᵀ M A` + bias, ReLU of one output channel's products `mc` (`[ξ][tile]`) into its plane
-/// `o` (`batch × h × w`); the second row or column of a tile past the image edge is dropped.
-fn output_tiles(mc: &[f32], bias: f32, g: &Geometry, rows: std::ops::Range<usize>, o: &mut [f32]) {
+/// `Y = Aᵀ M A` + bias, ReLU of one output channel's products (`mrows[ξ]`, one per tile of the
+/// chunk) into its plane `o` (`batch × h × w`); the second row or column of a tile past the image
+/// edge is dropped.
+fn output_tiles(
+    mrows: [&[f32]; 16],
+    bias: f32,
+    g: &Geometry,
+    rows: std::ops::Range<usize>,
+    o: &mut [f32],
+) {
     let Geometry { h, w, th, tw } = *g;
-    let tc = rows.len() * tw;
-    let mrows: Vec<&[f32]> = mc.chunks_exact(tc).collect();
     let mut top = vec![0f32; 2 * tw];
     let mut bot = vec![0f32; 2 * tw];
     for (k, tr) in rows.enumerate() {

@@ -24,6 +24,7 @@ pub mod cmaes;
 pub mod lshade;
 pub mod registry;
 pub mod sabo;
+mod sabo_kernels;
 pub mod sca;
 pub mod sfo;
 

@@ -75,6 +75,7 @@
 //!   applies the selections. Same evaluation count; a different (but
 //!   equally deterministic) trajectory.
 
+use super::sabo_kernels::{Neighbours, Transposed, signed_row_sum};
 use super::{SOBOL_MAX_POINTS, sobol_init, uniform_init};
 use crate::{
     Bounds, Budget, EvalMode, Evaluator, Objective, Observer, OptError, OptResult, Optimizer, Rng,
@@ -216,7 +217,7 @@ impl Bits {
 
     /// `round(1 + U + U)` in distribution: 1 (p = 1/8), 2 (3/4), 3 (1/8).
     #[inline]
-    fn draw_i(&mut self, rng: &mut Rng) -> f64 {
+    fn draw_i(&mut self, rng: &mut Rng) -> i64 {
         if self.left < 3 {
             self.word = rng.next_u64();
             self.left = 63;
@@ -224,7 +225,7 @@ impl Bits {
         let b = self.word & 7;
         self.word >>= 3;
         self.left -= 3;
-        2.0 + f64::from(u8::from(b == 7)) - f64::from(u8::from(b == 0))
+        2 + i64::from(b == 7) - i64::from(b == 0)
     }
 
     /// One fair bit as 0.0 or 1.0.
@@ -241,60 +242,6 @@ impl Bits {
     }
 }
 
-/// Whether `‖a − b‖² ≤ r2`. The squared distance is accumulated in four
-/// independent lanes (so the loop pipelines) and the test exits early once a
-/// partial sum exceeds `r2` (partial sums of squares only grow).
-#[inline]
-fn within(a: &[f64], b: &[f64], r2: f64) -> bool {
-    let mut lanes = [0.0f64; 4];
-    let mut ca = a.chunks_exact(8);
-    let mut cb = b.chunks_exact(8);
-    for (x, y) in (&mut ca).zip(&mut cb) {
-        for l in 0..8 {
-            let t = x[l] - y[l];
-            lanes[l & 3] += t * t;
-        }
-        if (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) > r2 {
-            return false;
-        }
-    }
-    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
-        let t = x - y;
-        lanes[0] += t * t;
-    }
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) <= r2
-}
-
-/// `acc = Σ_j signs[j] · pop[j, ..]` (a transposed matrix-vector product),
-/// register-blocked over 8 dimensions so the accumulators stay in
-/// registers while the rows stream past.
-#[inline]
-fn signed_row_sum(pop: &[f64], signs: &[f64], d: usize, acc: &mut [f64]) {
-    let mut k0 = 0;
-    while k0 + 8 <= d {
-        let mut a = [0.0f64; 8];
-        for (j, &s) in signs.iter().enumerate() {
-            let row: &[f64; 8] = pop[j * d + k0..j * d + k0 + 8].try_into().unwrap();
-            for l in 0..8 {
-                a[l] += s * row[l];
-            }
-        }
-        acc[k0..k0 + 8].copy_from_slice(&a);
-        k0 += 8;
-    }
-    if k0 < d {
-        let r = d - k0;
-        let mut a = [0.0f64; 8];
-        for (j, &s) in signs.iter().enumerate() {
-            let row = &pop[j * d + k0..j * d + d];
-            for l in 0..r {
-                a[l] += s * row[l];
-            }
-        }
-        acc[k0..d].copy_from_slice(&a[..r]);
-    }
-}
-
 /// Per-run work buffers (allocated once).
 struct Work {
     acc: Vec<f64>,
@@ -302,7 +249,20 @@ struct Work {
     coef: Vec<f64>,
     center: Vec<f64>,
     neighbours: Vec<usize>,
+    /// The transposed population, maintained only with DLH.
+    pop_t: Option<Transposed>,
     bits: Bits,
+}
+
+impl Work {
+    /// Agent `i` of `pop` (`d` columns) moves to `x`.
+    #[inline]
+    fn set_row(&mut self, pop: &mut [f64], d: usize, i: usize, x: &[f64]) {
+        pop[i * d..(i + 1) * d].copy_from_slice(x);
+        if let Some(t) = &mut self.pop_t {
+            t.set_row(i, x);
+        }
+    }
 }
 
 impl Sabo {
@@ -337,13 +297,19 @@ impl Sabo {
             SaboVariant::Released => {
                 // Σ_j sign(f_i − f_j)·X_j and Σ_j sign(f_i − f_j)·I_ij,
                 // branch-free (the comparisons are unpredictable).
-                let mut c = 0.0;
+                // `c` is a sum of small integers (|c| ≤ 3N), exact in any
+                // order, so it is summed as an integer (a 1-cycle chain
+                // instead of a 4-cycle one); it is never −0 as a float sum
+                // starting at +0 with round-to-nearest, so the conversion
+                // gives the very same bits.
+                let mut c = 0i64;
                 for j in 0..n {
                     let fj = fit[j];
-                    let s = f64::from(u8::from(fj < fi)) - f64::from(u8::from(fj > fi));
-                    c += s * w.bits.draw_i(rng);
-                    w.signs[j] = s;
+                    let si = i64::from(fj < fi) - i64::from(fj > fi);
+                    c += si * w.bits.draw_i(rng);
+                    w.signs[j] = si as f64;
                 }
+                let c = c as f64;
                 signed_row_sum(pop, &w.signs, d, &mut w.acc);
                 for k in 0..d {
                     let u: f64 = rng.random();
@@ -403,12 +369,18 @@ impl Sabo {
     ) {
         let n = pop.len() / d;
         let xi = &pop[i * d..(i + 1) * d];
-        w.neighbours.clear();
-        for j in 0..n {
-            if j == i || within(xi, &pop[j * d..(j + 1) * d], r2) {
-                w.neighbours.push(j);
-            }
-        }
+        let pt = w
+            .pop_t
+            .as_ref()
+            .expect("DLH keeps the transposed population");
+        pulp::Arch::new().dispatch(Neighbours {
+            xi,
+            pt,
+            n,
+            i,
+            r2,
+            out: &mut w.neighbours,
+        });
         let r = rng.random_range(0..n);
         let xr = &pop[r * d..(r + 1) * d];
         let m = w.neighbours.len();
@@ -454,14 +426,14 @@ impl Sabo {
             let r2 = self.candidate(i, pop, fit, d, bounds, rng, w, cand);
             let Some(f) = ev.eval(cand) else { return false };
             if f < fit[i] {
-                pop[i * d..(i + 1) * d].copy_from_slice(cand);
+                w.set_row(pop, d, i, cand);
                 fit[i] = f;
             }
             if self.lens_obl {
                 Self::lens(&pop[i * d..(i + 1) * d], k, bounds, w, cand);
                 let Some(f) = ev.eval(cand) else { return false };
                 if f <= fit[i] {
-                    pop[i * d..(i + 1) * d].copy_from_slice(cand);
+                    w.set_row(pop, d, i, cand);
                     fit[i] = f;
                 }
             }
@@ -469,7 +441,7 @@ impl Sabo {
                 Self::dlh_candidate(i, pop, d, r2, bounds, rng, w, cand);
                 let Some(f) = ev.eval(cand) else { return false };
                 if f <= fit[i] {
-                    pop[i * d..(i + 1) * d].copy_from_slice(cand);
+                    w.set_row(pop, d, i, cand);
                     fit[i] = f;
                 }
             }
@@ -479,6 +451,7 @@ impl Sabo {
 
     /// Copy accepted batch candidates into the population.
     fn select_batch(
+        w: &mut Work,
         pop: &mut [f64],
         fit: &mut [f64],
         cands: &[f64],
@@ -494,7 +467,7 @@ impl Sabo {
                 cfit[i] < fit[i]
             };
             if better {
-                pop[i * d..(i + 1) * d].copy_from_slice(&cands[i * d..(i + 1) * d]);
+                w.set_row(pop, d, i, &cands[i * d..(i + 1) * d]);
                 fit[i] = cfit[i];
             }
         }
@@ -531,7 +504,7 @@ impl Sabo {
             );
         }
         let m = ev.eval_batch(cands, cfit);
-        Self::select_batch(pop, fit, cands, cfit, m, d, false);
+        Self::select_batch(w, pop, fit, cands, cfit, m, d, false);
         if m < n {
             return false;
         }
@@ -546,7 +519,7 @@ impl Sabo {
                 );
             }
             let m = ev.eval_batch(cands, cfit);
-            Self::select_batch(pop, fit, cands, cfit, m, d, true);
+            Self::select_batch(w, pop, fit, cands, cfit, m, d, true);
             if m < n {
                 return false;
             }
@@ -565,7 +538,7 @@ impl Sabo {
                 );
             }
             let m = ev.eval_batch(cands, cfit);
-            Self::select_batch(pop, fit, cands, cfit, m, d, true);
+            Self::select_batch(w, pop, fit, cands, cfit, m, d, true);
             if m < n {
                 return false;
             }
@@ -644,6 +617,11 @@ impl Optimizer for Sabo {
             coef: vec![0.0; d],
             center: (0..d).map(|k| bounds.center(k)).collect(),
             neighbours: Vec::with_capacity(n),
+            pop_t: self.dlh.then(|| {
+                let mut t = Transposed::new(n, d);
+                t.load(&pop, d);
+                t
+            }),
             bits: Bits::new(),
         };
         let parallel = self.mode == EvalMode::Parallel;

@@ -1,0 +1,392 @@
+//! The two O(N²·D) kernels of SABO/MISABO, vectorised at run time with
+//! `pulp` and pinned bit for bit to the plain reference loops (tests
+//! below): the signed row sum of the SABO move and the DLH neighbourhood
+//! search.
+
+use pulp::{Simd, WithSimd};
+
+/// Agents per group in [`Neighbours`] (two AVX2 registers per lane).
+const NB_GROUP: usize = 8;
+
+/// The population transposed (`d` rows of `np` agents, `np` = `N` rounded up
+/// to [`NB_GROUP`], padding zero), kept in step with the population row by
+/// row, for the DLH neighbourhood search.
+pub(super) struct Transposed {
+    data: Vec<f64>,
+    np: usize,
+}
+
+impl Transposed {
+    pub(super) fn new(n: usize, d: usize) -> Self {
+        let np = n.div_ceil(NB_GROUP) * NB_GROUP;
+        Self {
+            data: vec![0.0; d * np],
+            np,
+        }
+    }
+
+    /// Copy every row of `pop` (`n × d`).
+    pub(super) fn load(&mut self, pop: &[f64], d: usize) {
+        for (j, row) in pop.chunks_exact(d).enumerate() {
+            self.set_row(j, row);
+        }
+    }
+
+    /// Agent `j` moved to `row`.
+    #[inline]
+    pub(super) fn set_row(&mut self, j: usize, row: &[f64]) {
+        for (k, &x) in row.iter().enumerate() {
+            self.data[k * self.np + j] = x;
+        }
+    }
+}
+
+/// The DLH neighbourhood of agent `i`: every `j` (in increasing order) with
+/// `j == i` or `‖X_i − X_j‖² ≤ r2`, run under `pulp`'s runtime dispatch.
+///
+/// The squared distance of every pair is the one of the reference loop
+/// (see the tests), bit for bit: four lanes, lane `l` taking dimensions `l`
+/// then `l + 4` of every 8-dimension block, the remainder (`D mod 8`
+/// dimensions) going to lane 0, and `(lane0 + lane1) + (lane2 + lane3)`,
+/// each term `t·t` with `t = X_i,k − X_j,k`. What changes is only that
+/// [`NB_GROUP`] agents `j` are computed side by side from the transposed
+/// population (so one SIMD register holds one lane of several agents and
+/// there are no horizontal sums), every distance in full, and the index
+/// is written unconditionally (the count advances only for neighbours), so
+/// there are no unpredictable branches but one per group and 8-block: the
+/// group is left as soon as every agent in it is farther than the radius
+/// (partial sums of squares never exceed the full sum, so this changes
+/// nothing found; the earlier version left each pair likewise). Rust never
+/// contracts `a + t * t`
+/// to a fused multiply-add, so the bits do not depend on the instruction
+/// set.
+pub(super) struct Neighbours<'a> {
+    /// The agent's position.
+    pub xi: &'a [f64],
+    /// The transposed population.
+    pub pt: &'a Transposed,
+    /// Population size.
+    pub n: usize,
+    /// The agent's index.
+    pub i: usize,
+    /// Squared radius.
+    pub r2: f64,
+    /// The neighbours found.
+    pub out: &'a mut Vec<usize>,
+}
+
+impl WithSimd for Neighbours<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let Self {
+            xi,
+            pt,
+            n,
+            i,
+            r2,
+            out,
+        } = self;
+        let d = xi.len();
+        let np = pt.np;
+        out.clear();
+        out.resize(np, 0);
+        let mut m = 0;
+        'group: for g in 0..np / NB_GROUP {
+            let base = g * NB_GROUP;
+            let has_i = (base..base + NB_GROUP).contains(&i);
+            let col = |k: usize| -> &[f64; NB_GROUP] {
+                pt.data[k * np + base..k * np + base + NB_GROUP]
+                    .try_into()
+                    .unwrap()
+            };
+            let mut lanes = [[0.0f64; NB_GROUP]; 4];
+            let mut k0 = 0;
+            while k0 + 8 <= d {
+                for h in [0, 4] {
+                    for (q, lane) in lanes.iter_mut().enumerate() {
+                        let k = k0 + h + q;
+                        let (xk, c) = (xi[k], col(k));
+                        for jj in 0..NB_GROUP {
+                            let t = xk - c[jj];
+                            lane[jj] += t * t;
+                        }
+                    }
+                }
+                k0 += 8;
+                // Partial sums only grow: once every agent of the group is
+                // already farther than the radius, none is a neighbour.
+                let mut all_out = !has_i;
+                for jj in 0..NB_GROUP {
+                    let p = (lanes[0][jj] + lanes[1][jj]) + (lanes[2][jj] + lanes[3][jj]);
+                    all_out &= (p > r2) | (base + jj >= n);
+                }
+                if all_out {
+                    continue 'group;
+                }
+            }
+            for k in k0..d {
+                let (xk, c) = (xi[k], col(k));
+                for jj in 0..NB_GROUP {
+                    let t = xk - c[jj];
+                    lanes[0][jj] += t * t;
+                }
+            }
+            for jj in 0..NB_GROUP {
+                let j = base + jj;
+                let d2 = (lanes[0][jj] + lanes[1][jj]) + (lanes[2][jj] + lanes[3][jj]);
+                out[m] = j;
+                m += usize::from(j < n && ((j == i) | (d2 <= r2)));
+            }
+        }
+        out.truncate(m);
+    }
+}
+
+/// Most SIMD registers [`signed_row_sum`] keeps as accumulators at once.
+const ROW_SUM_REGS: usize = 8;
+
+/// `acc = Σ_j signs[j] · pop[j, ..]` (a transposed matrix-vector product).
+///
+/// Every `acc[k]` is `((0 + s_0·x_0k) + s_1·x_1k) + …` in increasing `j`,
+/// one multiplication and one addition per term, exactly as the reference
+/// loop (see the tests); only the blocking differs: the `j` loop runs once
+/// per chunk of up to [`ROW_SUM_REGS`] SIMD registers (32 dimensions with
+/// AVX2, chosen at run time by `pulp`; 8 with the scalar fallback), so the
+/// accumulators stay in registers and form independent dependency chains.
+/// Explicit `mul` then `add` (never fused), so the bits do not depend on
+/// the instruction set.
+#[inline]
+pub(super) fn signed_row_sum(pop: &[f64], signs: &[f64], d: usize, acc: &mut [f64]) {
+    pulp::Arch::new().dispatch(SignedRowSum { pop, signs, d, acc });
+}
+
+struct SignedRowSum<'a> {
+    pop: &'a [f64],
+    signs: &'a [f64],
+    d: usize,
+    acc: &'a mut [f64],
+}
+
+impl WithSimd for SignedRowSum<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) {
+        let Self { pop, signs, d, acc } = self;
+        let lanes = S::F64_LANES;
+        let mut k0 = 0;
+        while k0 < d {
+            let w = (d - k0).min(ROW_SUM_REGS * lanes);
+            let c = RowChunk {
+                pop,
+                signs,
+                d,
+                k0,
+                w,
+            };
+            match w.div_ceil(lanes) {
+                1 => c.run::<S, 1>(simd, acc),
+                2 => c.run::<S, 2>(simd, acc),
+                3 => c.run::<S, 3>(simd, acc),
+                4 => c.run::<S, 4>(simd, acc),
+                5 => c.run::<S, 5>(simd, acc),
+                6 => c.run::<S, 6>(simd, acc),
+                7 => c.run::<S, 7>(simd, acc),
+                _ => c.run::<S, ROW_SUM_REGS>(simd, acc),
+            }
+            k0 += w;
+        }
+    }
+}
+
+/// Dimensions `k0..k0 + w` of [`signed_row_sum`].
+struct RowChunk<'a> {
+    pop: &'a [f64],
+    signs: &'a [f64],
+    d: usize,
+    k0: usize,
+    w: usize,
+}
+
+impl RowChunk<'_> {
+    /// `R` registers, the last one possibly partial (`w` in
+    /// `((R − 1)·lanes, R·lanes]`).
+    #[inline(always)]
+    fn run<S: Simd, const R: usize>(&self, simd: S, acc: &mut [f64]) {
+        let lanes = S::F64_LANES;
+        let (k0, w, d) = (self.k0, self.w, self.d);
+        let nfull = (R - 1) * lanes;
+        debug_assert!(w > nfull && w <= R * lanes);
+        let mut a = [simd.splat_f64s(0.0); R];
+        for (j, &s) in self.signs.iter().enumerate() {
+            let sv = simd.splat_f64s(s);
+            let start = j * d + k0;
+            if start + R * lanes <= self.pop.len() {
+                // Whole registers; the lanes past `w` read the next row and
+                // are never stored.
+                let (full, _) = S::as_simd_f64s(&self.pop[start..start + R * lanes]);
+                for r in 0..R {
+                    a[r] = simd.add_f64s(a[r], simd.mul_f64s(sv, full[r]));
+                }
+            } else {
+                let row = &self.pop[start..start + w];
+                let (full, _) = S::as_simd_f64s(&row[..nfull]);
+                for r in 0..R - 1 {
+                    a[r] = simd.add_f64s(a[r], simd.mul_f64s(sv, full[r]));
+                }
+                let x = simd.partial_load_f64s(&row[nfull..]);
+                a[R - 1] = simd.add_f64s(a[R - 1], simd.mul_f64s(sv, x));
+            }
+        }
+        let out = &mut acc[k0..k0 + w];
+        for r in 0..R - 1 {
+            simd.partial_store_f64s(&mut out[r * lanes..(r + 1) * lanes], a[r]);
+        }
+        simd.partial_store_f64s(&mut out[nfull..], a[R - 1]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The straightforward loop: `acc[k] = Σ_j s_j·x_jk` in increasing `j`.
+    fn row_sum_ref(pop: &[f64], signs: &[f64], d: usize) -> Vec<f64> {
+        let mut acc = vec![0.0; d];
+        for (j, &s) in signs.iter().enumerate() {
+            for k in 0..d {
+                acc[k] += s * pop[j * d + k];
+            }
+        }
+        acc
+    }
+
+    /// The neighbourhood test as it was before the transposed kernel:
+    /// four lanes, early exit per 8-block.
+    fn within_ref(a: &[f64], b: &[f64], r2: f64) -> bool {
+        let mut lanes = [0.0f64; 4];
+        let mut ca = a.chunks_exact(8);
+        let mut cb = b.chunks_exact(8);
+        for (x, y) in (&mut ca).zip(&mut cb) {
+            for l in 0..8 {
+                let t = x[l] - y[l];
+                lanes[l & 3] += t * t;
+            }
+            if (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) > r2 {
+                return false;
+            }
+        }
+        for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+            let t = x - y;
+            lanes[0] += t * t;
+        }
+        (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) <= r2
+    }
+
+    fn neighbours_ref(pop: &[f64], d: usize, i: usize, r2: f64) -> Vec<usize> {
+        let n = pop.len() / d;
+        let xi = &pop[i * d..(i + 1) * d];
+        (0..n)
+            .filter(|&j| j == i || within_ref(xi, &pop[j * d..(j + 1) * d], r2))
+            .collect()
+    }
+
+    fn neighbours_new(pop: &[f64], d: usize, i: usize, r2: f64) -> Vec<usize> {
+        let n = pop.len() / d;
+        let mut pt = Transposed::new(n, d);
+        pt.load(pop, d);
+        let mut out = Vec::new();
+        let nb = Neighbours {
+            xi: &pop[i * d..(i + 1) * d],
+            pt: &pt,
+            n,
+            i,
+            r2,
+            out: &mut out,
+        };
+        pulp::Arch::new().dispatch(nb);
+        out
+    }
+
+    /// A population of `n × d` values over many magnitudes (so sums round)
+    /// and signs in {−1, 0, +1}.
+    fn case() -> impl Strategy<Value = (usize, usize, Vec<f64>, Vec<f64>)> {
+        (1usize..70, 1usize..75).prop_flat_map(|(n, d)| {
+            (
+                Just(n),
+                Just(d),
+                prop::collection::vec(
+                    (-1.0f64..1.0, -8i32..8).prop_map(|(m, e)| m * 2f64.powi(e)),
+                    n * d,
+                ),
+                prop::collection::vec(prop::sample::select(vec![-1.0, 0.0, 1.0]), n),
+            )
+        })
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        #[test]
+        fn row_sum_is_the_reference_bit_for_bit((n, d, pop, signs) in case()) {
+            let mut acc = vec![f64::NAN; d];
+            signed_row_sum(&pop, &signs, d, &mut acc);
+            prop_assert_eq!(bits(&acc), bits(&row_sum_ref(&pop, &signs, d)), "n {} d {}", n, d);
+            // The scalar fallback (machines without AVX2) too.
+            let mut acc = vec![f64::NAN; d];
+            pulp::WithSimd::with_simd(SignedRowSum { pop: &pop, signs: &signs, d, acc: &mut acc }, pulp::Scalar::new());
+            prop_assert_eq!(bits(&acc), bits(&row_sum_ref(&pop, &signs, d)));
+        }
+
+        #[test]
+        fn neighbours_are_the_reference_ones(
+            (n, d, pop, _s) in case(),
+            pick in 0usize..1000,
+            scale in prop::sample::select(vec![0.0, 0.01, 0.1, 0.5, 1.0, 2.0, 10.0]),
+        ) {
+            let i = pick % n;
+            // Radii around the actual distances, some exactly equal to one.
+            let xi = &pop[i * d..(i + 1) * d];
+            let j = (pick / 7) % n;
+            let exact = {
+                let xj = &pop[j * d..(j + 1) * d];
+                let mut lanes = [0.0f64; 4];
+                let full = d / 8 * 8;
+                for k in 0..full { let t = xi[k] - xj[k]; lanes[k % 8 & 3] += t * t; }
+                for k in full..d { let t = xi[k] - xj[k]; lanes[0] += t * t; }
+                (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
+            };
+            for r2 in [exact, exact * scale, scale * d as f64, f64::NAN, f64::INFINITY] {
+                prop_assert_eq!(neighbours_new(&pop, d, i, r2), neighbours_ref(&pop, d, i, r2), "r2 {}", r2);
+            }
+            if j != i {
+                prop_assert!(neighbours_new(&pop, d, i, exact).contains(&j));
+            }
+        }
+    }
+
+    #[test]
+    fn row_sum_fixed_shapes() {
+        // D = 30 (the protocol), D a multiple of 8, D > 32, N = 50.
+        for (n, d) in [(50, 30), (50, 32), (7, 33), (3, 65), (50, 8), (2, 1)] {
+            let pop: Vec<f64> = (0..n * d)
+                .map(|v| ((v * 7919) % 1013) as f64 / 97.0 - 5.0)
+                .collect();
+            let signs: Vec<f64> = (0..n).map(|j| [1.0, -1.0, 0.0][j * 5 % 3]).collect();
+            let mut acc = vec![0.0; d];
+            signed_row_sum(&pop, &signs, d, &mut acc);
+            assert_eq!(
+                bits(&acc),
+                bits(&row_sum_ref(&pop, &signs, d)),
+                "n {n} d {d}"
+            );
+        }
+    }
+}

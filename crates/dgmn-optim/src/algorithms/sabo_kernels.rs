@@ -359,7 +359,7 @@ mod tests {
                 let xj = &pop[j * d..(j + 1) * d];
                 let mut lanes = [0.0f64; 4];
                 let full = d / 8 * 8;
-                for k in 0..full { let t = xi[k] - xj[k]; lanes[k % 8 & 3] += t * t; }
+                for k in 0..full { let t = xi[k] - xj[k]; lanes[k % 4] += t * t; }
                 for k in full..d { let t = xi[k] - xj[k]; lanes[0] += t * t; }
                 (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
             };

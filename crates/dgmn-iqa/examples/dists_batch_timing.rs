@@ -1,8 +1,8 @@
 //! Side-by-side timing of DISTS per candidate: 16 single forwards against one
 //! batched pass of the same 16 candidates, alternated so both see the same
 //! machine load: `cargo run --release -p dgmn-iqa --example dists_batch_timing
-//! [rounds] [batch] [winograd|im2col|both]`. Closed-form weights (speed does not
-//! depend on them). `tools/dists_vs_pytorch.sh` runs it beside DISTS_pytorch.
+//! [rounds] [batch] [winograd|winograd4|im2col|both|all]`. Closed-form weights (speed does not
+//! depend on them; `DISTS_WEIGHTS=FILE` loads others). `tools/dists_vs_pytorch.sh` runs it beside DISTS_pytorch.
 
 use dgmn_iqa::{ConvPath, Dists, DistsWeights, PreparedMetric};
 use ndarray::Array2;
@@ -19,13 +19,21 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let rounds: usize = args.get(1).map_or(3, |s| s.parse().expect("rounds"));
     let batch: usize = args.get(2).map_or(16, |s| s.parse().expect("batch"));
-    let paths = match args.get(3).map_or("winograd", String::as_str) {
+    let paths = match args.get(3).map_or("winograd4", String::as_str) {
         "winograd" => vec![ConvPath::Winograd],
+        "winograd4" => vec![ConvPath::Winograd4],
         "im2col" => vec![ConvPath::Im2col],
         "both" => vec![ConvPath::Winograd, ConvPath::Im2col],
-        other => panic!("path {other:?}: winograd, im2col or both"),
+        "all" => vec![ConvPath::Winograd, ConvPath::Winograd4, ConvPath::Im2col],
+        other => panic!("path {other:?}: winograd, winograd4, im2col, both or all"),
     };
-    let weights = DistsWeights::closed_form();
+    // Speed does not depend on the weights; DISTS_WEIGHTS=FILE (safetensors) compares the paths'
+    // scores on real (or randomly initialised VGG16) weights.
+    let weights = match std::env::var_os("DISTS_WEIGHTS") {
+        Some(f) => DistsWeights::from_safetensors(&std::fs::read(f).expect("weights file"))
+            .expect("DISTS weights"),
+        None => DistsWeights::closed_form(),
+    };
     let cands: Vec<Array2<f32>> = (0..batch).map(|k| droplet(3.0, 0.1 * k as f64)).collect();
     let refs: Vec<&Array2<f32>> = cands.iter().collect();
     let prepared: Vec<_> = paths

@@ -17,7 +17,7 @@ struct Doc {
     cases: Vec<Golden>,
 }
 
-/// Both convolution paths within 1e-6 of DISTS_pytorch (in f64) on every golden pair.
+/// Every convolution path within 1e-6 of DISTS_pytorch (in f64) on every golden pair.
 #[test]
 fn dists_matches_dists_pytorch() {
     let text =
@@ -27,7 +27,7 @@ fn dists_matches_dists_pytorch() {
     // Through the safetensors loader, as a user's weights file would come in.
     let bytes = DistsWeights::closed_form().to_safetensors();
     assert!(doc.cases.len() >= 5);
-    for path in [ConvPath::Winograd, ConvPath::Im2col] {
+    for path in [ConvPath::Winograd, ConvPath::Winograd4, ConvPath::Im2col] {
         let dists = Dists::from_safetensors(&bytes)
             .unwrap()
             .with_conv_path(path);

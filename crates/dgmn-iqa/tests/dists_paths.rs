@@ -1,5 +1,5 @@
 //! The Winograd path against the im2col reference path: same distances on images of every size
-//! the goldens do not cover, and batched passes equal to single ones on both paths.
+//! the goldens do not cover, and batched passes equal to single ones on every path.
 
 use dgmn_iqa::{ConvPath, Dists, DistsWeights, PreparedMetric};
 use ndarray::Array2;
@@ -19,36 +19,38 @@ fn droplet(rows: usize, cols: usize, edge: f64, shift: f64, noise: f32, seed: u6
 #[test]
 fn winograd_and_im2col_give_the_same_distances() {
     let w = DistsWeights::closed_form();
-    let wino = Dists::new(w.clone());
     assert_eq!(
-        wino.conv_path(),
-        ConvPath::Winograd,
-        "Winograd is the default"
+        Dists::new(w.clone()).conv_path(),
+        ConvPath::Winograd4,
+        "Winograd F(4×4, 3×3) is the default"
     );
-    let direct = Dists::new(w).with_conv_path(ConvPath::Im2col);
-    let mut worst = 0f64;
-    // Odd and even sizes, so every pooling level has odd and even maps.
-    for (k, &(rows, cols)) in [(230, 230), (97, 131), (33, 20), (7, 9)].iter().enumerate() {
-        let reference = droplet(rows, cols, 1.5, 0.0, 0.02, k as u64);
-        let pw = wino.prepare_dists(&reference).unwrap();
-        let pd = direct.prepare_dists(&reference).unwrap();
-        for j in 0..3 {
-            let cand = droplet(rows, cols, 2.0 + j as f64, 0.7 * j as f64, 0.05, 10 + j);
-            let (a, b) = (pw.distance(&cand).unwrap(), pd.distance(&cand).unwrap());
-            assert!(a > 0.0 && b > 0.0);
-            worst = worst.max((a - b).abs());
-            assert!(
-                (a - b).abs() <= 1e-6,
-                "{rows}x{cols} candidate {j}: winograd {a} im2col {b}"
-            );
+    let direct = Dists::new(w.clone()).with_conv_path(ConvPath::Im2col);
+    for path in [ConvPath::Winograd, ConvPath::Winograd4] {
+        let wino = Dists::new(w.clone()).with_conv_path(path);
+        let mut worst = 0f64;
+        // Odd and even sizes, so every pooling level has odd and even maps.
+        for (k, &(rows, cols)) in [(230, 230), (97, 131), (33, 20), (7, 9)].iter().enumerate() {
+            let reference = droplet(rows, cols, 1.5, 0.0, 0.02, k as u64);
+            let pw = wino.prepare_dists(&reference).unwrap();
+            let pd = direct.prepare_dists(&reference).unwrap();
+            for j in 0..3 {
+                let cand = droplet(rows, cols, 2.0 + j as f64, 0.7 * j as f64, 0.05, 10 + j);
+                let (a, b) = (pw.distance(&cand).unwrap(), pd.distance(&cand).unwrap());
+                assert!(a > 0.0 && b > 0.0);
+                worst = worst.max((a - b).abs());
+                assert!(
+                    (a - b).abs() <= 1e-6,
+                    "{path:?} {rows}x{cols} candidate {j}: winograd {a} im2col {b}"
+                );
+            }
         }
+        eprintln!("{path:?}: worst |winograd - im2col| = {worst:e}");
     }
-    eprintln!("worst |winograd - im2col| = {worst:e}");
 }
 
 #[test]
 fn batched_equals_single_on_both_paths() {
-    for path in [ConvPath::Winograd, ConvPath::Im2col] {
+    for path in [ConvPath::Winograd, ConvPath::Winograd4, ConvPath::Im2col] {
         let d = Dists::new(DistsWeights::closed_form()).with_conv_path(path);
         let p = d.prepare_dists(&droplet(61, 45, 1.5, 0.0, 0.0, 1)).unwrap();
         let cands: Vec<Array2<f32>> = (0..5)

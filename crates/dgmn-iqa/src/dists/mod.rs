@@ -27,7 +27,7 @@
 //!
 //! (`features.{i}` are torchvision's module indices in `vgg16().features`.)
 //!
-//! **Speed.** The 3×3 convolutions after the first run as Winograd F(2×2, 3×3) (`winograd.rs`;
+//! **Speed.** The 3×3 convolutions after the first run as Winograd F(4×4, 3×3) (`winograd.rs`;
 //! the first, and [`ConvPath::Im2col`], as im2col over bands of output rows); every GEMM is a
 //! single-threaded `faer` product, and the GEMMs of a layer run as column blocks side by side on
 //! rayon (`gemm.rs`), as do the tile transforms, bias/ReLU, pooling and the statistics. A batch of
@@ -81,16 +81,20 @@ pub const C1: f64 = 1e-6;
 /// Texture-term constant.
 pub const C2: f64 = 1e-6;
 
-/// How the 3×3 convolutions are computed. Both give the same network to f32 rounding (the paths
-/// agree to ≈ 1e-7 relative per feature map, and both stay within 1e-6 of the
-/// DISTS_pytorch goldens).
+/// How the 3×3 convolutions are computed. All give the same network to f32 rounding (the paths
+/// agree to ≈ 1e-7 in the distance, and all stay within 1e-6 of the DISTS_pytorch goldens).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ConvPath {
-    /// Winograd F(2×2, 3×3) (the default): per layer 16 GEMMs of the transformed filters
-    /// (`cout × cin`, computed once per weights and cached) by the transformed 4×4 input tiles,
-    /// 2.25× fewer multiply-adds than im2col. The first convolution (3 input channels) stays on
-    /// im2col.
+    /// Winograd F(4×4, 3×3) (the default): per layer 36 GEMMs of the transformed filters
+    /// (`cout × cin`, computed once per weights and cached) by the transformed 6×6 input tiles,
+    /// 4× fewer multiply-adds than im2col. Its larger transform coefficients give features
+    /// ≈ 2–5e-6 of the largest feature from im2col's, against ≈ 1e-6 for F(2×2, 3×3) (unit test
+    /// `winograd_features_match_im2col_features`); in the distance both stay within ≈ 1e-7 of
+    /// im2col (`tests/dists_paths.rs`). The first convolution (3 input channels) stays on im2col.
     #[default]
+    Winograd4,
+    /// Winograd F(2×2, 3×3): 16 GEMMs per layer by the transformed 4×4 input tiles, 2.25× fewer
+    /// multiply-adds than im2col; its transforms only add, subtract and halve.
     Winograd,
     /// im2col + one GEMM per band of output rows: the direct convolution, kept as the reference.
     Im2col,
@@ -103,8 +107,10 @@ struct Conv {
     cout: usize,
     w: Array2<f32>,
     b: Vec<f32>,
-    /// Winograd-transformed filters `[16][out][in]`, made on first use.
-    wino: OnceLock<Vec<f32>>,
+    /// F(2×2, 3×3)-transformed filters `[16][out][in]`, made on first use.
+    wino2: OnceLock<Vec<f32>>,
+    /// F(4×4, 3×3)-transformed filters `[36][out][in]`, made on first use.
+    wino4: OnceLock<Vec<f32>>,
 }
 
 /// The DISTS parameters: 13 VGG16 convolutions and the 1475 alpha and beta weights.
@@ -186,7 +192,8 @@ impl DistsWeights {
                 cout,
                 w: Array2::from_shape_vec((cout, cin * 9), w).expect("checked length"),
                 b,
-                wino: OnceLock::new(),
+                wino2: OnceLock::new(),
+                wino4: OnceLock::new(),
             });
         }
         if alpha.len() != N_CHANNELS || beta.len() != N_CHANNELS {
@@ -703,23 +710,26 @@ mod tests {
             );
             feats
         };
-        let (a, b) = (run(ConvPath::Winograd), run(ConvPath::Im2col));
-        for (stage, (fa, fb)) in a.iter().zip(&b).enumerate() {
-            let scale = fb.iter().fold(0f32, |m, v| m.max(v.abs()));
-            let diff = fa
-                .iter()
-                .zip(fb)
-                .fold(0f32, |m, (x, y)| m.max((x - y).abs()));
-            eprintln!(
-                "stage {}: max |Δ| / max |f| = {:e}",
-                stage + 1,
-                diff / scale
-            );
-            assert!(
-                scale > 0.0 && diff <= 1e-5 * scale,
-                "stage {}: {diff} of {scale}",
-                stage + 1
-            );
+        let b = run(ConvPath::Im2col);
+        for path in [ConvPath::Winograd, ConvPath::Winograd4] {
+            let a = run(path);
+            for (stage, (fa, fb)) in a.iter().zip(&b).enumerate() {
+                let scale = fb.iter().fold(0f32, |m, v| m.max(v.abs()));
+                let diff = fa
+                    .iter()
+                    .zip(fb)
+                    .fold(0f32, |m, (x, y)| m.max((x - y).abs()));
+                eprintln!(
+                    "{path:?} stage {}: max |Δ| / max |f| = {:e}",
+                    stage + 1,
+                    diff / scale
+                );
+                assert!(
+                    scale > 0.0 && diff <= 1e-5 * scale,
+                    "{path:?} stage {}: {diff} of {scale}",
+                    stage + 1
+                );
+            }
         }
     }
 

@@ -60,10 +60,18 @@ impl Net<'_> {
                 let conv = &self.w.convs[conv_idx];
                 debug_assert_eq!(conv.cin, ch);
                 let input = &a[..ch * batch * h * w];
-                if self.path == ConvPath::Winograd && winograd::suits(conv) {
-                    winograd::conv3x3_relu(input, batch, h, w, conv, b, wino);
-                } else {
-                    conv3x3_relu(input, batch, h, w, conv, b, col);
+                match self.path {
+                    ConvPath::Winograd if winograd::suits(conv) => {
+                        winograd::conv3x3_relu::<winograd::F2, 2, 4>(
+                            input, batch, h, w, conv, b, wino,
+                        );
+                    }
+                    ConvPath::Winograd4 if winograd::suits(conv) => {
+                        winograd::conv3x3_relu::<winograd::F4, 4, 6>(
+                            input, batch, h, w, conv, b, wino,
+                        );
+                    }
+                    _ => conv3x3_relu(input, batch, h, w, conv, b, col),
                 }
                 std::mem::swap(a, b);
                 ch = conv.cout;
@@ -149,6 +157,9 @@ pub(super) fn conv3x3_relu(
 
 /// L2 pooling of `input` (`c × h × w`) into `out`: `sqrt(conv(x², hann3) + 1e-12)`, stride 2, zero
 /// padding 1. Returns the output size `((h − 1)/2 + 1, (w − 1)/2 + 1)`.
+///
+/// Each channel's squares go into a zero-bordered plane first, so the 3×3 sum has no branches
+/// (the border adds exact zeros: the same sum, term by term, as skipping the padding).
 pub(super) fn l2pool(
     input: &[f32],
     c: usize,
@@ -158,33 +169,36 @@ pub(super) fn l2pool(
 ) -> (usize, usize) {
     const G: [f32; 3] = [0.25, 0.5, 0.25];
     let (h2, w2) = ((h - 1) / 2 + 1, (w - 1) / 2 + 1);
+    // Padded plane: rows −1 … 2·h2 − 1 and columns −1 … 2·w2 − 1 of the image (≥ h, w).
+    let (hp, wp) = (2 * h2 + 1, 2 * w2 + 1);
     out.resize(c * h2 * w2, 0.0);
     out[..c * h2 * w2]
         .par_chunks_mut(h2 * w2)
         .enumerate()
-        .for_each(|(ci, o)| {
-            let src = &input[ci * h * w..(ci + 1) * h * w];
-            for i in 0..h2 {
-                for j in 0..w2 {
-                    let mut acc = 0f32;
-                    for (a, &ga) in G.iter().enumerate() {
-                        let r = (2 * i + a) as isize - 1;
-                        if r < 0 || r >= h as isize {
-                            continue;
-                        }
-                        let row = &src[r as usize * w..(r as usize + 1) * w];
-                        for (b, &gb) in G.iter().enumerate() {
-                            let cc = (2 * j + b) as isize - 1;
-                            if cc < 0 || cc >= w as isize {
-                                continue;
-                            }
-                            let v = row[cc as usize];
-                            acc += (ga * gb) * (v * v);
-                        }
+        .for_each_init(
+            || vec![0f32; hp * wp],
+            |sq, (ci, o)| {
+                let src = &input[ci * h * w..(ci + 1) * h * w];
+                for (r, row) in src.chunks_exact(w).enumerate() {
+                    let dst = &mut sq[(r + 1) * wp + 1..(r + 1) * wp + 1 + w];
+                    for (d, &v) in dst.iter_mut().zip(row) {
+                        *d = v * v;
                     }
-                    o[i * w2 + j] = (acc + 1e-12).sqrt();
                 }
-            }
-        });
+                for (i, orow) in o.chunks_exact_mut(w2).enumerate() {
+                    let rows: [&[f32]; 3] =
+                        std::array::from_fn(|a| &sq[(2 * i + a) * wp..(2 * i + a + 1) * wp]);
+                    for (j, ov) in orow.iter_mut().enumerate() {
+                        let mut acc = 0f32;
+                        for (row, &ga) in rows.iter().zip(&G) {
+                            for (b, &gb) in G.iter().enumerate() {
+                                acc += (ga * gb) * row[2 * j + b];
+                            }
+                        }
+                        *ov = (acc + 1e-12).sqrt();
+                    }
+                }
+            },
+        );
     (h2, w2)
 }

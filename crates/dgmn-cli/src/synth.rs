@@ -35,7 +35,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use dgmn_io::BitDepth;
+use dgmn_io::{BitDepth, PngCompression};
 use dgmn_synth::manifest::{self, MANIFEST_FILE};
 use dgmn_synth::shard::Shard;
 use dgmn_synth::{Centre, DatasetInfo, Generator, Identity, Planner, SynthConfig};
@@ -112,6 +112,12 @@ pub struct Args {
     /// PNG bit depth of both images: 8 or 16.
     #[arg(long, default_value_t = 16)]
     bit_depth: u8,
+    /// PNG deflate: auto (noisy 16-bit images stored, the rest fast-deflated), fast, stored (no
+    /// compression: the fastest to write and to read, the largest files) or best (smallest,
+    /// slowest). The pixels are the same whichever is chosen, so it is not part of the dataset's
+    /// identity.
+    #[arg(long, default_value = "auto", value_name = "auto|fast|stored|best")]
+    png_compression: String,
     /// Image scale of the droplet generator in pixels per micrometre (the
     /// paper's 12–26 µm droplets; default 4 px/µm, 48–104 px at 230×230).
     #[arg(long, value_name = "PX")]
@@ -160,8 +166,12 @@ pub fn run(args: Args) -> Result<()> {
             )));
         }
     };
+    let png = Png {
+        depth: bit_depth,
+        compression: parse_png_compression(&args.png_compression)?,
+    };
     if scale::wanted(&args) {
-        return scale::run(&args, &out, shard, bit_depth);
+        return scale::run(&args, &out, shard, png);
     }
     scale::check_default_layout(&out)?;
     let config = build_config(&args)?;
@@ -231,7 +241,7 @@ pub fn run(args: Args) -> Result<()> {
             &stop,
             Buffers::default,
             |buf, plan, sharp, degraded| -> Result<()> {
-                buf.write(&layout, plan.index, sharp, degraded, bit_depth)?;
+                buf.write(&layout, plan.index, sharp, degraded, png)?;
                 bar.inc(1);
                 Ok(())
             },
@@ -313,6 +323,37 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// How the images of a dataset are encoded.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Png {
+    depth: BitDepth,
+    compression: PngCompression,
+}
+
+impl Png {
+    /// One image's PNG bytes.
+    pub(super) fn encode(&self, img: &Array2<f32>) -> Result<Vec<u8>> {
+        let (mut samples, mut out) = (Vec::new(), Vec::new());
+        dgmn_io::encode_png_with(img, self.depth, self.compression, &mut samples, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// `--png-compression`'s value.
+fn parse_png_compression(s: &str) -> Result<PngCompression> {
+    Ok(match s {
+        "auto" => PngCompression::Auto,
+        "fast" => PngCompression::Fast,
+        "stored" | "none" => PngCompression::Stored,
+        "best" => PngCompression::Best,
+        other => {
+            return Err(usage(format!(
+                "--png-compression {other:?}: auto, fast, stored or best"
+            )));
+        }
+    })
+}
+
 /// One worker's PNG buffers.
 #[derive(Default)]
 struct Buffers {
@@ -329,10 +370,18 @@ impl Buffers {
         i: u64,
         sharp: &Array2<f32>,
         degraded: &Array2<f32>,
-        depth: BitDepth,
+        png: Png,
     ) -> Result<()> {
-        dgmn_io::encode_png_into(sharp, depth, &mut self.samples, &mut self.sharp_png)?;
-        dgmn_io::encode_png_into(degraded, depth, &mut self.samples, &mut self.degraded_png)?;
+        let Png { depth, compression } = png;
+        let samples = &mut self.samples;
+        dgmn_io::encode_png_with(sharp, depth, compression, samples, &mut self.sharp_png)?;
+        dgmn_io::encode_png_with(
+            degraded,
+            depth,
+            compression,
+            samples,
+            &mut self.degraded_png,
+        )?;
         dgmn_io::write_atomic(layout.degraded(i), &self.degraded_png)?;
         dgmn_io::write_atomic(layout.sharp(i), &self.sharp_png)?;
         Ok(())

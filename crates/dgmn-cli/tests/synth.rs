@@ -263,6 +263,41 @@ fn resume_after_a_kill() {
     assert!(e.contains("other settings"), "{e}");
 }
 
+/// `--png-compression` changes the files, never the pixels, and is not part of the dataset's
+/// identity (a rerun with another setting keeps the finished samples).
+#[test]
+fn png_compression_changes_bytes_not_pixels() {
+    let tmp = tempfile::tempdir().unwrap();
+    let params = params_file(tmp.path());
+    let (auto, stored) = (tmp.path().join("auto"), tmp.path().join("stored"));
+    ok(&synth(&params, &auto, &[]));
+    ok(&synth(&params, &stored, &["--png-compression", "stored"]));
+    let size = |d: &Path| -> u64 {
+        (0..COUNT)
+            .map(|i| fs::metadata(png(d, "sharp", i)).unwrap().len())
+            .sum()
+    };
+    assert!(
+        size(&stored) > size(&auto),
+        "stored sharp images should be larger than deflated ones"
+    );
+    for i in 0..COUNT {
+        for sub in ["sharp", "degraded"] {
+            let a = dgmn_io::read_gray(png(&auto, sub, i)).unwrap();
+            let b = dgmn_io::read_gray(png(&stored, sub, i)).unwrap();
+            assert_eq!(a, b, "{sub}/{i:06}.png: other pixels");
+        }
+    }
+    let before = fs::read(png(&auto, "sharp", 3)).unwrap();
+    let e = ok(&synth(&params, &auto, &["--png-compression", "best"]));
+    assert!(!e.contains("other settings"), "{e}");
+    assert_eq!(
+        fs::read(png(&auto, "sharp", 3)).unwrap(),
+        before,
+        "a finished sample was rewritten"
+    );
+}
+
 #[test]
 fn bad_arguments_get_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
@@ -289,6 +324,11 @@ fn bad_arguments_get_clear_errors() {
     assert!(e.contains("jitter"), "{e}");
     let e = run(&["--params", p, "--bit-depth", "12"]);
     assert!(e.contains("bit"), "{e}");
+    let e = run(&["--params", p, "--png-compression", "zip"]);
+    assert!(
+        e.contains("--png-compression") && e.contains("stored"),
+        "{e}"
+    );
     let e = run(&["--params", p, "--count", "5", "--index", "5"]);
     assert!(e.contains("--index 5"), "{e}");
     let missing = tmp.path().join("no-such-fit");

@@ -32,7 +32,6 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use dgmn_io::BitDepth;
 use dgmn_synth::manifest::{self, MANIFEST_FILE};
 use dgmn_synth::shard::Shard;
 use dgmn_synth::{
@@ -200,7 +199,7 @@ pub(super) fn check_default_layout(out: &Path) -> Result<()> {
 }
 
 /// `dgmn synth` with `--sharp-dir` and/or `--format webdataset`.
-pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Result<()> {
+pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Result<()> {
     let webdataset = match args.format.as_str() {
         "png" => false,
         "webdataset" | "wds" => true,
@@ -334,7 +333,7 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
                     ))
                     .into());
                 }
-                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, bits))
+                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, png))
                     .with_context(|| {
                         format!(
                             "{done} new tar shards were finished and are kept; rerun the same \
@@ -377,8 +376,8 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, bits: BitDepth) -> Resu
                     bail!(Interrupted::new(String::new()));
                 }
                 let (s, d) = gens.render(i)?;
-                let dp = dgmn_io::encode_png(&d, bits)?;
-                let sp = dgmn_io::encode_png(&s, bits)?;
+                let dp = png.encode(&d)?;
+                let sp = png.encode(&s)?;
                 dgmn_io::write_atomic(layout.degraded(i), &dp)?;
                 dgmn_io::write_atomic(layout.sharp(i), &sp)?;
                 written.fetch_add(1, Ordering::SeqCst);
@@ -580,7 +579,7 @@ fn write_tar(
     range: std::ops::Range<u64>,
     source: &Source,
     gens: &Pool<'_>,
-    bits: BitDepth,
+    png: super::Png,
 ) -> Result<()> {
     let path = tar_path(out, t);
     let tmp = out.join(format!(".{}.{}-0.tmp", tar_name(t), std::process::id()));
@@ -597,8 +596,8 @@ fn write_tar(
                     let (s, d) = gens.render(i)?;
                     Ok((
                         i,
-                        dgmn_io::encode_png(&s, bits)?,
-                        dgmn_io::encode_png(&d, bits)?,
+                        png.encode(&s)?,
+                        png.encode(&d)?,
                         row_json(&header, &source.row(i)?),
                     ))
                 })

@@ -16,6 +16,6 @@ cargo build -q --release -p dgmn-iqa --example dists_batch_timing
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores; $(uptime | sed 's/.*load/load/')"
 for r in $(seq 1 "$rounds"); do
     echo "-- round $r ($(uptime | sed 's/.*load average: //'))"
-    target/release/examples/dists_batch_timing 2 16 winograd | tail -1
+    target/release/examples/dists_batch_timing 2 16 all | grep "^round 1"
     "$py" tools/time_dists_pytorch.py --threads "$(nproc)" --batch 16 --reps 5
 done

@@ -344,7 +344,7 @@ fn parse_png_compression(s: &str) -> Result<PngCompression> {
     Ok(match s {
         "auto" => PngCompression::Auto,
         "fast" => PngCompression::Fast,
-        "stored" | "none" => PngCompression::Stored,
+        "stored" => PngCompression::Stored,
         "best" => PngCompression::Best,
         other => {
             return Err(usage(format!(

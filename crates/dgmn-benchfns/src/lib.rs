@@ -28,8 +28,17 @@
 //! assert_eq!(f.evaluate(&vec![0.0; 30]), 0.0);
 //! ```
 //!
+//! `cos(2πx)` (F5, F6) and `sin(πy)` (F8) are [`dgmn_optim::trig`]'s
+//! `cos_pi(2x)` and `sin_pi(y)`: exact argument reduction, the same bits on
+//! every platform, and computed for all coordinates by one vectorised loop
+//! (up to 64 dimensions; one at a time beyond, with the same results).
+//! Before record version 2 of `dgmn-experiments` they were libm's `cos`/`sin`
+//! of the rounded `2πx` and `πy`, which differ from these in the last bit now
+//! and then. F6's `exp` and F7's `cos` are libm's.
+//!
 //! Evaluation allocates nothing.
 
+use dgmn_optim::trig::{cos_pi, sin_pi};
 use dgmn_optim::{Bounds, Objective};
 use rand::{Rng as _, SeedableRng};
 use std::fmt;
@@ -132,7 +141,7 @@ impl BenchFn {
 
     /// Evaluate the centred function at `x` (any length ≥ 1).
     pub fn eval(&self, x: &[f64]) -> f64 {
-        eval_with(*self, x, |_, v| v)
+        eval_with(*self, x, None)
     }
 }
 
@@ -148,12 +157,102 @@ fn penalty(x: f64, a: f64, k: f64, m: i32) -> f64 {
     }
 }
 
-/// Evaluate `f` at `z_i = map(i, x_i)` without allocating.
+/// Dimensions up to which the `sin`/`cos` terms of F5, F6 and F8 are
+/// computed first into a stack buffer by a vectorised loop (beyond, one at a
+/// time inside the sum: the same numbers either way).
+const TRIG_BUF: usize = 64;
+
+/// The `sin`/`cos` term of F5/F6 (`cos(2π z_i)`) or F8 (`sin(π y_i)`).
+#[derive(Clone, Copy)]
+enum Trig {
+    Cos2Pi,
+    SinPiY,
+}
+
+impl Trig {
+    #[inline(always)]
+    fn term(self, z: f64) -> f64 {
+        match self {
+            Trig::Cos2Pi => cos_pi(2.0 * z),
+            Trig::SinPiY => sin_pi(1.0 + (z + 1.0) / 4.0),
+        }
+    }
+}
+
+/// `out[i] = trig.term(z_i)` for every `i`, under `pulp`'s dispatch (the
+/// terms are branch-free, so the loop vectorises; same bits as one at a time).
+struct TrigTerms<'a> {
+    x: &'a [f64],
+    shift: Option<&'a [f64]>,
+    trig: Trig,
+    out: &'a mut [f64],
+}
+
+impl pulp::WithSimd for TrigTerms<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            x,
+            shift,
+            trig,
+            out,
+        } = self;
+        match (trig, shift) {
+            (Trig::Cos2Pi, None) => {
+                for (o, &v) in out.iter_mut().zip(x) {
+                    *o = Trig::Cos2Pi.term(v);
+                }
+            }
+            (Trig::Cos2Pi, Some(s)) => {
+                for ((o, &v), &sv) in out.iter_mut().zip(x).zip(s) {
+                    *o = Trig::Cos2Pi.term(v - sv);
+                }
+            }
+            (Trig::SinPiY, None) => {
+                for (o, &v) in out.iter_mut().zip(x) {
+                    *o = Trig::SinPiY.term(v);
+                }
+            }
+            (Trig::SinPiY, Some(s)) => {
+                for ((o, &v), &sv) in out.iter_mut().zip(x).zip(s) {
+                    *o = Trig::SinPiY.term(v - sv);
+                }
+            }
+        }
+    }
+}
+
+/// Evaluate `f` at `z_i = x_i − shift_i` (or `x_i`) without allocating.
 #[inline]
-fn eval_with(f: BenchFn, x: &[f64], map: impl Fn(usize, f64) -> f64) -> f64 {
-    use std::f64::consts::{E, PI, TAU};
+fn eval_with(f: BenchFn, x: &[f64], shift: Option<&[f64]>) -> f64 {
+    use std::f64::consts::{E, PI};
     let n = x.len();
-    let z = |i: usize| map(i, x[i]);
+    let z = |i: usize| match shift {
+        None => x[i],
+        Some(s) => x[i] - s[i],
+    };
+    let mut buf = [0.0; TRIG_BUF];
+    let trig = match f {
+        BenchFn::F5 | BenchFn::F6 => Some(Trig::Cos2Pi),
+        BenchFn::F8 => Some(Trig::SinPiY),
+        _ => None,
+    };
+    let pre = match trig {
+        Some(t) if n <= TRIG_BUF => {
+            pulp::Arch::new().dispatch(TrigTerms {
+                x,
+                shift,
+                trig: t,
+                out: &mut buf[..n],
+            });
+            true
+        }
+        _ => false,
+    };
+    // The term of coordinate i: precomputed, or computed here.
+    let term = |i: usize, t: Trig| if pre { buf[i] } else { t.term(z(i)) };
     match f {
         BenchFn::F1 => (0..n).map(|i| z(i) * z(i)).sum(),
         BenchFn::F2 => {
@@ -179,7 +278,7 @@ fn eval_with(f: BenchFn, x: &[f64], map: impl Fn(usize, f64) -> f64) -> f64 {
         BenchFn::F5 => (0..n)
             .map(|i| {
                 let v = z(i);
-                v * v - 10.0 * (TAU * v).cos() + 10.0
+                v * v - 10.0 * term(i, Trig::Cos2Pi) + 10.0
             })
             .sum(),
         BenchFn::F6 => {
@@ -188,7 +287,7 @@ fn eval_with(f: BenchFn, x: &[f64], map: impl Fn(usize, f64) -> f64) -> f64 {
             for i in 0..n {
                 let v = z(i);
                 sq += v * v;
-                cs += (TAU * v).cos();
+                cs += term(i, Trig::Cos2Pi);
             }
             let nf = n as f64;
             -20.0 * (-0.2 * (sq / nf).sqrt()).exp() - (cs / nf).exp() + 20.0 + E
@@ -205,11 +304,11 @@ fn eval_with(f: BenchFn, x: &[f64], map: impl Fn(usize, f64) -> f64) -> f64 {
         }
         BenchFn::F8 => {
             let y = |i: usize| 1.0 + (z(i) + 1.0) / 4.0;
-            let s1 = (PI * y(0)).sin();
+            let s1 = term(0, Trig::SinPiY);
             let mut s = 10.0 * s1 * s1;
             for i in 0..n - 1 {
                 let yi = y(i);
-                let s2 = (PI * y(i + 1)).sin();
+                let s2 = term(i + 1, Trig::SinPiY);
                 s += (yi - 1.0) * (yi - 1.0) * (1.0 + 10.0 * s2 * s2);
             }
             let yn = y(n - 1);
@@ -369,7 +468,7 @@ impl Objective for Benchmark {
     fn evaluate(&self, x: &[f64]) -> f64 {
         match &self.shift {
             None => self.func.eval(x),
-            Some(s) => eval_with(self.func, x, |i, v| v - s[i]),
+            Some(s) => eval_with(self.func, x, Some(s)),
         }
     }
 

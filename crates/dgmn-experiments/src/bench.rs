@@ -11,8 +11,11 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Version of the record format and of the run semantics; part of every run
-/// key, so a change here never reuses old raw lines.
-pub const RECORD_VERSION: u32 = 1;
+/// key, so a change here never reuses old raw lines. 2: F5, F6 and F8 take
+/// their `sin`/`cos` from `dgmn_optim::trig` (every algorithm's runs on them
+/// changed); the algorithm's own revision is in the key too
+/// ([`AlgoSpec::run_key`]).
+pub const RECORD_VERSION: u32 = 2;
 
 /// Parse algorithm names (AlgoSpec names, any case).
 ///
@@ -105,7 +108,7 @@ impl BenchTask {
         format!(
             "v{RECORD_VERSION}|{}|{}|{}|D{}|N{}|{}|{}|faithful|seed{}|run{}|h{}",
             self.study,
-            self.algo.cli_name(),
+            self.algo.run_key(),
             self.func,
             self.dim,
             self.pop,

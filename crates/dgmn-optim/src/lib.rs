@@ -32,6 +32,8 @@ pub mod algorithms;
 mod core;
 mod error;
 mod evaluator;
+mod rng;
+pub mod trig;
 
 pub use crate::core::{
     Bounds, Budget, Control, EvalMode, IterationInfo, NoObserver, Objective, Observer, OptResult,
@@ -39,3 +41,4 @@ pub use crate::core::{
 };
 pub use crate::error::OptError;
 pub use crate::evaluator::{Evaluator, Rng, rng_from_seed};
+pub use crate::rng::{BufferedRng, fill_uniform};

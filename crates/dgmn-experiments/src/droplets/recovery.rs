@@ -171,7 +171,7 @@ pub fn recovery(
                         "recovery|{}|{}|{}|{}x{}|{}|b{}|r{}",
                         case.name,
                         metric,
-                        algo.cli_name(),
+                        algo.run_key(),
                         proto.agents,
                         proto.iters,
                         proto.mode,

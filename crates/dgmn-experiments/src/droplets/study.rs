@@ -364,7 +364,7 @@ impl Method {
     }
     fn key(&self) -> String {
         match self {
-            Method::Fit(a) => a.cli_name().to_string(),
+            Method::Fit(a) => a.run_key(),
             Method::Manual => "manual".to_string(),
         }
     }

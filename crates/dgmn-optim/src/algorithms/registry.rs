@@ -65,6 +65,27 @@ impl AlgoSpec {
         AlgoSpec::LShade,
     ];
 
+    /// Revision of the algorithm's runs: raised whenever the same seed stops
+    /// giving the same run (SCA: 2 since its `sin`/`cos` became
+    /// [`crate::trig`]'s; every other algorithm: 1).
+    pub fn revision(&self) -> u32 {
+        match self {
+            AlgoSpec::Sca => 2,
+            _ => 1,
+        }
+    }
+
+    /// The algorithm's part of a stored run's key: [`AlgoSpec::cli_name`],
+    /// with `@r<revision>` appended from revision 2 on, so that runs of an
+    /// older revision are never reused and those of unchanged algorithms
+    /// still are.
+    pub fn run_key(&self) -> String {
+        match self.revision() {
+            1 => self.cli_name().to_string(),
+            r => format!("{}@r{r}", self.cli_name()),
+        }
+    }
+
     /// Canonical command-line name (what [`fmt::Display`] writes).
     pub fn cli_name(&self) -> &'static str {
         match self {

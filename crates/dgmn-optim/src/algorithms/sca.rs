@@ -16,6 +16,15 @@
 //! accepted: the original has no greedy selection (mealpy's version adds
 //! one; we do not). `T` is [`crate::Budget::schedule_len`].
 //!
+//! `sin(r2)` and `cos(r2)` are [`crate::trig`]'s `sin(π·2U)` and
+//! `cos(π·2U)`: exact argument reduction, the same bits on every platform,
+//! and one vectorised loop per agent. Up to revision 1
+//! ([`crate::algorithms::AlgoSpec::revision`]) they were libm's `sin`/`cos`
+//! of the rounded `2π·U`, which differ from these in the last bit now and
+//! then, so runs of revision 2 differ from earlier ones (with the same
+//! statistics). The draws of an iteration are made at once by
+//! [`crate::fill_uniform`] (the same numbers as one at a time).
+//!
 //! Evaluations: `N + N·T`. Both [`EvalMode`]s give bit-identical results
 //! (all agents move from the same destination before any is evaluated);
 //! [`EvalMode::Parallel`] only evaluates the population with rayon.
@@ -23,9 +32,8 @@
 use super::uniform_init;
 use crate::{
     Bounds, Budget, EvalMode, Evaluator, Objective, Observer, OptError, OptResult, Optimizer,
-    rng_from_seed,
+    fill_uniform, rng_from_seed,
 };
-use rand::Rng as _;
 
 /// The Sine Cosine Algorithm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,19 +117,22 @@ impl Optimizer for Sca {
         ev.eval_batch(&pop, &mut fit);
         let schedule = budget.schedule_len(n as u64, n as u64) as f64;
         let mut dest = vec![0.0; d];
-        let tau = std::f64::consts::TAU;
+        // (U₂, U₃, U₄) per coordinate of every agent, in the order of the
+        // original loop (agent by agent, coordinate by coordinate).
+        let mut draws = vec![0.0; 3 * n * d];
+        let arch = pulp::Arch::new();
         while ev.should_continue() {
             let t = (ev.iteration() + 1) as f64;
             let r1 = self.a - t * self.a / schedule;
             dest.copy_from_slice(ev.best_x());
-            for row in pop.chunks_exact_mut(d) {
-                for (x, &p) in row.iter_mut().zip(&dest) {
-                    let r2: f64 = tau * rng.random::<f64>();
-                    let r3: f64 = 2.0 * rng.random::<f64>();
-                    let r4: f64 = rng.random();
-                    let trig = if r4 < 0.5 { r2.sin() } else { r2.cos() };
-                    *x += r1 * trig * (r3 * p - *x).abs();
-                }
+            fill_uniform(&mut rng, &mut draws);
+            for (row, u) in pop.chunks_exact_mut(d).zip(draws.chunks_exact(3 * d)) {
+                arch.dispatch(MoveRow {
+                    row,
+                    dest: &dest,
+                    draws: u,
+                    r1,
+                });
                 bounds.clamp(row);
             }
             let m = ev.eval_batch(&pop, &mut fit);
@@ -130,5 +141,37 @@ impl Optimizer for Sca {
             }
         }
         Ok(ev.finish())
+    }
+}
+
+/// Eq. 3.3 for one agent: `x += r1·trig·|r3·p − x|` with `r2 = 2π·U₂`,
+/// `r3 = 2·U₃`, `trig = sin(r2)` if `U₄ < ½` else `cos(r2)`, the draws laid
+/// out as `(U₂, U₃, U₄)` per coordinate. `sin(2π·U₂)` is
+/// [`crate::trig::sin_pi`]`(2·U₂)`: the same angle without rounding `2π·U₂`,
+/// branch-free, so the loop vectorises (`pulp` dispatches it with the best
+/// instruction set; the bits do not depend on it).
+struct MoveRow<'a> {
+    row: &'a mut [f64],
+    dest: &'a [f64],
+    draws: &'a [f64],
+    r1: f64,
+}
+
+impl pulp::WithSimd for MoveRow<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            row,
+            dest,
+            draws,
+            r1,
+        } = self;
+        for ((x, &p), u) in row.iter_mut().zip(dest).zip(draws.chunks_exact(3)) {
+            let trig = crate::trig::sin_or_cos_pi(2.0 * u[0], u[2] >= 0.5);
+            let r3 = 2.0 * u[1];
+            *x += r1 * trig * (r3 * p - *x).abs();
+        }
     }
 }

@@ -1,0 +1,43 @@
+//! `dgmn_optim::trig` against mpmath (`fixtures/optim/trig_goldens.json`,
+//! made by `tools/trig_goldens.py`).
+
+use dgmn_optim::trig::{cos_pi, sin_or_cos_pi, sin_pi};
+
+fn ulp_of(v: f64) -> f64 {
+    let a = v.abs().max(f64::MIN_POSITIVE);
+    f64::EPSILON * 2f64.powi(a.log2().floor() as i32)
+}
+
+#[test]
+fn within_two_ulp_of_mpmath() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/optim/trig_goldens.json"
+    );
+    let text = std::fs::read_to_string(path).expect("read the trig goldens");
+    let doc: serde_json::Value = serde_json::from_str(&text).expect("parse the trig goldens");
+    let rows = doc["rows"].as_array().expect("rows");
+    assert!(rows.len() > 2000, "only {} golden rows", rows.len());
+    let (mut worst, mut at) = (0.0f64, 0.0f64);
+    for r in rows {
+        let v: Vec<f64> = r
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap().parse().unwrap())
+            .collect();
+        let (x, s, c) = (v[0], v[1], v[2]);
+        // Relative: the reduction is exact, so even values next to a zero
+        // crossing are accurate to a few ulp of themselves.
+        for (got, want) in [(sin_pi(x), s), (cos_pi(x), c)] {
+            let e = (got - want).abs() / ulp_of(want);
+            if e > worst {
+                (worst, at) = (e, x);
+            }
+        }
+        assert_eq!(sin_or_cos_pi(x, false).to_bits(), sin_pi(x).to_bits());
+        assert_eq!(sin_or_cos_pi(x, true).to_bits(), cos_pi(x).to_bits());
+    }
+    eprintln!("trig: worst error {worst:.3} ulp (at x = {at})");
+    assert!(worst <= 2.0, "worst error {worst} ulp at x = {at}");
+}

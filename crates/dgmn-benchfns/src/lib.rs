@@ -476,3 +476,59 @@ impl Objective for Benchmark {
         Some(self.dim)
     }
 }
+
+#[cfg(test)]
+mod trig_tests {
+    use super::*;
+
+    /// The vectorised `sin`/`cos` terms are those computed one at a time,
+    /// on the dispatched and the scalar path, shifted or not; so evaluating
+    /// at D ≤ 64 (precomputed) and D > 64 (inline) are the same function.
+    #[test]
+    fn precomputed_terms_are_the_inline_ones() {
+        let mut g = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        for n in [1usize, 2, 3, 5, 8, 30, 63, 64] {
+            let x: Vec<f64> = (0..n).map(|_| g.random_range(-60.0..60.0)).collect();
+            let s: Vec<f64> = (0..n).map(|_| g.random_range(-5.0..5.0)).collect();
+            for trig in [Trig::Cos2Pi, Trig::SinPiY] {
+                for shift in [None, Some(&s[..])] {
+                    let z = |i: usize| shift.map_or(x[i], |s| x[i] - s[i]);
+                    let inline: Vec<u64> = (0..n).map(|i| trig.term(z(i)).to_bits()).collect();
+                    let mut a = vec![0.0; n];
+                    pulp::Arch::new().dispatch(TrigTerms {
+                        x: &x,
+                        shift,
+                        trig,
+                        out: &mut a,
+                    });
+                    let mut b = vec![0.0; n];
+                    pulp::WithSimd::with_simd(
+                        TrigTerms {
+                            x: &x,
+                            shift,
+                            trig,
+                            out: &mut b,
+                        },
+                        pulp::Scalar::new(),
+                    );
+                    let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&a), inline, "dispatched, n = {n}");
+                    assert_eq!(bits(&b), inline, "scalar, n = {n}");
+                }
+            }
+        }
+    }
+
+    /// Past the buffer the terms are computed inline: F5 of a vector that
+    /// repeats a 64-vector equals a sum of copies of its terms.
+    #[test]
+    fn large_dimensions_use_the_same_terms() {
+        let x: Vec<f64> = (0..64).map(|i| -5.0 + 0.156_25 * f64::from(i)).collect();
+        let long: Vec<f64> = x.iter().chain(&x).copied().collect();
+        let per = |v: f64| v * v - 10.0 * cos_pi(2.0 * v) + 10.0;
+        let want: f64 = long.iter().map(|&v| per(v)).sum();
+        assert_eq!(BenchFn::F5.eval(&long).to_bits(), want.to_bits());
+        let want64: f64 = x.iter().map(|&v| per(v)).sum();
+        assert_eq!(BenchFn::F5.eval(&x).to_bits(), want64.to_bits());
+    }
+}

@@ -175,3 +175,57 @@ impl pulp::WithSimd for MoveRow<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng as _, SeedableRng};
+
+    /// The dispatched (vectorised) move gives the bits of the scalar one and
+    /// of the plain loop it replaces, for any row length.
+    #[test]
+    fn move_row_is_the_same_on_every_instruction_set() {
+        let mut g = rand_pcg::Pcg64Mcg::seed_from_u64(11);
+        for d in [1usize, 2, 3, 4, 5, 7, 8, 13, 30, 31, 64, 100] {
+            for _ in 0..20 {
+                let x0: Vec<f64> = (0..d).map(|_| g.random_range(-100.0..100.0)).collect();
+                let dest: Vec<f64> = (0..d).map(|_| g.random_range(-100.0..100.0)).collect();
+                let draws: Vec<f64> = (0..3 * d).map(|_| g.random::<f64>()).collect();
+                let r1 = g.random_range(0.0..2.0);
+                let mut a = x0.clone();
+                pulp::Arch::new().dispatch(MoveRow {
+                    row: &mut a,
+                    dest: &dest,
+                    draws: &draws,
+                    r1,
+                });
+                let mut b = x0.clone();
+                pulp::WithSimd::with_simd(
+                    MoveRow {
+                        row: &mut b,
+                        dest: &dest,
+                        draws: &draws,
+                        r1,
+                    },
+                    pulp::Scalar::new(),
+                );
+                let plain: Vec<f64> = x0
+                    .iter()
+                    .zip(&dest)
+                    .zip(draws.chunks_exact(3))
+                    .map(|((&x, &p), u)| {
+                        let trig = if u[2] < 0.5 {
+                            crate::trig::sin_pi(2.0 * u[0])
+                        } else {
+                            crate::trig::cos_pi(2.0 * u[0])
+                        };
+                        x + r1 * trig * (2.0 * u[1] * p - x).abs()
+                    })
+                    .collect();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "dispatched vs scalar, d = {d}");
+                assert_eq!(bits(&a), bits(&plain), "dispatched vs plain loop, d = {d}");
+            }
+        }
+    }
+}

@@ -59,10 +59,10 @@ fn hand_computed_values() {
     assert_eq!(f(BenchFn::F3, &[1.0, -2.0, 3.0]), 6.0);
     // F4: max |x_i|.
     assert_eq!(f(BenchFn::F4, &[1.0, -5.0, 3.0]), 5.0);
-    // F5 at integers: cos(2πk) = 1, so Σ x_i².
-    assert_relative_eq!(f(BenchFn::F5, &[1.0, -2.0]), 5.0, epsilon = 1e-12);
-    // F5 at x = 0.5: 0.25 + 10 + 10.
-    assert_relative_eq!(f(BenchFn::F5, &[0.5]), 20.25, epsilon = 1e-12);
+    // F5 at integers: cos(2πk) = 1, so Σ x_i², exactly.
+    assert_eq!(f(BenchFn::F5, &[1.0, -2.0]), 5.0);
+    // F5 at x = 0.5: 0.25 + 10 + 10, exactly (cos_pi(1) = −1).
+    assert_eq!(f(BenchFn::F5, &[0.5]), 20.25);
     // F6 at x = (1, 1): −20·exp(−0.2) − exp(1) + 20 + e = 20 − 20·exp(−0.2).
     assert_relative_eq!(
         f(BenchFn::F6, &[1.0, 1.0]),

@@ -350,6 +350,28 @@ mod tests {
         assert_eq!(back, a);
     }
 
+    /// Every finite double is read back bit for bit (serde_json's default
+    /// parser is off by an ulp on some, e.g. 1895.9276917280115, which an SCA
+    /// run's history held; the workspace enables `float_roundtrip`).
+    #[test]
+    fn finite_values_read_back_bit_for_bit() {
+        let mut r = task().run().unwrap();
+        let mut values = vec![1895.927_691_728_011_5, 5e-324, f64::MAX, -0.0, 1e-300];
+        let mut state = 1u64;
+        while values.len() < 20_000 {
+            state = dgmn_optim::algorithms::splitmix64(state);
+            let v = f64::from_bits(state);
+            if v.is_finite() {
+                values.push(v);
+            }
+        }
+        r.history = values.clone();
+        let back: BenchRecord = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        for (a, b) in values.iter().zip(&back.history) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a:e} read back as {b:e}");
+        }
+    }
+
     #[test]
     fn non_finite_values_round_trip() {
         let mut r = task().run().unwrap();

@@ -356,7 +356,7 @@ mod tests {
     #[test]
     fn finite_values_read_back_bit_for_bit() {
         let mut r = task().run().unwrap();
-        let mut values = vec![1895.927_691_728_011_5, 5e-324, f64::MAX, -0.0, 1e-300];
+        let mut values = vec![1_895.927_691_728_011_5, 5e-324, f64::MAX, -0.0, 1e-300];
         let mut state = 1u64;
         while values.len() < 20_000 {
             state = dgmn_optim::algorithms::splitmix64(state);

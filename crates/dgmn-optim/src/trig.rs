@@ -65,7 +65,7 @@ pub fn sin_or_cos_pi(x: f64, cosine: bool) -> f64 {
     // r = t − 4k with k an integer near t/4, exact, |r| ≤ 4: below 2⁵¹ k is
     // t/4 rounded to nearest; from 2⁵¹ to 2⁵², where t/4 is a multiple of ½,
     // an even integer within 1 of it; beyond, t is a multiple of 4 and
-    // r = t − t (0, or NaN for ±∞ and NaN).
+    // r = t·0 (±0, or NaN for ±∞ and NaN).
     let k1 = (h + ROUND) - ROUND;
     let k2 = (h + ROUND2) - ROUND2;
     let r = if a < TWO51 {
@@ -73,7 +73,7 @@ pub fn sin_or_cos_pi(x: f64, cosine: bool) -> f64 {
     } else if a < TWO52 {
         t - 4.0 * k2
     } else {
-        t - t
+        t * 0.0
     };
     let rq = r + ROUND;
     let q = rq - ROUND;

@@ -32,7 +32,6 @@ pub mod algorithms;
 mod core;
 mod error;
 mod evaluator;
-mod rng;
 pub mod trig;
 
 pub use crate::core::{
@@ -41,4 +40,3 @@ pub use crate::core::{
 };
 pub use crate::error::OptError;
 pub use crate::evaluator::{Evaluator, Rng, rng_from_seed};
-pub use crate::rng::{BufferedRng, fill_uniform};

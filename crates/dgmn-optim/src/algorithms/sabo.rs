@@ -78,8 +78,8 @@
 use super::sabo_kernels::{Neighbours, Transposed, signed_row_sum};
 use super::{SOBOL_MAX_POINTS, sobol_init, uniform_init};
 use crate::{
-    Bounds, Budget, BufferedRng, EvalMode, Evaluator, Objective, Observer, OptError, OptResult,
-    Optimizer, rng_from_seed,
+    Bounds, Budget, EvalMode, Evaluator, Objective, Observer, OptError, OptResult, Optimizer, Rng,
+    rng_from_seed,
 };
 use rand::{Rng as _, RngCore};
 
@@ -217,7 +217,7 @@ impl Bits {
 
     /// `round(1 + U + U)` in distribution: 1 (p = 1/8), 2 (3/4), 3 (1/8).
     #[inline]
-    fn draw_i(&mut self, rng: &mut BufferedRng) -> i64 {
+    fn draw_i(&mut self, rng: &mut Rng) -> i64 {
         if self.left < 3 {
             self.word = rng.next_u64();
             self.left = 63;
@@ -230,7 +230,7 @@ impl Bits {
 
     /// One fair bit as 0.0 or 1.0.
     #[inline]
-    fn bit(&mut self, rng: &mut BufferedRng) -> f64 {
+    fn bit(&mut self, rng: &mut Rng) -> f64 {
         if self.left == 0 {
             self.word = rng.next_u64();
             self.left = 64;
@@ -284,7 +284,7 @@ impl Sabo {
         fit: &[f64],
         d: usize,
         bounds: &Bounds,
-        rng: &mut BufferedRng,
+        rng: &mut Rng,
         w: &mut Work,
         out: &mut [f64],
     ) -> f64 {
@@ -363,7 +363,7 @@ impl Sabo {
         d: usize,
         r2: f64,
         bounds: &Bounds,
-        rng: &mut BufferedRng,
+        rng: &mut Rng,
         w: &mut Work,
         out: &mut [f64],
     ) {
@@ -416,7 +416,7 @@ impl Sabo {
         fit: &mut [f64],
         cand: &mut [f64],
         k: f64,
-        rng: &mut BufferedRng,
+        rng: &mut Rng,
         w: &mut Work,
     ) -> bool {
         let d = ev.dim();
@@ -485,7 +485,7 @@ impl Sabo {
         cfit: &mut [f64],
         radius2: &mut [f64],
         k: f64,
-        rng: &mut BufferedRng,
+        rng: &mut Rng,
         w: &mut Work,
     ) -> bool {
         let d = ev.dim();
@@ -600,8 +600,7 @@ impl Optimizer for Sabo {
         let mut ev = Evaluator::new(objective, bounds, budget, self.mode, observer)?;
         let n = self.population;
         let d = bounds.dim();
-        // Every draw of the run, from blocks of words (the same stream).
-        let mut rng = BufferedRng::new(rng_from_seed(seed));
+        let mut rng = rng_from_seed(seed);
         let mut pop = vec![0.0; n * d];
         let mut fit = vec![0.0; n];
         if self.sobol_init {

@@ -22,8 +22,8 @@
 //! ([`crate::algorithms::AlgoSpec::revision`]) they were libm's `sin`/`cos`
 //! of the rounded `2π·U`, which differ from these in the last bit now and
 //! then, so runs of revision 2 differ from earlier ones (with the same
-//! statistics). The draws of an iteration are made at once by
-//! [`crate::fill_uniform`] (the same numbers as one at a time).
+//! statistics). The draws of an iteration are made first, in the order of
+//! the original loop, so the move itself is one loop without calls.
 //!
 //! Evaluations: `N + N·T`. Both [`EvalMode`]s give bit-identical results
 //! (all agents move from the same destination before any is evaluated);
@@ -32,8 +32,9 @@
 use super::uniform_init;
 use crate::{
     Bounds, Budget, EvalMode, Evaluator, Objective, Observer, OptError, OptResult, Optimizer,
-    fill_uniform, rng_from_seed,
+    rng_from_seed,
 };
+use rand::Rng as _;
 
 /// The Sine Cosine Algorithm.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,7 +126,9 @@ impl Optimizer for Sca {
             let t = (ev.iteration() + 1) as f64;
             let r1 = self.a - t * self.a / schedule;
             dest.copy_from_slice(ev.best_x());
-            fill_uniform(&mut rng, &mut draws);
+            for u in draws.iter_mut() {
+                *u = rng.random::<f64>();
+            }
             for (row, u) in pop.chunks_exact_mut(d).zip(draws.chunks_exact(3 * d)) {
                 arch.dispatch(MoveRow {
                     row,

@@ -182,7 +182,7 @@ impl pulp::WithSimd for MoveRow<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng as _, SeedableRng};
+    use rand::SeedableRng;
 
     /// The dispatched (vectorised) move gives the bits of the scalar one and
     /// of the plain loop it replaces, for any row length.

@@ -162,6 +162,12 @@ fn penalty(x: f64, a: f64, k: f64, m: i32) -> f64 {
 /// time inside the sum: the same numbers either way).
 const TRIG_BUF: usize = 64;
 
+/// F8's `y = 1 + (z + 1)/4`.
+#[inline(always)]
+fn f8_y(z: f64) -> f64 {
+    1.0 + (z + 1.0) / 4.0
+}
+
 /// The `sin`/`cos` term of F5/F6 (`cos(2π z_i)`) or F8 (`sin(π y_i)`).
 #[derive(Clone, Copy)]
 enum Trig {
@@ -174,7 +180,7 @@ impl Trig {
     fn term(self, z: f64) -> f64 {
         match self {
             Trig::Cos2Pi => cos_pi(2.0 * z),
-            Trig::SinPiY => sin_pi(1.0 + (z + 1.0) / 4.0),
+            Trig::SinPiY => sin_pi(f8_y(z)),
         }
     }
 }
@@ -199,25 +205,16 @@ impl pulp::WithSimd for TrigTerms<'_> {
             trig,
             out,
         } = self;
-        match (trig, shift) {
-            (Trig::Cos2Pi, None) => {
+        // One loop per shift case; `trig` is loop-invariant (hoisted).
+        match shift {
+            None => {
                 for (o, &v) in out.iter_mut().zip(x) {
-                    *o = Trig::Cos2Pi.term(v);
+                    *o = trig.term(v);
                 }
             }
-            (Trig::Cos2Pi, Some(s)) => {
+            Some(s) => {
                 for ((o, &v), &sv) in out.iter_mut().zip(x).zip(s) {
-                    *o = Trig::Cos2Pi.term(v - sv);
-                }
-            }
-            (Trig::SinPiY, None) => {
-                for (o, &v) in out.iter_mut().zip(x) {
-                    *o = Trig::SinPiY.term(v);
-                }
-            }
-            (Trig::SinPiY, Some(s)) => {
-                for ((o, &v), &sv) in out.iter_mut().zip(x).zip(s) {
-                    *o = Trig::SinPiY.term(v - sv);
+                    *o = trig.term(v - sv);
                 }
             }
         }
@@ -303,7 +300,7 @@ fn eval_with(f: BenchFn, x: &[f64], shift: Option<&[f64]>) -> f64 {
             s / 4000.0 - p + 1.0
         }
         BenchFn::F8 => {
-            let y = |i: usize| 1.0 + (z(i) + 1.0) / 4.0;
+            let y = |i: usize| f8_y(z(i));
             let s1 = term(0, Trig::SinPiY);
             let mut s = 10.0 * s1 * s1;
             for i in 0..n - 1 {

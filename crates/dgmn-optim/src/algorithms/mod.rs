@@ -35,7 +35,8 @@ pub use sabo::{Sabo, SaboVariant};
 pub use sca::Sca;
 pub use sfo::Sfo;
 
-use crate::Bounds;
+use crate::{Bounds, Rng};
+use rand::Rng as _;
 
 /// SplitMix64 finaliser: the documented mixing function used to derive
 /// sub-seeds (for example the Sobol scramble seed) from a run seed.
@@ -48,7 +49,7 @@ pub fn splitmix64(mut z: u64) -> u64 {
 
 /// Fill `pop` (`n × dim`, row-major) with points uniform in the box:
 /// `x = lb + U(0,1)·(ub − lb)`, drawn row by row.
-pub(crate) fn uniform_init<R: rand::Rng + ?Sized>(rng: &mut R, bounds: &Bounds, pop: &mut [f64]) {
+pub(crate) fn uniform_init(rng: &mut Rng, bounds: &Bounds, pop: &mut [f64]) {
     let d = bounds.dim();
     let (lo, hi) = (bounds.lower(), bounds.upper());
     for row in pop.chunks_exact_mut(d) {

@@ -186,15 +186,29 @@ pub(crate) fn quantise_int(v: f32, max: f32) -> i32 {
     nearest - i32::from(nearest as f32 > y)
 }
 
-/// Fill `samples` with the quantised image in native-endian byte order (what the `image`
-/// encoders take).
-fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
+/// Byte order of 16-bit samples: native for the `image` encoders (TIFF), big-endian for PNG
+/// (which is what the file stores, so the encoder copies nothing).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Order {
+    Native,
+    Big,
+}
+
+/// Fill `samples` with the quantised image, 16-bit samples in byte order `order`.
+fn quantise_into(img: &Array2<f32>, depth: BitDepth, order: Order, samples: &mut Vec<u8>) {
     samples.clear();
     let width = match depth {
         BitDepth::Eight => 1,
         BitDepth::Sixteen => 2,
     };
     samples.resize(img.len() * width, 0);
+    let bytes16 = |v: f32| {
+        let q = quantise_int(v, 65535.0) as u16;
+        match order {
+            Order::Native => q.to_ne_bytes(),
+            Order::Big => q.to_be_bytes(),
+        }
+    };
     // Into a pre-sized buffer, one contiguous pass when the image is (vectorised; the
     // `extend` of one sample at a time that this replaced cost 3× more).
     match (img.as_slice(), depth) {
@@ -205,7 +219,7 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
         }
         (Some(src), BitDepth::Sixteen) => {
             for (d, &v) in samples.chunks_exact_mut(2).zip(src) {
-                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
+                d.copy_from_slice(&bytes16(v));
             }
         }
         (None, BitDepth::Eight) => {
@@ -215,9 +229,21 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, samples: &mut Vec<u8>) {
         }
         (None, BitDepth::Sixteen) => {
             for (d, &v) in samples.chunks_exact_mut(2).zip(img.iter()) {
-                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
+                d.copy_from_slice(&bytes16(v));
             }
         }
+    }
+}
+
+/// The `png` crate's filter for one of `image`'s (the mapping `image`'s `PngEncoder` makes).
+fn png_filter(f: FilterType) -> png::Filter {
+    match f {
+        FilterType::NoFilter => png::Filter::NoFilter,
+        FilterType::Sub => png::Filter::Sub,
+        FilterType::Up => png::Filter::Up,
+        FilterType::Avg => png::Filter::Avg,
+        FilterType::Paeth => png::Filter::Paeth,
+        _ => png::Filter::Adaptive,
     }
 }
 
@@ -280,29 +306,50 @@ pub fn encode_png_with(
 ) -> Result<(), IoError> {
     let path = memory_path();
     check_image(&path, img)?;
+    // The settings and the `png` calls are those `image`'s `PngEncoder` makes for these
+    // options (the files are byte-identical, tested), but the samples are quantised straight
+    // into big-endian order instead of being reordered into a second buffer.
     let (comp, filter) = match compression {
         PngCompression::Auto => {
             if depth == BitDepth::Sixteen
                 && sampled_mean_diff(img, 65535.0) > INCOMPRESSIBLE_MEAN_DIFF_16
             {
-                (CompressionType::Uncompressed, FilterType::NoFilter)
+                (png::Compression::NoCompression, png::Filter::NoFilter)
             } else {
-                (CompressionType::Fast, PNG_FILTER)
+                (png::Compression::Fast, png_filter(PNG_FILTER))
             }
         }
-        PngCompression::Fast => (CompressionType::Fast, PNG_FILTER),
-        PngCompression::Stored => (CompressionType::Uncompressed, FilterType::NoFilter),
-        PngCompression::Best => (CompressionType::Best, FilterType::Adaptive),
+        PngCompression::Fast => (png::Compression::Fast, png_filter(PNG_FILTER)),
+        PngCompression::Stored => (png::Compression::NoCompression, png::Filter::NoFilter),
+        PngCompression::Best => (png::Compression::High, png::Filter::Adaptive),
     };
-    quantise_into(img, depth, samples);
+    quantise_into(img, depth, Order::Big, samples);
     out.clear();
     let (h, w) = img.dim();
-    let enc = PngEncoder::new_with_quality(&mut *out, comp, filter);
-    enc.write_image(samples, w as u32, h as u32, color_type(depth))
-        .map_err(|e| IoError::Encode {
-            path,
-            detail: e.to_string(),
-        })
+    let encode_err = |e: png::EncodingError| IoError::Encode {
+        path: path.clone(),
+        detail: e.to_string(),
+    };
+    let (w32, h32) = match (u32::try_from(w), u32::try_from(h)) {
+        (Ok(w32), Ok(h32)) => (w32, h32),
+        _ => {
+            return Err(IoError::Encode {
+                path,
+                detail: format!("{h}×{w} pixels is beyond PNG's 2^32 − 1 per side"),
+            });
+        }
+    };
+    let mut enc = png::Encoder::new(&mut *out, w32, h32);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.set_depth(match depth {
+        BitDepth::Eight => png::BitDepth::Eight,
+        BitDepth::Sixteen => png::BitDepth::Sixteen,
+    });
+    enc.set_compression(comp);
+    enc.set_filter(filter);
+    let mut writer = enc.write_header().map_err(encode_err)?;
+    writer.write_image_data(samples).map_err(encode_err)?;
+    writer.finish().map_err(encode_err)
 }
 
 /// Encode a gray image as TIFF in memory (clamped, rounded to `depth`, uncompressed).
@@ -310,7 +357,7 @@ pub fn encode_tiff(img: &Array2<f32>, depth: BitDepth) -> Result<Vec<u8>, IoErro
     let path = memory_path();
     check_image(&path, img)?;
     let mut samples = Vec::new();
-    quantise_into(img, depth, &mut samples);
+    quantise_into(img, depth, Order::Native, &mut samples);
     let (h, w) = img.dim();
     let mut cur = Cursor::new(Vec::new());
     TiffEncoder::new(&mut cur)

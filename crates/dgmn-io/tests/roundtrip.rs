@@ -455,3 +455,94 @@ fn quantised_samples_do_not_depend_on_memory_order() {
         );
     }
 }
+
+/// `encode_png_with` writes through the `png` crate directly; the files must be the bytes that
+/// `image`'s `PngEncoder` writes for the same settings (what it used before), for every mode,
+/// both depths, odd sizes and non-contiguous images.
+#[test]
+fn png_files_are_the_bytes_images_encoder_writes() {
+    use dgmn_io::{PngCompression, encode_png_with};
+    use image::ImageEncoder;
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    let reference = |img: &Array2<f32>, depth: BitDepth, comp, filter| {
+        let m = depth.max_value() as f32;
+        // The `as` cast truncates after + 0.5: round half up, NaN-free inputs here.
+        let q: Vec<u32> = img
+            .iter()
+            .map(|&v| (v.clamp(0.0, 1.0) * m + 0.5) as u32)
+            .collect();
+        let (bytes, color) = match depth {
+            BitDepth::Eight => (
+                q.iter().map(|&v| v as u8).collect::<Vec<u8>>(),
+                image::ExtendedColorType::L8,
+            ),
+            BitDepth::Sixteen => (
+                q.iter().flat_map(|&v| (v as u16).to_ne_bytes()).collect(),
+                image::ExtendedColorType::L16,
+            ),
+        };
+        let mut out = Vec::new();
+        let (h, w) = img.dim();
+        PngEncoder::new_with_quality(&mut out, comp, filter)
+            .write_image(&bytes, w as u32, h as u32, color)
+            .unwrap();
+        out
+    };
+    let mut state = 99u64;
+    let mut noisy = |h: usize, w: usize| {
+        Array2::from_shape_fn((h, w), |_| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            // Some values outside [0, 1] to exercise the clamp.
+            1.2 * ((state >> 40) as f32 / (1u64 << 24) as f32) - 0.1
+        })
+    };
+    let images = [
+        noisy(1, 1),
+        noisy(3, 7),
+        noisy(230, 230),
+        test_image(230, 230),
+        column_major(&test_image(17, 40)),
+        noisy(300, 301),
+    ];
+    let (mut s, mut out) = (Vec::new(), Vec::new());
+    for img in &images {
+        for depth in [BitDepth::Eight, BitDepth::Sixteen] {
+            for (mode, comp, filter) in [
+                (PngCompression::Fast, CompressionType::Fast, FilterType::Sub),
+                (
+                    PngCompression::Stored,
+                    CompressionType::Uncompressed,
+                    FilterType::NoFilter,
+                ),
+                (
+                    PngCompression::Best,
+                    CompressionType::Best,
+                    FilterType::Adaptive,
+                ),
+            ] {
+                encode_png_with(img, depth, mode, &mut s, &mut out).unwrap();
+                assert!(
+                    out == reference(img, depth, comp, filter),
+                    "{:?} {depth:?} {mode:?}",
+                    img.dim()
+                );
+            }
+            // Auto is one of the two fast settings.
+            encode_png_with(img, depth, PngCompression::Auto, &mut s, &mut out).unwrap();
+            assert!(
+                out == reference(img, depth, CompressionType::Fast, FilterType::Sub)
+                    || out
+                        == reference(
+                            img,
+                            depth,
+                            CompressionType::Uncompressed,
+                            FilterType::NoFilter
+                        ),
+                "{:?} {depth:?} auto",
+                img.dim()
+            );
+        }
+    }
+}

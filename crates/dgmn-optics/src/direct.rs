@@ -68,6 +68,40 @@ pub fn convolve_sparse_into(
             got: out.dim(),
         });
     }
+    // Under `pulp`'s dispatch the row updates are compiled for the best instruction set the
+    // CPU has (AVX2 where present): the same multiply and add per value, the same bits.
+    pulp::Arch::new().dispatch(SparseAccumulate {
+        dense,
+        sparse,
+        out: out.view_mut(),
+    });
+    Ok(())
+}
+
+/// [`sparse_accumulate`] as a `pulp` operation (compiled once per instruction set).
+struct SparseAccumulate<'a, 'b> {
+    dense: ArrayView2<'a, f64>,
+    sparse: ArrayView2<'a, f64>,
+    out: ArrayViewMut2<'b, f64>,
+}
+
+impl pulp::WithSimd for SparseAccumulate<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        sparse_accumulate(self.dense, self.sparse, self.out);
+    }
+}
+
+/// The loop of [`convolve_sparse_into`] (shapes checked there).
+#[inline(always)]
+fn sparse_accumulate(
+    dense: ArrayView2<'_, f64>,
+    sparse: ArrayView2<'_, f64>,
+    mut out: ArrayViewMut2<'_, f64>,
+) {
+    let (r1, c1) = dense.dim();
     out.fill(0.0);
     for ((k, l), &wgt) in sparse.indexed_iter() {
         if wgt == 0.0 {
@@ -90,5 +124,4 @@ pub fn convolve_sparse_into(
             }
         }
     }
-    Ok(())
 }

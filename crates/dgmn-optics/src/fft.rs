@@ -47,6 +47,21 @@ use std::sync::Arc;
 
 pub use crate::direct::{convolve_direct, convolve_sparse_into};
 
+/// Whether every value is finite, in one branch-free pass over each row (an
+/// `f32` is NaN or ±∞ exactly when its exponent bits are all set); the
+/// caller looks for the first bad pixel only when this says there is one.
+fn all_finite(image: ArrayView2<'_, f32>) -> bool {
+    const EXP: u32 = 0x7f80_0000;
+    let row_bad = |row: &[f32]| {
+        row.iter()
+            .fold(0u32, |acc, v| acc | u32::from(v.to_bits() & EXP == EXP))
+    };
+    image.rows().into_iter().all(|r| match r.as_slice() {
+        Some(s) => row_bad(s) == 0,
+        None => r.iter().all(|v| v.is_finite()),
+    })
+}
+
 /// The smallest even `m >= n` whose prime factors are 2, 3, 5 and 7.
 pub fn good_fft_size(n: usize) -> usize {
     let mut m = n.max(2);
@@ -79,11 +94,19 @@ pub(crate) struct Fft2<T: FftNum> {
     scratch_len: usize,
 }
 
+/// Rows moved between the row transforms and the column-major spectrum at
+/// a time: the spectrum is written and read in runs of `ROW_BLOCK` values
+/// per column (a cache line of `Complex<f32>`) instead of one value per
+/// column and row. Only the memory order changes, not a single operation.
+const ROW_BLOCK: usize = 8;
+
 /// Work buffers of an [`Fft2`].
 pub(crate) struct Fft2Work<T: FftNum> {
     pub row_real: Vec<T>,
     pub row_cplx: Vec<Complex<T>>,
     pub col_cplx: Vec<Complex<T>>,
+    /// `ROW_BLOCK` row spectra, row-major (`ROW_BLOCK × nfc`).
+    row_block: Vec<Complex<T>>,
     scratch: Vec<Complex<T>>,
 }
 
@@ -117,6 +140,7 @@ impl<T: FftNum> Fft2<T> {
             row_real: vec![T::zero(); self.nc],
             row_cplx: vec![Complex::new(T::zero(), T::zero()); self.nfc],
             col_cplx: vec![Complex::new(T::zero(), T::zero()); self.nr],
+            row_block: vec![Complex::new(T::zero(), T::zero()); ROW_BLOCK * self.nfc],
             scratch: vec![Complex::new(T::zero(), T::zero()); self.scratch_len],
         }
     }
@@ -129,6 +153,7 @@ impl<T: FftNum> Fft2<T> {
         if work.row_real.len() != self.nc
             || work.row_cplx.len() != self.nfc
             || work.col_cplx.len() != self.nr
+            || work.row_block.len() != ROW_BLOCK * self.nfc
             || work.scratch.len() < self.scratch_len
         {
             return Err(OpticsError::ShapeMismatch {
@@ -179,20 +204,33 @@ impl<T: FftNum> Fft2<T> {
                 got: (rows.start, rows.end),
             });
         }
-        let zero = Complex::new(T::zero(), T::zero());
-        for p in rows.clone() {
-            if fill(p, &mut work.row_real) {
-                self.r2c
-                    .process_with_scratch(&mut work.row_real, &mut work.row_cplx, &mut work.scratch)
-                    .map_err(|e| OpticsError::Fft(e.to_string()))?;
-                for (c, v) in work.row_cplx.iter().enumerate() {
-                    spec[c * nr + p] = *v;
-                }
-            } else {
-                for c in 0..self.nfc {
-                    spec[c * nr + p] = zero;
+        let (nfc, zero) = (self.nfc, Complex::new(T::zero(), T::zero()));
+        let mut p0 = rows.start;
+        while p0 < rows.end {
+            let b = (rows.end - p0).min(ROW_BLOCK);
+            let block = &mut work.row_block[..b * nfc];
+            let mut any = false;
+            for (k, out) in block.chunks_exact_mut(nfc).enumerate() {
+                if fill(p0 + k, &mut work.row_real) {
+                    self.r2c
+                        .process_with_scratch(&mut work.row_real, out, &mut work.scratch)
+                        .map_err(|e| OpticsError::Fft(e.to_string()))?;
+                    any = true;
+                } else {
+                    out.fill(zero);
                 }
             }
+            for (c, col) in spec.chunks_exact_mut(nr).enumerate() {
+                let dst = &mut col[p0..p0 + b];
+                if any {
+                    for (k, d) in dst.iter_mut().enumerate() {
+                        *d = block[k * nfc + c];
+                    }
+                } else {
+                    dst.fill(zero);
+                }
+            }
+            p0 += b;
         }
         if rows.start > 0 || rows.end < nr {
             for col in spec.chunks_exact_mut(nr) {
@@ -230,19 +268,35 @@ impl<T: FftNum> Fft2<T> {
             spec,
             &mut work.scratch[..self.col_inv.get_inplace_scratch_len()],
         );
-        for p in rows {
-            for (c, v) in work.row_cplx.iter_mut().enumerate() {
-                *v = spec[c * nr + p];
+        if rows.end > nr {
+            return Err(OpticsError::ShapeMismatch {
+                what: "inverse row range",
+                expected: (0, nr),
+                got: (rows.start, rows.end),
+            });
+        }
+        let nfc = self.nfc;
+        let mut p0 = rows.start;
+        while p0 < rows.end {
+            let b = (rows.end - p0).min(ROW_BLOCK);
+            let block = &mut work.row_block[..b * nfc];
+            for (c, col) in spec.chunks_exact(nr).enumerate() {
+                for (k, &v) in col[p0..p0 + b].iter().enumerate() {
+                    block[k * nfc + c] = v;
+                }
             }
-            // The row spectrum of a real row has real DC and Nyquist terms.
-            work.row_cplx[0].im = T::zero();
-            if self.nc % 2 == 0 {
-                work.row_cplx[self.nfc - 1].im = T::zero();
+            for (k, row) in block.chunks_exact_mut(nfc).enumerate() {
+                // The row spectrum of a real row has real DC and Nyquist terms.
+                row[0].im = T::zero();
+                if self.nc % 2 == 0 {
+                    row[nfc - 1].im = T::zero();
+                }
+                self.c2r
+                    .process_with_scratch(row, &mut work.row_real, &mut work.scratch)
+                    .map_err(|e| OpticsError::Fft(e.to_string()))?;
+                emit(p0 + k, &work.row_real);
             }
-            self.c2r
-                .process_with_scratch(&mut work.row_cplx, &mut work.row_real, &mut work.scratch)
-                .map_err(|e| OpticsError::Fft(e.to_string()))?;
-            emit(p, &work.row_real);
+            p0 += b;
         }
         Ok(())
     }
@@ -404,7 +458,20 @@ impl Spectrum {
                 });
             }
         }
-        let nr = self.nr;
+        // Under `pulp`'s dispatch the loops are compiled for the best instruction set the CPU
+        // has (AVX2 where present) with the same operations per value, so the same bits.
+        pulp::Arch::new().dispatch(SeparableColumns {
+            spec: self,
+            other,
+            terms,
+        });
+        Ok(())
+    }
+
+    /// The column loop of [`Spectrum::separable_pass`] (arguments checked there).
+    #[inline(always)]
+    fn separable_columns(&mut self, other: Option<&Spectrum>, terms: &[(f32, &[f32], &[f32])]) {
+        let (nr, nfc) = (self.nr, self.nc / 2 + 1);
         let mut a = [0.0f32; 16];
         for c in 0..nfc {
             for (am, (w, cf, _)) in a.iter_mut().zip(terms) {
@@ -415,36 +482,73 @@ impl Spectrum {
                 Some(o) => &o.data[c * nr..(c + 1) * nr],
                 None => &[],
             };
-            // Specialised loops for the common mixture sizes (vectorisable).
-            macro_rules! pass {
-                ($g:expr) => {
-                    if oth.is_empty() {
-                        for (r, v) in col.iter_mut().enumerate() {
-                            *v *= $g(r);
-                        }
-                    } else {
-                        for (r, (v, o)) in col.iter_mut().zip(oth).enumerate() {
-                            *v = *v * *o * $g(r);
+            // In blocks of rows: the mixture's factor `g[r]` first (a loop over plain
+            // slices), then the complex products; each value is computed by the same
+            // operations in the same order as one loop over `r` would.
+            const B: usize = 64;
+            let mut g = [0.0f32; B];
+            for r0 in (0..nr).step_by(B) {
+                let n = B.min(nr - r0);
+                let g = &mut g[..n];
+                let rows = r0..r0 + n;
+                match terms {
+                    [(_, _, f0)] => {
+                        for (g, &x) in g.iter_mut().zip(&f0[rows]) {
+                            *g = a[0] * x;
                         }
                     }
-                };
-            }
-            match terms {
-                [(_, _, r0)] => pass!(|r: usize| a[0] * r0[r]),
-                [(_, _, r0), (_, _, r1)] => pass!(|r: usize| a[0] * r0[r] + a[1] * r1[r]),
-                [(_, _, r0), (_, _, r1), (_, _, r2)] => {
-                    pass!(|r: usize| a[0] * r0[r] + a[1] * r1[r] + a[2] * r2[r])
+                    [(_, _, f0), (_, _, f1)] => {
+                        for ((g, &x), &y) in g.iter_mut().zip(&f0[rows.clone()]).zip(&f1[rows]) {
+                            *g = a[0] * x + a[1] * y;
+                        }
+                    }
+                    [(_, _, f0), (_, _, f1), (_, _, f2)] => {
+                        for (((g, &x), &y), &z) in g
+                            .iter_mut()
+                            .zip(&f0[rows.clone()])
+                            .zip(&f1[rows.clone()])
+                            .zip(&f2[rows])
+                        {
+                            *g = a[0] * x + a[1] * y + a[2] * z;
+                        }
+                    }
+                    _ => {
+                        g.fill(0.0);
+                        for (am, (_, _, rf)) in a.iter().zip(terms) {
+                            for (g, &x) in g.iter_mut().zip(&rf[rows.clone()]) {
+                                *g += *am * x;
+                            }
+                        }
+                    }
                 }
-                _ => pass!(|r: usize| {
-                    let mut g = 0.0f32;
-                    for (am, (_, _, rf)) in a.iter().zip(terms) {
-                        g += *am * rf[r];
+                let col = &mut col[r0..r0 + n];
+                if oth.is_empty() {
+                    for (v, &g) in col.iter_mut().zip(g.iter()) {
+                        *v *= g;
                     }
-                    g
-                }),
+                } else {
+                    for ((v, o), &g) in col.iter_mut().zip(&oth[r0..r0 + n]).zip(g.iter()) {
+                        *v = *v * *o * g;
+                    }
+                }
             }
         }
-        Ok(())
+    }
+}
+
+/// [`Spectrum::separable_columns`] as a `pulp` operation (compiled once per instruction set).
+struct SeparableColumns<'a, 'b> {
+    spec: &'a mut Spectrum,
+    other: Option<&'b Spectrum>,
+    terms: &'b [(f32, &'b [f32], &'b [f32])],
+}
+
+impl pulp::WithSimd for SeparableColumns<'_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        self.spec.separable_columns(self.other, self.terms);
     }
 }
 
@@ -576,8 +680,10 @@ impl FftConvolver {
                 got: image.dim(),
             });
         }
-        if let Some(((row, col), _)) = image.indexed_iter().find(|(_, v)| !v.is_finite()) {
-            return Err(OpticsError::NonFiniteImage { row, col });
+        if !all_finite(image) {
+            if let Some(((row, col), _)) = image.indexed_iter().find(|(_, v)| !v.is_finite()) {
+                return Err(OpticsError::NonFiniteImage { row, col });
+            }
         }
         self.check_spec(out)?;
         let (h, w, pr, pc) = (self.h, self.w, self.pad_r, self.pad_c);
@@ -709,8 +815,11 @@ impl FftConvolver {
             pr..pr + self.h,
             |p, row| {
                 let mut o = out.row_mut(p - pr);
-                for (dst, src) in o.iter_mut().zip(&row[pc..pc + w]) {
-                    *dst = *src * scale;
+                let src = &row[pc..pc + w];
+                match o.as_slice_mut() {
+                    // Slices: a vectorised loop (the same products).
+                    Some(d) => d.iter_mut().zip(src).for_each(|(d, s)| *d = *s * scale),
+                    None => o.iter_mut().zip(src).for_each(|(d, s)| *d = *s * scale),
                 }
             },
         )

@@ -209,19 +209,16 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, order: Order, samples: &mut
             Order::Big => q.to_be_bytes(),
         }
     };
-    // Into a pre-sized buffer, one contiguous pass when the image is (vectorised; the
-    // `extend` of one sample at a time that this replaced cost 3× more).
+    // Into a pre-sized buffer, one contiguous pass when the image is (vectorised, under
+    // `pulp`'s dispatch: AVX2 where the CPU has it, the same values; the `extend` of one
+    // sample at a time that this replaced cost 3× more).
     match (img.as_slice(), depth) {
-        (Some(src), BitDepth::Eight) => {
-            for (d, &v) in samples.iter_mut().zip(src) {
-                *d = quantise_int(v, 255.0) as u8;
-            }
-        }
-        (Some(src), BitDepth::Sixteen) => {
-            for (d, &v) in samples.chunks_exact_mut(2).zip(src) {
-                d.copy_from_slice(&bytes16(v));
-            }
-        }
+        (Some(src), _) => pulp::Arch::new().dispatch(QuantiseSlice {
+            src,
+            out: samples,
+            depth,
+            order,
+        }),
         (None, BitDepth::Eight) => {
             for (d, &v) in samples.iter_mut().zip(img.iter()) {
                 *d = quantise_int(v, 255.0) as u8;
@@ -230,6 +227,45 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, order: Order, samples: &mut
         (None, BitDepth::Sixteen) => {
             for (d, &v) in samples.chunks_exact_mut(2).zip(img.iter()) {
                 d.copy_from_slice(&bytes16(v));
+            }
+        }
+    }
+}
+
+/// The contiguous case of [`quantise_into`] as a `pulp` operation.
+struct QuantiseSlice<'a> {
+    src: &'a [f32],
+    out: &'a mut [u8],
+    depth: BitDepth,
+    order: Order,
+}
+
+impl pulp::WithSimd for QuantiseSlice<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            src,
+            out,
+            depth,
+            order,
+        } = self;
+        match (depth, order) {
+            (BitDepth::Eight, _) => {
+                for (d, &v) in out.iter_mut().zip(src) {
+                    *d = quantise_int(v, 255.0) as u8;
+                }
+            }
+            (BitDepth::Sixteen, Order::Native) => {
+                for (d, &v) in out.chunks_exact_mut(2).zip(src) {
+                    d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
+                }
+            }
+            (BitDepth::Sixteen, Order::Big) => {
+                for (d, &v) in out.chunks_exact_mut(2).zip(src) {
+                    d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_be_bytes());
+                }
             }
         }
     }

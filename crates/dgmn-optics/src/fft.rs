@@ -99,6 +99,7 @@ pub(crate) struct Fft2<T: FftNum> {
 /// per column (a cache line of `Complex<f32>`) instead of one value per
 /// column and row. Only the memory order changes, not a single operation.
 const ROW_BLOCK: usize = 8;
+const _: () = assert!(ROW_BLOCK <= 32, "zero rows are tracked in a u32");
 
 /// Work buffers of an [`Fft2`].
 pub(crate) struct Fft2Work<T: FftNum> {
@@ -209,15 +210,24 @@ impl<T: FftNum> Fft2<T> {
         while p0 < rows.end {
             let b = (rows.end - p0).min(ROW_BLOCK);
             let block = &mut work.row_block[..b * nfc];
-            let mut any = false;
+            // Bit `k` set: row `p0 + k` is zero (its block row is cleared only if another
+            // row of the block is not, so all-zero blocks of a kernel's grid cost no clearing).
+            let mut zero_rows = 0u32;
             for (k, out) in block.chunks_exact_mut(nfc).enumerate() {
                 if fill(p0 + k, &mut work.row_real) {
                     self.r2c
                         .process_with_scratch(&mut work.row_real, out, &mut work.scratch)
                         .map_err(|e| OpticsError::Fft(e.to_string()))?;
-                    any = true;
                 } else {
-                    out.fill(zero);
+                    zero_rows |= 1 << k;
+                }
+            }
+            let any = zero_rows != (1u32 << b) - 1;
+            if any && zero_rows != 0 {
+                for (k, out) in block.chunks_exact_mut(nfc).enumerate() {
+                    if zero_rows & (1 << k) != 0 {
+                        out.fill(zero);
+                    }
                 }
             }
             for (c, col) in spec.chunks_exact_mut(nr).enumerate() {

@@ -202,31 +202,42 @@ fn quantise_into(img: &Array2<f32>, depth: BitDepth, order: Order, samples: &mut
         BitDepth::Sixteen => 2,
     };
     samples.resize(img.len() * width, 0);
-    let bytes16 = |v: f32| {
-        let q = quantise_int(v, 65535.0) as u16;
-        match order {
-            Order::Native => q.to_ne_bytes(),
-            Order::Big => q.to_be_bytes(),
-        }
-    };
-    // Into a pre-sized buffer, one contiguous pass when the image is (vectorised, under
-    // `pulp`'s dispatch: AVX2 where the CPU has it, the same values; the `extend` of one
+    // Into a pre-sized buffer; one contiguous pass when the image is, vectorised under
+    // `pulp`'s dispatch (AVX2 where the CPU has it, the same values; the `extend` of one
     // sample at a time that this replaced cost 3× more).
-    match (img.as_slice(), depth) {
-        (Some(src), _) => pulp::Arch::new().dispatch(QuantiseSlice {
+    match img.as_slice() {
+        Some(src) => pulp::Arch::new().dispatch(QuantiseSlice {
             src,
             out: samples,
             depth,
             order,
         }),
-        (None, BitDepth::Eight) => {
-            for (d, &v) in samples.iter_mut().zip(img.iter()) {
+        None => quantise_values(img.iter(), depth, order, samples),
+    }
+}
+
+/// Quantise `values` into `out` (`depth`'s bytes per value, 16-bit ones in `order`).
+#[inline(always)]
+fn quantise_values<'a>(
+    values: impl Iterator<Item = &'a f32>,
+    depth: BitDepth,
+    order: Order,
+    out: &mut [u8],
+) {
+    match (depth, order) {
+        (BitDepth::Eight, _) => {
+            for (d, &v) in out.iter_mut().zip(values) {
                 *d = quantise_int(v, 255.0) as u8;
             }
         }
-        (None, BitDepth::Sixteen) => {
-            for (d, &v) in samples.chunks_exact_mut(2).zip(img.iter()) {
-                d.copy_from_slice(&bytes16(v));
+        (BitDepth::Sixteen, Order::Native) => {
+            for (d, &v) in out.chunks_exact_mut(2).zip(values) {
+                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
+            }
+        }
+        (BitDepth::Sixteen, Order::Big) => {
+            for (d, &v) in out.chunks_exact_mut(2).zip(values) {
+                d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_be_bytes());
             }
         }
     }
@@ -245,29 +256,7 @@ impl pulp::WithSimd for QuantiseSlice<'_> {
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        let Self {
-            src,
-            out,
-            depth,
-            order,
-        } = self;
-        match (depth, order) {
-            (BitDepth::Eight, _) => {
-                for (d, &v) in out.iter_mut().zip(src) {
-                    *d = quantise_int(v, 255.0) as u8;
-                }
-            }
-            (BitDepth::Sixteen, Order::Native) => {
-                for (d, &v) in out.chunks_exact_mut(2).zip(src) {
-                    d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_ne_bytes());
-                }
-            }
-            (BitDepth::Sixteen, Order::Big) => {
-                for (d, &v) in out.chunks_exact_mut(2).zip(src) {
-                    d.copy_from_slice(&(quantise_int(v, 65535.0) as u16).to_be_bytes());
-                }
-            }
-        }
+        quantise_values(self.src.iter(), self.depth, self.order, self.out);
     }
 }
 
@@ -279,6 +268,7 @@ fn png_filter(f: FilterType) -> png::Filter {
         FilterType::Up => png::Filter::Up,
         FilterType::Avg => png::Filter::Avg,
         FilterType::Paeth => png::Filter::Paeth,
+        // `Adaptive`, and any filter a later `image` adds (the enum is non-exhaustive).
         _ => png::Filter::Adaptive,
     }
 }

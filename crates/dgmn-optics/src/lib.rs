@@ -25,6 +25,7 @@ pub mod defocus;
 pub mod direct;
 pub mod error;
 pub mod fft;
+mod fft2;
 pub mod kernel;
 pub mod motion;
 

@@ -45,6 +45,15 @@ pub use render::{
 };
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
 
+/// The revision of the rendering arithmetic: it changes whenever a render of the same ideal,
+/// parameters and seed can change bits (an FFT grid rule, a noise stream, an operation
+/// order). Stores of results made by renders (a dataset's `dataset.toml`, the droplet studies'
+/// run keys) record it, so work of another revision is never mixed in.
+///
+/// * 1: the grids of `dgmn_optics::good_fft_size` with any powers of 5 and 7.
+/// * 2: at most one factor of 5 or 7 in a grid side (2026-12-18).
+pub const RENDER_REVISION: u32 = 2;
+
 #[cfg(test)]
 mod send_sync {
     fn assert_send_sync<T: Send + Sync>() {}

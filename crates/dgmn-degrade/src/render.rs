@@ -140,6 +140,7 @@ pub struct RenderScratch {
     normals: Array2<f32>,
     normals_seed: Option<u64>,
     fft_dim: (usize, usize),
+    image_dim: (usize, usize),
 }
 
 impl std::fmt::Debug for RenderScratch {
@@ -254,13 +255,7 @@ impl Renderer {
                 got: ideal.dim(),
             });
         }
-        if scratch.fft_dim != self.conv.fft_dim() {
-            return Err(DegradeError::ShapeMismatch {
-                what: "render scratch (made by another renderer)",
-                expected: self.conv.fft_dim(),
-                got: scratch.fft_dim,
-            });
-        }
+        self.check_scratch(scratch)?;
         self.conv
             .image_spectrum(ideal, &mut scratch.work, &mut self.ideal_spec)?;
         Ok(())
@@ -315,7 +310,28 @@ impl Renderer {
             normals: Array2::zeros((self.h, self.w)),
             normals_seed: None,
             fft_dim: self.conv.fft_dim(),
+            image_dim: (self.h, self.w),
         }
+    }
+
+    /// A scratch made by a renderer of another plan is refused: its buffers may be of other
+    /// sizes (two image sizes can share a grid, so the grid alone does not tell).
+    fn check_scratch(&self, s: &RenderScratch) -> Result<()> {
+        if s.fft_dim != self.conv.fft_dim()
+            || s.image_dim != (self.h, self.w)
+            || s.normals.dim() != (self.h, self.w)
+            || s.airy.nrows() < self.max_kd
+            || s.motion.nrows() < self.max_mv
+            || s.profile.len() < self.max_gk
+            || s.col_f.len() != self.options.mixture.len()
+        {
+            return Err(DegradeError::ShapeMismatch {
+                what: "render scratch (made by another renderer): its image size",
+                expected: (self.h, self.w),
+                got: s.image_dim,
+            });
+        }
+        Ok(())
     }
 
     fn check(&self, p: &DgmnParams, model: Model) -> Result<Option<usize>> {
@@ -418,18 +434,7 @@ impl Renderer {
                 got: out.dim(),
             });
         }
-        if s.fft_dim != self.conv.fft_dim()
-            || s.airy.nrows() < self.max_kd
-            || s.motion.nrows() < self.max_mv
-            || s.profile.len() < self.max_gk
-            || s.col_f.len() != self.options.mixture.len()
-        {
-            return Err(DegradeError::ShapeMismatch {
-                what: "render scratch (made by another renderer)",
-                expected: self.conv.fft_dim(),
-                got: s.fft_dim,
-            });
-        }
+        self.check_scratch(s)?;
         // Diffraction.
         let airy = s
             .airy

@@ -114,3 +114,37 @@ fn finiteness_pass_finds_every_non_finite_value() {
         assert!(all_finite(a.view()), "{ok}");
     }
 }
+
+/// `(a, b, c, d)` with `m = 2^a·3^b·5^c·7^d`, or `None` for another prime factor.
+fn exponents(mut m: usize) -> Option<[u32; 4]> {
+    let mut e = [0u32; 4];
+    for (k, p) in [2, 3, 5, 7].into_iter().enumerate() {
+        while m % p == 0 {
+            m /= p;
+            e[k] += 1;
+        }
+    }
+    (m == 1).then_some(e)
+}
+
+fn allowed(m: usize) -> bool {
+    matches!(exponents(m), Some([a, _, c, d]) if a >= 1 && c + d <= 1)
+}
+
+#[test]
+fn good_fft_size_is_the_smallest_allowed_size() {
+    for n in 0..3000 {
+        let m = good_fft_size(n);
+        assert!(m >= n.max(2) && allowed(m), "{n} -> {m}");
+        assert!(
+            (n.max(2)..m).all(|k| !allowed(k)),
+            "{n} -> {m}: a smaller size is allowed"
+        );
+    }
+    // The grids of `params_example` (386 -> 432, not 2³·7² = 392), Table 3 fits on 230 × 230
+    // images (532 -> 540) and the photographs' ranges (352 -> 360).
+    assert_eq!(good_fft_size(386), 432);
+    assert_eq!(good_fft_size(532), 540);
+    assert_eq!(good_fft_size(352), 360);
+    assert_eq!(good_fft_size(491), 504);
+}

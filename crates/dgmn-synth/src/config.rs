@@ -195,10 +195,18 @@ pub struct DatasetInfo {
     pub generator: String,
     /// The crate version that generated the samples.
     pub version: String,
+    /// [`dgmn_degrade::RENDER_REVISION`] of the renders (1 when absent: datasets written
+    /// before it was recorded). A dataset of another revision is not resumed.
+    #[serde(default = "revision_one")]
+    pub render_revision: u32,
     /// PNG bit depth (8 or 16) of both images.
     pub bit_depth: u8,
     /// The settings.
     pub config: SynthConfig,
+}
+
+fn revision_one() -> u32 {
+    1
 }
 
 impl DatasetInfo {
@@ -207,6 +215,7 @@ impl DatasetInfo {
         DatasetInfo {
             generator: "dgmn-synth".into(),
             version: env!("CARGO_PKG_VERSION").into(),
+            render_revision: dgmn_degrade::RENDER_REVISION,
             bit_depth,
             config,
         }
@@ -374,6 +383,32 @@ mod tests {
         assert!(
             d.contains("config.jitter") && d.contains("bit_depth"),
             "{d}"
+        );
+    }
+
+    #[test]
+    fn a_dataset_of_another_render_revision_is_not_resumed() {
+        let info = DatasetInfo::new(cfg(), 16);
+        let text = info.to_toml().unwrap();
+        assert!(text.contains(&format!(
+            "render_revision = {}",
+            dgmn_degrade::RENDER_REVISION
+        )));
+        // Written before the revision was recorded: revision 1.
+        let old: String = text
+            .lines()
+            .filter(|l| !l.starts_with("render_revision"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_eq!(DatasetInfo::from_toml(&old).unwrap().render_revision, 1);
+        let e = info
+            .check_identity("ds", Some(&old), 10)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("render_revision"), "{e}");
+        assert_eq!(
+            info.check_identity("ds", Some(&text), 10).unwrap(),
+            Identity::Same
         );
     }
 

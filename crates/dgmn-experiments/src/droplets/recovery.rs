@@ -167,8 +167,10 @@ pub fn recovery(
             for a in &proto.recovery_algos {
                 let algo = parse_algo(a)?;
                 for run in 0..proto.recovery_seeds {
+                    // The render revision as in `study::run_key`.
                     let key = format!(
-                        "recovery|{}|{}|{}|{}x{}|{}|b{}|r{}",
+                        "g{}|recovery|{}|{}|{}|{}x{}|{}|b{}|r{}",
+                        dgmn_degrade::RENDER_REVISION,
                         case.name,
                         metric,
                         algo.run_key(),

@@ -428,10 +428,12 @@ impl Keyed for FitRecord {
     }
 }
 
-/// The run key: every setting that changes the result.
+/// The run key: every setting that changes the result, and the render revision
+/// ([`dgmn_degrade::RENDER_REVISION`]: runs of other render arithmetic are rerun).
 pub fn run_key(set: &ImageSet, proto: &DropletProtocol, spec: &RunSpec) -> String {
     format!(
-        "{}|{}|{}|{}|{}|{}x{}|{}|b{}|r{}",
+        "g{}|{}|{}|{}|{}|{}|{}x{}|{}|b{}|r{}",
+        dgmn_degrade::RENDER_REVISION,
         set.label,
         set.images[spec.image].name,
         spec.model,

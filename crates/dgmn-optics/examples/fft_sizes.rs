@@ -1,0 +1,86 @@
+//! Measure rustfft/realfft per size, the evidence behind `good_fft_size`'s rule.
+//!
+//! ```text
+//! cargo run --release -p dgmn-optics --example fft_sizes > docs/fft_sizes.md
+//! ```
+//!
+//! For every even size from 200 to 1200 whose prime factors are 2, 3, 5 and 7 it times a
+//! complex transform (in place, a batch of 200 columns, as the column passes run) and a real
+//! forward transform (one row), best of seven repetitions, and prints a Markdown table with
+//! the time per point and per log₂ of the size, and whether `good_fft_size` allows the size.
+
+use std::time::Instant;
+
+use rustfft::{FftPlanner, num_complex::Complex};
+
+fn factors(mut m: usize) -> [u32; 4] {
+    let mut e = [0u32; 4];
+    for (k, p) in [2, 3, 5, 7].into_iter().enumerate() {
+        while m % p == 0 {
+            m /= p;
+            e[k] += 1;
+        }
+    }
+    if m == 1 { e } else { [u32::MAX; 4] }
+}
+
+fn main() {
+    let mut planner = FftPlanner::<f32>::new();
+    let mut real = realfft::RealFftPlanner::<f32>::new();
+    println!(
+        "# rustfft and realfft per size (`cargo run --release -p dgmn-optics --example fft_sizes`)\n"
+    );
+    println!(
+        "Complex: a batch of 200 in-place transforms (µs per transform); real: one forward row \
+         transform (µs). `ns/(n·log₂n)`: the time per point and per log₂ of the size. \
+         `allowed`: chosen by `good_fft_size` (at most one factor of 5 or 7). Best of seven.\n"
+    );
+    println!(
+        "| n | 2^a·3^b·5^c·7^d | complex µs | ns/(n·log₂n) | real µs | ns/(n·log₂n) | allowed |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for m in (200..=1200).step_by(2) {
+        let e = factors(m);
+        if e[0] == u32::MAX {
+            continue;
+        }
+        let cols = 200usize;
+        let fft = planner.plan_fft_forward(m);
+        let rfft = real.plan_fft_forward(m);
+        let mut buf = vec![Complex::new(0.5f32, 0.25); m * cols];
+        let mut scratch = vec![Complex::new(0.0f32, 0.0); fft.get_inplace_scratch_len()];
+        let mut rin = vec![0.5f32; m];
+        let mut rout = rfft.make_output_vec();
+        let mut rscratch = rfft.make_scratch_vec();
+        let (mut c_best, mut r_best) = (f64::MAX, f64::MAX);
+        for _ in 0..7 {
+            let t = Instant::now();
+            fft.process_with_scratch(&mut buf, &mut scratch);
+            c_best = c_best.min(t.elapsed().as_secs_f64() / cols as f64);
+            let t = Instant::now();
+            for _ in 0..50 {
+                // The input is scratch space of realfft: refill it each time.
+                rin.fill(0.5);
+                if let Err(err) = rfft.process_with_scratch(&mut rin, &mut rout, &mut rscratch) {
+                    eprintln!("size {m}: {err}");
+                    std::process::exit(1);
+                }
+            }
+            r_best = r_best.min(t.elapsed().as_secs_f64() / 50.0);
+        }
+        let per = |t: f64| t * 1e9 / (m as f64 * (m as f64).log2());
+        let allowed = dgmn_optics::good_fft_size(m) == m;
+        println!(
+            "| {m} | 2^{}·3^{}·5^{}·7^{} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+            e[0],
+            e[1],
+            e[2],
+            e[3],
+            c_best * 1e6,
+            per(c_best),
+            r_best * 1e6,
+            per(r_best),
+            if allowed { "yes" } else { "no" }
+        );
+    }
+}

@@ -35,6 +35,21 @@ fn main() {
          transform (µs). `ns/(n·log₂n)`: the time per point and per log₂ of the size. \
          `allowed`: chosen by `good_fft_size` (at most one factor of 5 or 7). Best of seven.\n"
     );
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let threads = std::thread::available_parallelism().map_or(0, |n| n.get());
+    println!(
+        "Machine: {cpu}, {threads} hardware threads, {}.\n",
+        std::env::consts::ARCH
+    );
+    let mut per_size: Vec<(bool, f64, f64)> = Vec::new();
     println!(
         "| n | 2^a·3^b·5^c·7^d | complex µs | ns/(n·log₂n) | real µs | ns/(n·log₂n) | allowed |"
     );
@@ -70,6 +85,7 @@ fn main() {
         }
         let per = |t: f64| t * 1e9 / (m as f64 * (m as f64).log2());
         let allowed = dgmn_optics::good_fft_size(m) == m;
+        per_size.push((allowed, per(c_best), per(r_best)));
         println!(
             "| {m} | 2^{}·3^{}·5^{}·7^{} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
             e[0],
@@ -81,6 +97,28 @@ fn main() {
             r_best * 1e6,
             per(r_best),
             if allowed { "yes" } else { "no" }
+        );
+    }
+    let median = |mut v: Vec<f64>| -> f64 {
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v[v.len() / 2]
+        }
+    };
+    println!("\n| sizes | count | median complex ns/(n·log₂n) | median real ns/(n·log₂n) |");
+    println!("|---|---|---|---|");
+    for (label, want) in [
+        ("allowed", true),
+        ("excluded (two or more factors of 5 or 7)", false),
+    ] {
+        let sel: Vec<&(bool, f64, f64)> = per_size.iter().filter(|s| s.0 == want).collect();
+        println!(
+            "| {label} | {} | {:.3} | {:.3} |",
+            sel.len(),
+            median(sel.iter().map(|s| s.1).collect()),
+            median(sel.iter().map(|s| s.2).collect())
         );
     }
 }

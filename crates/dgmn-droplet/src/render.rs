@@ -132,6 +132,36 @@ fn primitives(spec: &DropletSpec) -> Vec<Prim> {
     prims
 }
 
+/// The per-pixel loop over the whole bounding box that `render_ideal_into`'s tiles stand in
+/// for (tests compare the two bit for bit).
+#[cfg(test)]
+fn render_ideal_reference(spec: &DropletSpec) -> Array2<f32> {
+    let mut out = Array2::from_elem((spec.height, spec.width), spec.background);
+    let prims = primitives(spec);
+    let (bg, dk) = (spec.background, spec.droplet);
+    for row in 0..spec.height {
+        for col in 0..spec.width {
+            let (x, y) = (col as f64, row as f64);
+            let d = prims.iter().fold(f64::INFINITY, |d, p| d.min(p.sdf(x, y)));
+            let cov = coverage(d);
+            if cov <= 0.0 {
+                continue;
+            }
+            let mut v = bg + (dk - bg) * cov;
+            if let Some(s) = spec.spot {
+                let sp = Prim::Disc {
+                    x: spec.cx,
+                    y: spec.cy,
+                    r: 0.5 * s.diameter_ratio * spec.diameter,
+                };
+                v += (s.level - dk) * coverage(sp.sdf(x, y));
+            }
+            out[[row, col]] = v;
+        }
+    }
+    out
+}
+
 #[inline]
 fn coverage(d: f64) -> f32 {
     (0.5 - d).clamp(0.0, 1.0) as f32
@@ -187,25 +217,133 @@ pub fn render_ideal_into(spec: &DropletSpec, out: &mut Array2<f32>) -> Result<()
     let r0 = clampi((bb.1 - 1.0).floor(), spec.height);
     let r1 = clampi((bb.3 + 2.0).ceil(), spec.height);
     let (bg, dk) = (spec.background, spec.droplet);
-    for row in r0..r1 {
-        let y = row as f64;
-        for col in c0..c1 {
-            let x = col as f64;
+    let pixel = |out: &mut Array2<f32>, row: usize, col: usize| {
+        let (x, y) = (col as f64, row as f64);
+        let mut d = f64::INFINITY;
+        for p in &prims {
+            d = d.min(p.sdf(x, y));
+        }
+        let cov = coverage(d);
+        if cov <= 0.0 {
+            return;
+        }
+        let mut v = bg + (dk - bg) * cov;
+        if let Some((sp, level)) = &spot {
+            let cs = coverage(sp.sdf(x, y));
+            v += (level - dk) * cs;
+        }
+        out[[row, col]] = v;
+    };
+    // Tiles of TILE × TILE pixels. Every SDF here is exact, so it changes by at most the
+    // distance moved: where the silhouette's (and the spot's) distance at a tile's centre
+    // exceeds half a pixel plus the distance to the tile's farthest pixel centre, every pixel
+    // of the tile has coverage exactly 0 or exactly 1, and the tile is skipped or filled with
+    // the value the per-pixel loop computes for that coverage (tested bit for bit against it).
+    const TILE: usize = 8;
+    const EPS: f64 = 1e-6;
+    let inside = bg + (dk - bg) * 1.0f32;
+    for tr in (r0..r1).step_by(TILE) {
+        let re = (tr + TILE).min(r1);
+        for tc in (c0..c1).step_by(TILE) {
+            let ce = (tc + TILE).min(c1);
+            let (yc, xc) = (0.5 * (tr + re - 1) as f64, 0.5 * (tc + ce - 1) as f64);
+            let reach = 0.5 * (((re - tr - 1).pow(2) + (ce - tc - 1).pow(2)) as f64).sqrt();
+            let margin = 0.5 + reach + EPS;
             let mut d = f64::INFINITY;
             for p in &prims {
-                d = d.min(p.sdf(x, y));
+                d = d.min(p.sdf(xc, yc));
             }
-            let cov = coverage(d);
-            if cov <= 0.0 {
+            if d >= margin {
                 continue;
             }
-            let mut v = bg + (dk - bg) * cov;
-            if let Some((sp, level)) = &spot {
-                let cs = coverage(sp.sdf(x, y));
-                v += (level - dk) * cs;
+            let fill = if d <= -margin {
+                match &spot {
+                    None => Some(inside),
+                    Some((sp, level)) => {
+                        let ds = sp.sdf(xc, yc);
+                        if ds >= margin {
+                            Some(inside + (level - dk) * 0.0f32)
+                        } else if ds <= -margin {
+                            Some(inside + (level - dk) * 1.0f32)
+                        } else {
+                            None
+                        }
+                    }
+                }
+            } else {
+                None
+            };
+            match fill {
+                Some(v) => {
+                    for row in tr..re {
+                        for col in tc..ce {
+                            out[[row, col]] = v;
+                        }
+                    }
+                }
+                None => {
+                    for row in tr..re {
+                        for col in tc..ce {
+                            pixel(out, row, col);
+                        }
+                    }
+                }
             }
-            out[[row, col]] = v;
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::RandomDropletConfig;
+
+    /// The tiled loop against the per-pixel one: bit for bit, over every shape, with and
+    /// without the bright spot, droplets from a few pixels to most of the frame, odd sizes
+    /// (partial tiles at the bounding box's edges) and droplets cut by the frame.
+    #[test]
+    fn tiles_give_the_per_pixel_values_bit_for_bit() {
+        let mut checked = 0;
+        for (h, w, px_per_um, spot, margin) in [
+            (230, 230, 4.0, 0.0, 8.0),
+            (230, 230, 4.0, 1.0, 8.0),
+            (97, 131, 2.5, 0.5, 2.0),
+            (64, 64, 1.0, 1.0, 0.0),
+            (301, 199, 7.5, 0.5, 0.0),
+        ] {
+            let cfg = RandomDropletConfig {
+                height: h,
+                width: w,
+                px_per_um,
+                spot_probability: spot,
+                margin_px: margin,
+                ..RandomDropletConfig::default()
+            };
+            cfg.validate().unwrap();
+            for seed in 0..40u64 {
+                let mut spec = DropletSpec::random(seed, seed * 7 + 1, &cfg).unwrap();
+                if seed % 4 == 3 {
+                    // Cut by the frame: the centre moved near (or past) an edge.
+                    spec.cx = [2.5, w as f64 - 1.5, -3.0][(seed / 4) as usize % 3];
+                    spec.cy = [h as f64 * 0.5, 0.7, h as f64 + 2.0][(seed / 4) as usize % 3];
+                }
+                let mut got = Array2::zeros((h, w));
+                if render_ideal_into(&spec, &mut got).is_err() {
+                    continue;
+                }
+                let want = render_ideal_reference(&spec);
+                for ((ij, g), wv) in got.indexed_iter().zip(want.iter()) {
+                    assert_eq!(
+                        g.to_bits(),
+                        wv.to_bits(),
+                        "{h}×{w}, seed {seed}, {:?}, pixel {ij:?}",
+                        spec.shape
+                    );
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 190, "only {checked} droplets checked");
+    }
 }

@@ -49,7 +49,7 @@ fn main() {
         "Machine: {cpu}, {threads} hardware threads, {}.\n",
         std::env::consts::ARCH
     );
-    let mut per_size: Vec<(bool, f64, f64)> = Vec::new();
+    let mut per_size: Vec<Measured> = Vec::new();
     println!(
         "| n | 2^a·3^b·5^c·7^d | complex µs | ns/(n·log₂n) | real µs | ns/(n·log₂n) | allowed |"
     );
@@ -83,9 +83,13 @@ fn main() {
             }
             r_best = r_best.min(t.elapsed().as_secs_f64() / 50.0);
         }
-        let per = |t: f64| t * 1e9 / (m as f64 * (m as f64).log2());
         let allowed = dgmn_optics::good_fft_size(m) == m;
-        per_size.push((allowed, per(c_best), per(r_best)));
+        per_size.push(Measured {
+            n: m,
+            allowed,
+            complex: c_best,
+            real: r_best,
+        });
         println!(
             "| {m} | 2^{}·3^{}·5^{}·7^{} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
             e[0],
@@ -93,9 +97,9 @@ fn main() {
             e[2],
             e[3],
             c_best * 1e6,
-            per(c_best),
+            per_point(m, c_best),
             r_best * 1e6,
-            per(r_best),
+            per_point(m, r_best),
             if allowed { "yes" } else { "no" }
         );
     }
@@ -113,12 +117,75 @@ fn main() {
         ("allowed", true),
         ("excluded (two or more factors of 5 or 7)", false),
     ] {
-        let sel: Vec<&(bool, f64, f64)> = per_size.iter().filter(|s| s.0 == want).collect();
+        let sel: Vec<&Measured> = per_size.iter().filter(|s| s.allowed == want).collect();
         println!(
             "| {label} | {} | {:.3} | {:.3} |",
             sel.len(),
-            median(sel.iter().map(|s| s.1).collect()),
-            median(sel.iter().map(|s| s.2).collect())
+            median(sel.iter().map(|s| per_point(s.n, s.complex)).collect()),
+            median(sel.iter().map(|s| per_point(s.n, s.real)).collect())
         );
     }
+    // For every needed size n, the time of the size a rule picks against the fastest measured
+    // size >= n (the best any rule could do with these transforms).
+    println!(
+        "\nFor every needed size n from 200 to 1,000: the time of the chosen size divided by the \
+         fastest measured size ≥ n.\n"
+    );
+    println!(
+        "| rule | complex: mean | median | 90th percentile | max | real: mean | median | max |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (label, new_rule) in [
+        ("any even 2·3·5·7-smooth size (before)", false),
+        ("`good_fft_size`", true),
+    ] {
+        let mut ratios = [Vec::new(), Vec::new()];
+        for n in 200..=1000 {
+            let pick = per_size
+                .iter()
+                .find(|s| s.n >= n && (!new_rule || s.allowed))
+                .expect("a measured size above 1,000");
+            for (k, r) in ratios.iter_mut().enumerate() {
+                let time = |s: &Measured| if k == 0 { s.complex } else { s.real };
+                let best = per_size
+                    .iter()
+                    .filter(|s| s.n >= n)
+                    .map(time)
+                    .fold(f64::INFINITY, f64::min);
+                r.push(time(pick) / best);
+            }
+        }
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let p90 = |v: &[f64]| {
+            let mut w = v.to_vec();
+            w.sort_by(f64::total_cmp);
+            w[w.len() * 9 / 10]
+        };
+        println!(
+            "| {label} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            mean(&ratios[0]),
+            median(ratios[0].clone()),
+            p90(&ratios[0]),
+            max(&ratios[0]),
+            mean(&ratios[1]),
+            median(ratios[1].clone()),
+            max(&ratios[1])
+        );
+    }
+}
+
+/// One measured size.
+struct Measured {
+    n: usize,
+    allowed: bool,
+    /// Seconds per complex transform.
+    complex: f64,
+    /// Seconds per real forward transform.
+    real: f64,
+}
+
+/// Nanoseconds per point and per log₂ of the size.
+fn per_point(n: usize, t: f64) -> f64 {
+    t * 1e9 / (n as f64 * (n as f64).log2())
 }

@@ -64,11 +64,12 @@ fn all_finite(image: ArrayView2<'_, f32>) -> bool {
 /// The smallest even `m >= n` whose prime factors are 2, 3, 5 and 7, with at most one factor
 /// of 5 or 7 in all (`m = 2^a·3^b·5^c·7^d`, `a ≥ 1`, `c + d ≤ 1`).
 ///
-/// Sizes with two or more factors of 5 or 7 are the slow ones of rustfft's planner: measured
-/// on a 2-core AMD EPYC (AVX2), a complex transform of 392 = 2³·7² points costs 0.17 ns per
-/// point and per log₂ of the size, 400 = 2⁴·5² 0.15 and 500 = 2²·5³ 0.30, against 0.11–0.12
-/// for 384, 432 = 2⁴·3³ and 504 = 2³·3²·7 (`docs/fft_sizes.md`). So a grid that needs 386
-/// points gets 432 instead of 392: 10 % larger and faster.
+/// Sizes with two or more factors of 5 or 7 are the slow ones of rustfft's planner (measured
+/// on a 2-core AMD EPYC with AVX2, `docs/fft_sizes.md`: a complex transform of 392 = 2³·7²
+/// points takes 0.58 µs, of 432 = 2⁴·3³ 0.44 µs). So a grid that needs 386 points gets 432
+/// instead of 392: 10 % larger and faster. Over every needed size from 200 to 1,000 the
+/// chosen size's transform takes on average 1.08× the time of the fastest measured size that
+/// would do (1.41× when any 2·3·5·7-smooth size was taken).
 pub fn good_fft_size(n: usize) -> usize {
     let mut m = n.max(2);
     loop {

@@ -66,7 +66,7 @@ fn all_finite(image: ArrayView2<'_, f32>) -> bool {
 ///
 /// Sizes with two or more factors of 5 or 7 are the slow ones of rustfft's planner (measured
 /// on a 2-core AMD EPYC with AVX2, `docs/fft_sizes.md`: a complex transform of 392 = 2³·7²
-/// points takes 0.58 µs, of 432 = 2⁴·3³ 0.44 µs). So a grid that needs 386 points gets 432
+/// points takes 0.58 µs, of 432 = 2⁴·3³ 0.49 µs). So a grid that needs 386 points gets 432
 /// instead of 392: 10 % larger and faster. Over every needed size from 200 to 1,000 the
 /// chosen size's transform takes on average 1.08× the time of the fastest measured size that
 /// would do (1.41× when any 2·3·5·7-smooth size was taken).

@@ -102,6 +102,24 @@ pub enum OpticsError {
     /// A defocus mixture description is invalid.
     #[error("invalid defocus mixture: {0}")]
     InvalidMixture(String),
+    /// The padded FFT grid of an image and its kernels would be larger than
+    /// [`crate::fft::MAX_GRID_SIDE`] on a side.
+    #[error(
+        "a {rows}×{cols} image with kernels up to {kernel_rows}×{kernel_cols} needs an FFT grid \
+         side above {max} points; use a smaller image or smaller kernels"
+    )]
+    GridTooLarge {
+        /// Image rows.
+        rows: usize,
+        /// Image columns.
+        cols: usize,
+        /// Largest kernel rows.
+        kernel_rows: usize,
+        /// Largest kernel columns.
+        kernel_cols: usize,
+        /// The largest grid side allowed.
+        max: usize,
+    },
     /// The FFT library reported an error (should not happen: lengths are checked).
     #[error("FFT failure: {0}")]
     Fft(String),

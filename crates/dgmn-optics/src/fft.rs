@@ -70,25 +70,38 @@ fn all_finite(image: ArrayView2<'_, f32>) -> bool {
 /// instead of 392: 10 % larger and faster. Over every needed size from 200 to 1,000 the
 /// chosen size's transform takes on average 1.08× the time of the fastest measured size that
 /// would do (1.41× when any 2·3·5·7-smooth size was taken).
+///
+/// Found by enumerating the exponents (no search over the integers), so it is fast for any
+/// `n`; `usize::MAX` when no such size fits in a `usize`.
 pub fn good_fft_size(n: usize) -> usize {
-    let mut m = n.max(2);
-    loop {
-        if m % 2 == 0 {
-            let mut r = m;
-            let mut fives_sevens = 0;
-            for p in [2, 3, 5, 7] {
-                while r % p == 0 {
-                    r /= p;
-                    fives_sevens += usize::from(p >= 5);
+    let n = n.max(2);
+    let mut best = usize::MAX;
+    for odd_part in [1usize, 5, 7] {
+        // `p = odd_part · 3^b`; the smallest `2^a · p >= n` with `a >= 1` for each `b`.
+        let mut p = odd_part;
+        while let Some(mut m) = p.checked_mul(2) {
+            while m < n {
+                match m.checked_mul(2) {
+                    Some(v) => m = v,
+                    None => {
+                        m = usize::MAX;
+                        break;
+                    }
                 }
             }
-            if r == 1 && fives_sevens <= 1 {
-                return m;
+            best = best.min(m);
+            match p.checked_mul(3) {
+                Some(v) if v < best => p = v,
+                _ => break,
             }
         }
-        m += 1;
     }
+    best
 }
+
+/// The largest FFT grid side a convolver plans (2^24 points): a grid above it is refused with
+/// [`OpticsError::GridTooLarge`] before anything is allocated.
+pub const MAX_GRID_SIDE: usize = 1 << 24;
 
 /// A spectrum of the convolver's padded grid (opaque; made by
 /// [`FftConvolver::new_spectrum`]).
@@ -339,8 +352,17 @@ impl FftConvolver {
         crate::error::check_odd("max kernel cols", max_kernel_cols)?;
         let pad_r = max_kernel_rows / 2;
         let pad_c = max_kernel_cols / 2;
-        let nr = good_fft_size(height + 2 * pad_r);
-        let nc = good_fft_size(width + 2 * pad_c);
+        let nr = good_fft_size(height.saturating_add(pad_r.saturating_mul(2)));
+        let nc = good_fft_size(width.saturating_add(pad_c.saturating_mul(2)));
+        if nr > MAX_GRID_SIDE || nc > MAX_GRID_SIDE {
+            return Err(OpticsError::GridTooLarge {
+                rows: height,
+                cols: width,
+                kernel_rows: max_kernel_rows,
+                kernel_cols: max_kernel_cols,
+                max: MAX_GRID_SIDE,
+            });
+        }
         Ok(Self {
             h: height,
             w: width,

@@ -148,3 +148,43 @@ fn good_fft_size_is_the_smallest_allowed_size() {
     assert_eq!(good_fft_size(352), 360);
     assert_eq!(good_fft_size(491), 504);
 }
+
+#[test]
+fn good_fft_size_is_fast_and_total_for_any_size() {
+    // Large sizes: an allowed size less than a third above n (2^a and 3·2^a alone are never
+    // more than 1.5× apart), found without a search over the integers; beyond the largest
+    // allowed size, usize::MAX.
+    for n in [
+        1usize << 20,
+        1_000_003,
+        (1 << 40) + 1,
+        123_456_789_012,
+        1 << 62,
+    ] {
+        let m = good_fft_size(n);
+        assert!(
+            m >= n && allowed(m) && (m as f64) < n as f64 * 1.34,
+            "{n} -> {m}"
+        );
+    }
+    assert_eq!(good_fft_size(usize::MAX), usize::MAX);
+    assert_eq!(good_fft_size(usize::MAX - 1), usize::MAX);
+    assert_eq!(good_fft_size(0), 2);
+}
+
+#[test]
+fn an_absurd_grid_is_refused_before_allocating() {
+    for (h, w, k) in [
+        (usize::MAX, 10, 3),
+        (10, usize::MAX / 2, 3),
+        (1 << 25, 4, 1),
+        (8, 8, usize::MAX),
+    ] {
+        let k = if k % 2 == 0 { k - 1 } else { k };
+        match FftConvolver::new(h, w, k, k) {
+            Err(OpticsError::GridTooLarge { .. }) => {}
+            other => panic!("{h}×{w}, kernel {k}: {other:?}"),
+        }
+    }
+    assert!(FftConvolver::new(230, 230, 303, 303).is_ok());
+}

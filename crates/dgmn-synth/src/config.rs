@@ -299,6 +299,15 @@ impl DatasetInfo {
                     ))
                 })?;
                 match self.differences(&theirs) {
+                    Some(_) if theirs.render_revision != self.render_revision => {
+                        Err(SynthError::Identity(format!(
+                            "{dir} was rendered by a dgmn of render revision {} (this one renders \
+                             revision {}, whose pixels differ by rounding), so its samples and ours \
+                             would not be one dataset: use a new --out directory, or finish it \
+                             with the binary that began it",
+                            theirs.render_revision, self.render_revision
+                        )))
+                    }
                     Some(diff) => Err(SynthError::Identity(format!(
                         "{dir} was generated with other settings ({diff}); use a new --out \
                          directory or the same settings"
@@ -405,7 +414,10 @@ mod tests {
             .check_identity("ds", Some(&old), 10)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("render_revision"), "{e}");
+        assert!(
+            e.contains("render revision 1") && e.contains("new --out"),
+            "{e}"
+        );
         assert_eq!(
             info.check_identity("ds", Some(&text), 10).unwrap(),
             Identity::Same

@@ -23,7 +23,7 @@
 //! kernel transforms plus one inverse transform. Multiplying the spectra of
 //! several kernels `A`, `B` is exact composition: by the convolution
 //! theorem the product is the spectrum of the circular convolution `A ⊛ B`,
-//! which equals the full linear convolution [`crate::compose`]`(A, B)`
+//! which equals the full linear convolution [`crate::compose()`]`(A, B)`
 //! placed with wrap-around centring as long as its size
 //! `K_A + K_B − 1` does not exceed the planned maximum. So the result is
 //! `pad(I) * (A * B)`: the image is padded **once** and blurred by the

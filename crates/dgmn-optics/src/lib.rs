@@ -10,7 +10,7 @@
 //!   θ, as the physically meant line ([`MotionModel::Line`]) or the
 //!   paper's eq. 4–5 taken literally ([`MotionModel::Literal`]; see
 //!   [`motion`]).
-//! * [`compose`]: composite kernel by full linear convolution.
+//! * [`compose()`]: composite kernel by full linear convolution.
 //! * [`FftConvolver`]: FFT convolution planned once for an image size and
 //!   a maximum kernel size, edge-replicate padding, cached spectra and
 //!   composition in the frequency domain (see [`fft`]).
@@ -48,8 +48,8 @@ pub use error::{OpticsError, Result, check_kernel_size, num, sig};
 /// image-free uses (`dgmn kernel`) from asking for gigabytes.
 pub const MAX_KERNEL_SIZE: usize = 8191;
 pub use fft::{
-    ConvWork, FftConvolver, Spectrum, convolve_direct, convolve_full, convolve_sparse_into,
-    good_fft_size,
+    ConvWork, FftConvolver, MAX_GRID_SIDE, Spectrum, convolve_direct, convolve_full,
+    convolve_sparse_into, good_fft_size,
 };
 pub use kernel::{Kernel, KernelMoments, moments_of};
 pub use motion::{

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Protocol settings that can be overridden on the command line.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StudyArgs {
-    /// Output directory (tables, figures, raw runs in <out>/raw/).
+    /// Output directory (tables, figures, raw runs in OUT/raw/).
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
     /// Independent runs per algorithm and function.

@@ -25,7 +25,7 @@ pub struct DropletArgs {
     /// Protocol file (default `configs/droplets.toml`).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Output directory (tables and figures in <out>/droplets/).
+    /// Output directory (tables and figures in OUT/droplets/).
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
     /// Runs (seeds) per cell.

@@ -12,10 +12,10 @@
 //! * [`runner`]: runs the missing runs of a study in parallel with rayon,
 //!   appending each result as it finishes, with a progress callback;
 //! * [`stats`]: rank-sum, Friedman and descriptive statistics;
-//! * [`format`]: numbers in the paper's `1.23E-04` style;
+//! * [`mod@format`]: numbers in the paper's `1.23E-04` style;
 //! * [`plot`]: figure helpers (embedded font, log-scale panels).
 //!
-//! Studies: [`bench`] (the benchmark-function runs), [`table2`] (Table 2,
+//! Studies: [`mod@bench`] (the benchmark-function runs), [`table2`] (Table 2,
 //! Figure 5, timing), [`bias`] (the centre-bias audit).
 
 pub mod bench;

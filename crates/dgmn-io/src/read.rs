@@ -162,7 +162,7 @@ pub fn list_images(dir: impl AsRef<Path>) -> Result<Vec<PathBuf>, IoError> {
 }
 
 /// Read a 2-D `float64` or `float32` `.npy` array as `f64` (e.g. a kernel written by
-/// [`write_npy_f64`]). Values are taken as they are; NaN/inf are rejected.
+/// [`crate::write_npy_f64`]). Values are taken as they are; NaN/inf are rejected.
 pub fn read_npy_f64(path: impl AsRef<Path>) -> Result<Array2<f64>, IoError> {
     let path = path.as_ref();
     let bytes = fs::read(path).map_err(|e| io_err(path, e))?;

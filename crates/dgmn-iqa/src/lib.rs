@@ -7,8 +7,8 @@
 //!
 //! | metric | name | standard orientation | distance form |
 //! | --- | --- | --- | --- |
-//! | [`ssim`] (Wang et al. 2004, scikit-image convention) | `ssim` | similarity, 1 = identical | 1 − SSIM |
-//! | [`ms_ssim`] (Wang, Simoncelli, Bovik 2003) | `ms-ssim` | similarity, 1 = identical | 1 − MS-SSIM |
+//! | [`ssim()`] (Wang et al. 2004, scikit-image convention) | `ssim` | similarity, 1 = identical | 1 − SSIM |
+//! | [`ms_ssim()`] (Wang, Simoncelli, Bovik 2003) | `ms-ssim` | similarity, 1 = identical | 1 − MS-SSIM |
 //! | [`Dists`] (Ding et al. 2020, the `DISTS_pytorch` network) | `dists` | distance | itself |
 //! | [`Sdists`] (weight-free structure-and-texture distance) | `sdists` | distance | itself |
 //!

@@ -1,7 +1,7 @@
 //! MS-SSIM (Wang, Simoncelli, Bovik 2003).
 //!
 //! Five scales with the published exponents [`WEIGHTS`] `[0.0448, 0.2856, 0.3001, 0.2363,
-//! 0.1333]`; at each scale the SSIM terms of [`crate::ssim`] (11×11 Gaussian window, σ = 1.5,
+//! 0.1333]`; at each scale the SSIM terms of [`crate::ssim()`] (11×11 Gaussian window, σ = 1.5,
 //! valid region); the contrast-structure means `cs` of scales 1..n−1 and the full SSIM of the last
 //! scale, each clipped at 0 (as `tf.image.ssim_multiscale` and `pytorch_msssim` do), raised to
 //! their exponents and multiplied. Between scales the images are 2×2-averaged; a side of odd

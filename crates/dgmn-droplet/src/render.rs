@@ -262,7 +262,8 @@ pub fn render_ideal_into(spec: &DropletSpec, out: &mut Array2<f32>) -> Result<()
                     Some((sp, level)) => {
                         let ds = sp.sdf(xc, yc);
                         if ds >= margin {
-                            Some(inside + (level - dk) * 0.0f32)
+                            // The per-pixel loop adds `(level − dk)·0 = ±0`: the same value.
+                            Some(inside)
                         } else if ds <= -margin {
                             Some(inside + (level - dk) * 1.0f32)
                         } else {

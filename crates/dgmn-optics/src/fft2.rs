@@ -94,6 +94,19 @@ impl<T: FftNum> Fft2<T> {
         Ok(())
     }
 
+    /// The work buffers and a spectrum buffer of this plan.
+    fn check_buffers(&self, spec: &[Complex<T>], work: &Fft2Work<T>) -> Result<()> {
+        self.check_work(work)?;
+        if spec.len() != self.spec_len() {
+            return Err(OpticsError::ShapeMismatch {
+                what: "spectrum buffer",
+                expected: (self.nfc, self.nr),
+                got: (spec.len(), 1),
+            });
+        }
+        Ok(())
+    }
+
     /// Forward transform. `fill(p, row)` writes padded row `p` into `row`
     /// (length `nc`) and returns `false` if the row is all zero (then
     /// `row` is ignored).
@@ -117,14 +130,7 @@ impl<T: FftNum> Fft2<T> {
         rows: std::ops::Range<usize>,
         mut fill: impl FnMut(usize, &mut [T]) -> bool,
     ) -> Result<()> {
-        self.check_work(work)?;
-        if spec.len() != self.spec_len() {
-            return Err(OpticsError::ShapeMismatch {
-                what: "spectrum buffer",
-                expected: (self.nfc, self.nr),
-                got: (spec.len(), 1),
-            });
-        }
+        self.check_buffers(spec, work)?;
         let nr = self.nr;
         if rows.is_empty() || rows.end > nr {
             return Err(OpticsError::ShapeMismatch {
@@ -193,26 +199,20 @@ impl<T: FftNum> Fft2<T> {
         rows: std::ops::Range<usize>,
         mut emit: impl FnMut(usize, &[T]),
     ) -> Result<()> {
-        self.check_work(work)?;
-        if spec.len() != self.spec_len() {
-            return Err(OpticsError::ShapeMismatch {
-                what: "spectrum buffer",
-                expected: (self.nfc, self.nr),
-                got: (spec.len(), 1),
-            });
-        }
+        self.check_buffers(spec, work)?;
         let nr = self.nr;
-        self.col_inv.process_with_scratch(
-            spec,
-            &mut work.scratch[..self.col_inv.get_inplace_scratch_len()],
-        );
-        if rows.end > nr {
+        // Checked before the column pass, which destroys `spec`.
+        if rows.start > rows.end || rows.end > nr {
             return Err(OpticsError::ShapeMismatch {
                 what: "inverse row range",
                 expected: (0, nr),
                 got: (rows.start, rows.end),
             });
         }
+        self.col_inv.process_with_scratch(
+            spec,
+            &mut work.scratch[..self.col_inv.get_inplace_scratch_len()],
+        );
         let nfc = self.nfc;
         let mut p0 = rows.start;
         while p0 < rows.end {

@@ -115,3 +115,34 @@ fn blocked_row_passes_match_row_by_row_bit_for_bit() {
         );
     }
 }
+
+#[test]
+fn a_bad_inverse_row_range_is_refused_before_the_spectrum_is_touched() {
+    let fft = Fft2::<f32>::new(12, 10);
+    let mut work = fft.work();
+    let spec: Vec<Complex<f32>> = (0..fft.spec_len())
+        .map(|k| Complex::new(k as f32, -(k as f32)))
+        .collect();
+    for rows in [0..13, 11..15] {
+        let mut s = spec.clone();
+        let e = fft.inverse(&mut s, &mut work, rows.clone(), |_, _| {});
+        assert!(
+            matches!(
+                e,
+                Err(OpticsError::ShapeMismatch {
+                    what: "inverse row range",
+                    ..
+                })
+            ),
+            "{rows:?}: {e:?}"
+        );
+        assert!(same_bits(&s, &spec), "{rows:?}: the spectrum was changed");
+    }
+    let mut s = spec.clone();
+    let mut short = spec[..spec.len() - 1].to_vec();
+    assert!(
+        fft.inverse(&mut short, &mut work, 0..12, |_, _| {})
+            .is_err()
+    );
+    assert!(fft.inverse(&mut s, &mut work, 0..12, |_, _| {}).is_ok());
+}

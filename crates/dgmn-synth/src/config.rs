@@ -302,9 +302,9 @@ impl DatasetInfo {
                     Some(_) if theirs.render_revision != self.render_revision => {
                         Err(SynthError::Identity(format!(
                             "{dir} was rendered by a dgmn of render revision {} (this one renders \
-                             revision {}, whose pixels differ by rounding), so its samples and ours \
-                             would not be one dataset: use a new --out directory, or finish it \
-                             with the binary that began it",
+                             revision {}, and renders of different revisions differ), so its \
+                             samples and ours would not be one dataset: use a new --out directory, \
+                             or finish it with the binary that began it",
                             theirs.render_revision, self.render_revision
                         )))
                     }

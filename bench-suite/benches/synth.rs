@@ -83,9 +83,11 @@ fn bench(c: &mut Criterion) {
             kd: [1, kd],
             gk: [1, gk],
             kv: [0.0, kv],
+            theta: p.theta_range(),
             ..ParamRanges::table3()
         };
         let mut r = Renderer::planned(230, 230, &ranges, RenderOptions::default()).unwrap();
+        assert_eq!(r.fft_dim(), g.fft_dim(), "planned as the generator");
         let mut scratch = r.scratch();
         let mut img = Array2::<f32>::zeros((230, 230));
         group.bench_function("degrade_set_ideal", |b| {

@@ -91,6 +91,29 @@ pub enum DegradeError {
         /// Planned maximum.
         max: usize,
     },
+    /// A motion kernel spans more rows or columns than the renderer's grid was planned for:
+    /// its flight angle lies outside the planned θ range.
+    #[error(
+        "the motion kernel at kv = {kv} px, theta = {theta}° spans {rows}×{cols} pixels, but the renderer was planned for at most {max_rows}×{max_cols} (theta {theta_lo}°–{theta_hi}°): widen the theta range"
+    )]
+    MotionBandTooLarge {
+        /// Motion length.
+        kv: f64,
+        /// Flight angle, degrees.
+        theta: f64,
+        /// Rows and columns of the kernel's band.
+        rows: usize,
+        /// See `rows`.
+        cols: usize,
+        /// The planned maxima.
+        max_rows: usize,
+        /// See `max_rows`.
+        max_cols: usize,
+        /// The planned θ range.
+        theta_lo: f64,
+        /// See `theta_lo`.
+        theta_hi: f64,
+    },
     /// A `--set`-style override names no parameter.
     #[error("unknown parameter `{name}` (expected one of na, kd, ks, gk, gs, kv, theta)")]
     UnknownParam {

@@ -30,7 +30,6 @@ pub mod params;
 pub mod params_file;
 pub mod render;
 pub mod space;
-mod ziggurat_tables;
 
 pub use budget::{MAX_WORKING_BYTES, kernel_side_limit};
 pub use dgmn_optics::{DefocusMixture, Kernel, MotionModel, Supersample};
@@ -52,7 +51,10 @@ pub use space::{BOX_HI, BOX_LO, ParamSpace};
 ///
 /// * 1: the grids of `dgmn_optics::good_fft_size` with any powers of 5 and 7.
 /// * 2: at most one factor of 5 or 7 in a grid side (2026-12-18).
-pub const RENDER_REVISION: u32 = 2;
+/// * 3: grids planned axis by axis from the band of the motion kernel over the θ range, and
+///   the noise field's normals by a vectorised Box–Muller transform of the same words
+///   instead of `rand_distr`'s ziggurat (see [`normals`]).
+pub const RENDER_REVISION: u32 = 3;
 
 #[cfg(test)]
 mod send_sync {

@@ -23,11 +23,10 @@
 //! ablation M1 → M3 changes only the intensity dependence, not the mean
 //! noise level.
 //!
-//! Noise for seed `s` comes from `Pcg64Mcg::seed_from_u64(s)`, one standard
-//! normal (`rand_distr::StandardNormal`, ziggurat) per pixel in row-major
-//! order: the same (image, model, seed) always give the same result. The
-//! normals are drawn by [`crate::normals::NormalStream`], which gives exactly
-//! those numbers a block at a time.
+//! Noise for seed `s` comes from the words of `Pcg64Mcg::seed_from_u64(s)`, one standard
+//! normal per pixel in row-major order, by the Box–Muller transform of
+//! [`crate::normals`]: the same (image, model, seed) always give the same result, on any
+//! machine.
 
 use crate::error::{DegradeError, Result};
 pub use crate::normals::fill_standard_normals;

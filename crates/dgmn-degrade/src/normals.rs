@@ -1,29 +1,41 @@
-//! Standard normals for the noise field, batched: bit for bit the numbers of
-//! `Pcg64Mcg::seed_from_u64(seed)` sampled with `rand_distr::StandardNormal` (the noise
-//! stream of every dataset, fit and fixture so far), somewhat faster: 1.06–1.18× for the
-//! field alone (`degrade/normals_230` against `degrade/normals_230_ndarray_rand` in the same
-//! run, 128–147 µs against 152–158 µs per 230×230 field, three runs on the shared 2-core VM at
-//! load ≈ 1), and no array allocated per call.
+//! Standard normals for the noise field: Box–Muller pairs from the words of `Pcg64Mcg`,
+//! computed eight at a time.
 //!
-//! # Why not `rng.sample(StandardNormal)` (or `ndarray-rand`) per pixel
+//! # The stream
 //!
-//! `StandardNormal` is a ziggurat (ZIGNOR, Doornik 2005) over `next_u64()`: one 64-bit word
-//! per draw on the fast path (≈ 98.8 % of draws), more on the rare wedge and tail paths.
-//! Drawn one at a time from `Pcg64Mcg`, each word waits for the previous state's 128-bit
-//! multiply (a dependency chain of ~5 cycles), and the branchy sampler sits in the same loop.
-//! `ndarray-rand`'s `Array::random_using(shape, StandardNormal, rng)` is that same loop (and
-//! allocates a new array per call); `bench-suite/benches/degrade.rs` measures both side by side.
+//! For seed `s` the words are those of `rand_pcg::Pcg64Mcg::seed_from_u64(s)` (tests compare
+//! them with that crate), generated in four interleaved lanes (`state·M, state·M², state·M³,
+//! state·M⁴`, each advanced by `M⁴`: the same sequence without the chain of 128-bit
+//! multiplies of one state) a block of [`NormalStream::BLOCK_WORDS`] at a time. Every word
+//! gives one pair of normals by the Box–Muller transform:
 //!
-//! Here the generator is the same MCG (`state ← state · M`, output XSL-RR) stepped in four
-//! interleaved lanes (`state·M, state·M², state·M³, state·M⁴`, each advanced by `M⁴`), which
-//! gives the identical word sequence without the dependency chain, into a block of words;
-//! the ziggurat then runs over the block with its fast path inlined and the wedge and tail
-//! paths out of line, taking further words from the same block in order. The output is
-//! identical to `rand_distr` 0.5's `StandardNormal` for `f32` (an `f64` draw rounded to
-//! `f32`) over `rand_pcg` 0.9's `Pcg64Mcg`, seeded by `rand_core` 0.9's `seed_from_u64`
-//! (tests check it against those crates for many seeds and lengths).
+//! * `u₁ = (⌊w / 2³³⌋ + ½) / 2³¹`, from the top 31 bits, in `(0, 1]`; `r = √(−2 ln u₁)`;
+//! * `u₂ = ((w mod 2³²) / 2⁸) / 2²⁴`, from the 24 bits below bit 32, in `[0, 1)`; `φ = 2π u₂`;
+//! * `z₁ = r cos φ`, `z₂ = r sin φ`, two independent standard normals.
+//!
+//! Words are taken [`PAIRS`] at a time: the 64 cosine normals of a batch come first, then
+//! its 64 sine normals, and a field is filled from the batches in row-major order. The
+//! arithmetic is `f32`, in plain operations that `pulp`'s run-time dispatch compiles for the
+//! best instruction set present (eight lanes with AVX2), and it is the same sequence of IEEE
+//! operations on every instruction set (Rust never fuses a multiply and an add), so the
+//! numbers do not depend on the machine: `ln` is `e·ln 2 + 2·atanh((m−1)/(m+1))` by its
+//! series to `s⁹` (`m ∈ [√½, √2)`), `sin` and `cos` on `|a| ≤ π/4` their Taylor series to
+//! `a⁹` and `a¹⁰` after an exact reduction by quadrants. Against the same transform in `f64`
+//! with the platform's `ln`, `sin` and `cos` the normals agree to a few `f32` ulps (tests).
+//!
+//! Consequences of the construction, all far below what a camera's noise shows: `|z|` never
+//! exceeds `√(64 ln 2) ≈ 6.66` (probability of the untruncated normal beyond: 2.7e-11);
+//! the angle has 2²⁴ steps.
+//!
+//! # Why not `rand_distr::StandardNormal` (or `ndarray-rand`) per pixel
+//!
+//! Up to render revision 2 the field was `rand_distr`'s ziggurat over the same words, bit for
+//! bit. A ziggurat is a table lookup and a branch per draw, which does not vectorise (the
+//! lookups are gathers), and one draw per word. This transform takes half a word per normal
+//! and no branch; `bench-suite/benches/degrade.rs` measures it beside `ndarray-rand`'s
+//! `Array::random_using(shape, StandardNormal, rng)`, which draws the ziggurat one value at a
+//! time (and allocates a new array per call).
 
-use crate::ziggurat_tables::{ZIG_NORM_F, ZIG_NORM_R, ZIG_NORM_X};
 use ndarray::ArrayViewMut2;
 use rand::SeedableRng;
 
@@ -35,6 +47,10 @@ const M4: u128 = M2.wrapping_mul(M2);
 
 /// Words per block (4 KiB, in L1).
 const BLOCK: usize = NormalStream::BLOCK_WORDS;
+
+/// Words (pairs of normals) per batch of the transform.
+pub const PAIRS: usize = 64;
+const _: () = assert!(BLOCK % PAIRS == 0);
 
 /// The state of `Pcg64Mcg` as `seed_from_u64` makes it: `rand_core`'s default
 /// `seed_from_u64` (a PCG32 filling the 16 seed bytes) applied to a seed type whose
@@ -56,13 +72,17 @@ fn output_xsl_rr(state: u128) -> u64 {
 }
 
 /// A seeded stream of 64-bit words identical to `Pcg64Mcg::seed_from_u64(seed).next_u64()`,
-/// produced a block at a time, and standard normals drawn from it.
+/// produced a block at a time, and the standard normals made from them.
 pub struct NormalStream {
     /// Lane states: the states of the next four words.
     lanes: [u128; 4],
     block: [u64; BLOCK],
     /// Next unread word of `block`.
     pos: usize,
+    /// The normals of the current batch.
+    batch: [f32; 2 * PAIRS],
+    /// Next unused normal of `batch`.
+    bpos: usize,
 }
 
 impl std::fmt::Debug for NormalStream {
@@ -72,8 +92,7 @@ impl std::fmt::Debug for NormalStream {
 }
 
 impl NormalStream {
-    /// Words generated per block (4 KiB, in L1); a draw that needs more words than its
-    /// block has left continues in the next block.
+    /// Words generated per block (4 KiB, in L1).
     pub const BLOCK_WORDS: usize = 512;
 
     /// The stream of `Pcg64Mcg::seed_from_u64(seed)`.
@@ -88,6 +107,8 @@ impl NormalStream {
             ],
             block: [0; BLOCK],
             pos: BLOCK,
+            batch: [0.0; 2 * PAIRS],
+            bpos: 2 * PAIRS,
         }
     }
 
@@ -107,7 +128,8 @@ impl NormalStream {
         self.pos = 0;
     }
 
-    /// The next word (`Pcg64Mcg::next_u64`).
+    /// The next word (`Pcg64Mcg::next_u64`). Words and normals come from the same stream:
+    /// a word taken here is not made into normals.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
         if self.pos == BLOCK {
@@ -118,115 +140,60 @@ impl NormalStream {
         w
     }
 
-    /// `rand`'s `StandardUniform` for `f64`: 53 bits, `[0, 1)`.
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// `rand`'s `Open01` for `f64`: 52 bits, `(0, 1)`.
-    fn open01(&mut self) -> f64 {
-        let fraction = self.next_u64() >> 12;
-        f64::from_bits(fraction | (1023u64 << 52)) - (1.0 - f64::EPSILON / 2.0)
-    }
-
-    /// The ziggurat's first step from word `bits`: strip `i`, `u ∈ [−1, 1)`, `x = u·x_i`.
-    #[inline(always)]
-    fn candidate(bits: u64) -> (usize, f64, f64) {
-        let i = bits as usize & 0xff;
-        let u = f64::from_bits((bits >> 12) | (1024u64 << 52)) - 3.0;
-        (i, u, u * ZIG_NORM_X[i])
-    }
-
-    /// The rest of a draw whose first candidate (strip `i`, `u`, `x`) was rejected by the
-    /// fast test: the tail (strip 0) or the wedge test, then new candidates until one is
-    /// accepted (`rand_distr`'s loop, word for word).
-    #[cold]
-    #[inline(never)]
-    fn slow(&mut self, mut i: usize, mut u: f64, mut x: f64) -> f64 {
-        loop {
-            if i == 0 {
-                return self.tail(u);
-            }
-            if ZIG_NORM_F[i + 1] + (ZIG_NORM_F[i] - ZIG_NORM_F[i + 1]) * self.uniform()
-                < (-x * x / 2.0).exp()
-            {
-                return x;
-            }
-            (i, u, x) = Self::candidate(self.next_u64());
-            if x.abs() < ZIG_NORM_X[i + 1] {
-                return x;
-            }
-        }
-    }
-
-    /// Marsaglia's tail beyond `R`, on the side of `u`'s sign.
-    fn tail(&mut self, u: f64) -> f64 {
-        let (mut x, mut y) = (1.0f64, 0.0f64);
-        while -2.0 * y < x * x {
-            let x_ = self.open01();
-            let y_ = self.open01();
-            x = x_.ln() / ZIG_NORM_R;
-            y = y_.ln();
-        }
-        if u < 0.0 {
-            x - ZIG_NORM_R
+    /// The next [`PAIRS`] words (whole blocks are split into batches, so a batch never
+    /// straddles two blocks once the stream has been read a batch at a time).
+    fn next_words(&mut self) -> [u64; PAIRS] {
+        if self.pos + PAIRS <= BLOCK {
+            let w: [u64; PAIRS] = self.block[self.pos..self.pos + PAIRS]
+                .try_into()
+                .expect("a batch of words");
+            self.pos += PAIRS;
+            w
         } else {
-            ZIG_NORM_R - x
+            std::array::from_fn(|_| self.next_u64())
         }
     }
 
-    /// One standard normal (`rng.sample::<f64, _>(StandardNormal)`).
+    /// One standard normal.
     #[inline]
-    pub fn normal_f64(&mut self) -> f64 {
-        let (i, u, x) = Self::candidate(self.next_u64());
-        if x.abs() < ZIG_NORM_X[i + 1] {
-            x
-        } else {
-            self.slow(i, u, x)
+    pub fn normal_f32(&mut self) -> f32 {
+        if self.bpos == 2 * PAIRS {
+            let words = self.next_words();
+            pulp::Arch::new().dispatch(BoxMuller {
+                words: &words,
+                out: &mut self.batch,
+            });
+            self.bpos = 0;
         }
+        let z = self.batch[self.bpos];
+        self.bpos += 1;
+        z
     }
 
-    /// Fill `out` with standard normals (`rng.sample::<f32, _>(StandardNormal)` each).
+    /// Fill `out` with the next standard normals (whole batches are written in place).
     pub fn fill_f32(&mut self, out: &mut [f32]) {
         let mut k = 0;
-        while k < out.len() {
-            if self.pos == BLOCK {
-                self.refill();
-            }
-            // The fast path over as many words as the block holds and `out` needs (one word
-            // per output while no draw is rejected); a rejected draw leaves the loop and is
-            // finished out of line from the following words of the same block.
-            let n = (BLOCK - self.pos).min(out.len() - k);
-            let words = &self.block[self.pos..self.pos + n];
-            let dst = &mut out[k..k + n];
-            let mut rejected = None;
-            for (t, (&w, d)) in words.iter().zip(dst.iter_mut()).enumerate() {
-                let (i, u, x) = Self::candidate(w);
-                if x.abs() < ZIG_NORM_X[i + 1] {
-                    *d = x as f32;
-                } else {
-                    rejected = Some((t, i, u, x));
-                    break;
-                }
-            }
-            match rejected {
-                None => {
-                    self.pos += n;
-                    k += n;
-                }
-                Some((t, i, u, x)) => {
-                    self.pos += t + 1;
-                    out[k + t] = self.slow(i, u, x) as f32;
-                    k += t + 1;
-                }
-            }
+        while k < out.len() && self.bpos < 2 * PAIRS {
+            out[k] = self.normal_f32();
+            k += 1;
+        }
+        let mut chunks = out[k..].chunks_exact_mut(2 * PAIRS);
+        for c in &mut chunks {
+            let words = self.next_words();
+            let c: &mut [f32; 2 * PAIRS] = c.try_into().expect("a batch of normals");
+            pulp::Arch::new().dispatch(BoxMuller {
+                words: &words,
+                out: c,
+            });
+        }
+        for v in chunks.into_remainder() {
+            *v = self.normal_f32();
         }
     }
 }
 
-/// Fill `out` with standard normals for `seed`: `Pcg64Mcg::seed_from_u64(seed)`, one
-/// `rand_distr::StandardNormal` draw per pixel in row-major order (bit for bit; drawn by a
-/// [`NormalStream`]).
+/// Fill `out` with standard normals for `seed`, in row-major order of `out` whatever its
+/// memory layout (see the module documentation).
 pub fn fill_standard_normals(mut out: ArrayViewMut2<'_, f32>, seed: u64) {
     let mut stream = NormalStream::new(seed);
     match out.as_slice_mut() {
@@ -235,18 +202,117 @@ pub fn fill_standard_normals(mut out: ArrayViewMut2<'_, f32>, seed: u64) {
             for mut row in out.rows_mut() {
                 match row.as_slice_mut() {
                     Some(s) => stream.fill_f32(s),
-                    None => row.iter_mut().for_each(|v| *v = stream.normal_f64() as f32),
+                    None => row.iter_mut().for_each(|v| *v = stream.normal_f32()),
                 }
             }
         }
     }
 }
 
+/// One batch of the transform under `pulp`'s dispatch.
+struct BoxMuller<'a> {
+    words: &'a [u64; PAIRS],
+    out: &'a mut [f32; 2 * PAIRS],
+}
+
+impl pulp::WithSimd for BoxMuller<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        box_muller(self.words, self.out);
+    }
+}
+
+/// `1.5·2²³`: adding it to an `f32` in `[0, 2²²)` rounds it to an integer (ties to even)
+/// held in the low mantissa bits of the sum.
+const ROUND_F32: f32 = 12_582_912.0;
+
+/// `ln x` for a positive normal `f32` `x`: `x = m·2^e` with `m ∈ [√½, √2)`, and
+/// `ln m = 2·atanh(s)`, `s = (m − 1)/(m + 1)`, `|s| ≤ 0.1716`, by its series to `s⁹`
+/// (the next term is below 1e-9 of the sum).
+#[inline(always)]
+fn ln_f32(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) as i32) - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let big = m > std::f32::consts::SQRT_2;
+    m = if big { 0.5 * m } else { m };
+    e += i32::from(big);
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    let p = 1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0))));
+    e as f32 * std::f32::consts::LN_2 + 2.0 * s * p
+}
+
+/// `(sin 2πu, cos 2πu)` for `u ∈ [0, 1)`: `4u = q + f` with `q` an integer (exactly, by
+/// [`ROUND_F32`]) and `|f| ≤ ½`, so `2πu = q·π/2 + a` with `|a| ≤ π/4`; Taylor series of
+/// `sin a` to `a⁹` and `cos a` to `a¹⁰` (truncation below 2e-9), then the quadrant `q mod 4`
+/// swaps and negates them.
+#[inline(always)]
+fn sin_cos_turn(u: f32) -> (f32, f32) {
+    let t = 4.0 * u;
+    let tq = t + ROUND_F32;
+    let q = tq - ROUND_F32;
+    let quadrant = tq.to_bits() & 3;
+    let a = (t - q) * std::f32::consts::FRAC_PI_2;
+    let a2 = a * a;
+    let s = a
+        * (1.0
+            + a2 * (-1.0 / 6.0
+                + a2 * (1.0 / 120.0 + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362_880.0)))));
+    let c = 1.0
+        + a2 * (-0.5
+            + a2 * (1.0 / 24.0
+                + a2 * (-1.0 / 720.0 + a2 * (1.0 / 40_320.0 + a2 * (-1.0 / 3_628_800.0)))));
+    let (sv, cv) = if quadrant & 1 != 0 { (c, s) } else { (s, c) };
+    // Quadrants 2 and 3 negate the sine, 1 and 2 the cosine (the sign bit set directly).
+    let sin_sign = f32::from_bits(((quadrant & 2) << 30) | 0x3f80_0000);
+    let cos_sign = f32::from_bits((((quadrant + 1) & 2) << 30) | 0x3f80_0000);
+    (sv * sin_sign, cv * cos_sign)
+}
+
+/// The uniforms of one word (see the module documentation): `(u₁, u₂)`.
+#[inline(always)]
+fn uniforms(hi31: i32, lo24: i32) -> (f32, f32) {
+    (
+        (hi31 as f32 + 0.5) * (1.0 / 2_147_483_648.0),
+        lo24 as f32 * (1.0 / 16_777_216.0),
+    )
+}
+
+/// The Box–Muller transform of one word, for tests and references: `(z₁, z₂)`.
+pub fn box_muller_pair(word: u64) -> (f32, f32) {
+    let mut out = [0.0f32; 2 * PAIRS];
+    let mut words = [0u64; PAIRS];
+    words[0] = word;
+    box_muller(&words, &mut out);
+    (out[0], out[PAIRS])
+}
+
+#[inline(always)]
+fn box_muller(words: &[u64; PAIRS], out: &mut [f32; 2 * PAIRS]) {
+    // The two bit fields as 32-bit integers first, so that the transform runs eight lanes
+    // wide.
+    let mut hi = [0i32; PAIRS];
+    let mut lo = [0i32; PAIRS];
+    for k in 0..PAIRS {
+        hi[k] = (words[k] >> 33) as i32;
+        lo[k] = ((words[k] as u32) >> 8) as i32;
+    }
+    let (cos_out, sin_out) = out.split_at_mut(PAIRS);
+    for k in 0..PAIRS {
+        let (u1, u2) = uniforms(hi[k], lo[k]);
+        let r = (-2.0 * ln_f32(u1)).sqrt();
+        let (s, c) = sin_cos_turn(u2);
+        cos_out[k] = r * c;
+        sin_out[k] = r * s;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, RngCore};
-    use rand_distr::StandardNormal;
+    use rand::RngCore;
     use rand_pcg::Pcg64Mcg;
 
     #[test]
@@ -261,44 +327,37 @@ mod tests {
     }
 
     #[test]
-    fn normals_are_rand_distr_standard_normal() {
-        // Lengths around the block size, and an image's worth (thousands of wedge and
-        // dozens of tail draws).
-        for (seed, len) in [
-            (0u64, 1usize),
-            (1, 511),
-            (2, 512),
-            (3, 513),
-            (4, 1537),
-            (5, 52_900),
-        ] {
-            let mut ours = vec![0.0f32; len];
-            NormalStream::new(seed).fill_f32(&mut ours);
-            let mut rng = Pcg64Mcg::seed_from_u64(seed);
-            for (k, v) in ours.iter().enumerate() {
-                let want: f32 = rng.sample(StandardNormal);
-                assert_eq!(v.to_bits(), want.to_bits(), "seed {seed}, draw {k}");
-            }
-        }
-        let mut s = NormalStream::new(9);
-        let mut rng = Pcg64Mcg::seed_from_u64(9);
-        for k in 0..20_000 {
-            let want: f64 = rng.sample(StandardNormal);
-            assert_eq!(s.normal_f64().to_bits(), want.to_bits(), "draw {k}");
+    fn split_fills_continue_the_stream() {
+        let mut whole = vec![0.0f32; 3000];
+        NormalStream::new(11).fill_f32(&mut whole);
+        for cuts in [[700usize, 701], [1, 2], [127, 128], [128, 2999], [0, 0]] {
+            let mut parts = vec![0.0f32; 3000];
+            let mut s = NormalStream::new(11);
+            let (a, rest) = parts.split_at_mut(cuts[0]);
+            s.fill_f32(a);
+            let (b, c) = rest.split_at_mut(cuts[1] - cuts[0]);
+            s.fill_f32(b);
+            s.fill_f32(c);
+            assert_eq!(whole, parts, "cuts {cuts:?}");
+            let mut one = NormalStream::new(11);
+            let singles: Vec<f32> = (0..3000).map(|_| one.normal_f32()).collect();
+            assert_eq!(whole, singles);
         }
     }
 
     #[test]
-    fn split_fills_continue_the_stream() {
-        let mut whole = vec![0.0f32; 3000];
-        NormalStream::new(11).fill_f32(&mut whole);
-        let mut parts = vec![0.0f32; 3000];
-        let mut s = NormalStream::new(11);
-        let (a, rest) = parts.split_at_mut(700);
-        s.fill_f32(a);
-        let (b, c) = rest.split_at_mut(1);
-        s.fill_f32(b);
-        s.fill_f32(c);
-        assert_eq!(whole, parts);
+    fn batches_are_the_transform_of_the_words_in_order() {
+        let mut words = Pcg64Mcg::seed_from_u64(3);
+        let mut z = vec![0.0f32; 5 * 2 * PAIRS];
+        NormalStream::new(3).fill_f32(&mut z);
+        for batch in z.chunks_exact(2 * PAIRS) {
+            for k in 0..PAIRS {
+                let (c, s) = box_muller_pair(words.next_u64());
+                assert_eq!(
+                    (batch[k].to_bits(), batch[PAIRS + k].to_bits()),
+                    (c.to_bits(), s.to_bits())
+                );
+            }
+        }
     }
 }

@@ -20,7 +20,8 @@ use crate::space::ParamSpace;
 use dgmn_optics::{
     AiryOptions, ConvWork, DefocusMixture, FftConvolver, Kernel, MotionModel, Spectrum,
     Supersample, airy_kernel_with, compose, convolve_sparse_into, defocus_kernel, fill_airy,
-    fill_motion, gaussian_profile_into, max_motion_kernel_size, motion_kernel, motion_kernel_size,
+    fill_motion, gaussian_profile_into, max_motion_kernel_extent, max_motion_kernel_size,
+    motion_kernel, motion_kernel_size,
 };
 use ndarray::{Array2, ArrayView2, Axis, Slice};
 use serde::{Deserialize, Serialize};
@@ -163,6 +164,9 @@ pub struct Renderer {
     max_kd: usize,
     max_gk: usize,
     max_mv: usize,
+    /// Largest `(rows, columns)` band of a motion kernel in the ranges (the grid is planned
+    /// axis by axis from it).
+    max_mv_band: (usize, usize),
 }
 
 impl Renderer {
@@ -221,8 +225,16 @@ impl Renderer {
             },
             bytes,
         )?;
-        let cmax = max_kd + max_gk + max_mv - 2;
-        let conv = FftConvolver::new(h, w, cmax, cmax)?;
+        // Each axis is padded for the largest composite kernel along it: a line along θ
+        // needs k_v·|sin θ| rows and k_v·|cos θ| columns, so a narrow range of flight
+        // directions gets a narrower grid across the flight.
+        let max_mv_band = max_motion_kernel_extent(ranges.kv[1], ranges.theta, options.motion)?;
+        let conv = FftConvolver::new(
+            h,
+            w,
+            max_kd + max_gk + max_mv_band.0 - 2,
+            max_kd + max_gk + max_mv_band.1 - 2,
+        )?;
         let ideal_spec = conv.new_spectrum();
         Ok(Self {
             h,
@@ -234,6 +246,7 @@ impl Renderer {
             max_kd,
             max_gk,
             max_mv,
+            max_mv_band,
         })
     }
 
@@ -455,20 +468,48 @@ impl Renderer {
                     .slice_axis_mut(Axis(0), Slice::from(0..n))
                     .slice_axis_move(Axis(1), Slice::from(0..n));
                 fill_motion(mot, p.kv, p.theta, self.options.motion)?;
-                let mot = s
+                // The band of rows and columns that holds the line (centred): the rest of
+                // the square is zero and is left out, so the kernel fits the grid planned
+                // axis by axis.
+                let c = n / 2;
+                let (mut nnz, mut hr, mut hc) = (0usize, 0usize, 0usize);
+                let square = s
                     .motion
                     .slice_axis(Axis(0), Slice::from(0..n))
                     .slice_axis_move(Axis(1), Slice::from(0..n));
-                let nnz = mot.iter().filter(|v| **v != 0.0).count();
+                for ((i, j), v) in square.indexed_iter() {
+                    if *v != 0.0 {
+                        nnz += 1;
+                        hr = hr.max(i.abs_diff(c));
+                        hc = hc.max(j.abs_diff(c));
+                    }
+                }
+                let (mr, mc) = (2 * hr + 1, 2 * hc + 1);
+                if mr > self.max_mv_band.0 || mc > self.max_mv_band.1 {
+                    return Err(DegradeError::MotionBandTooLarge {
+                        kv: p.kv,
+                        theta: p.theta,
+                        rows: mr,
+                        cols: mc,
+                        max_rows: self.max_mv_band.0,
+                        max_cols: self.max_mv_band.1,
+                        theta_lo: self.ranges.theta[0],
+                        theta_hi: self.ranges.theta[1],
+                    });
+                }
+                let mot = s
+                    .motion
+                    .slice_axis(Axis(0), Slice::from(c - hr..c + hr + 1))
+                    .slice_axis_move(Axis(1), Slice::from(c - hc..c + hc + 1));
                 if nnz * p.kd * p.kd <= SPARSE_COMPOSE_MAX_MACS {
-                    let m = p.kd + n - 1;
+                    let (m_r, m_c) = (p.kd + mr - 1, p.kd + mc - 1);
                     let dv =
-                        s.dv.slice_axis_mut(Axis(0), Slice::from(0..m))
-                            .slice_axis_move(Axis(1), Slice::from(0..m));
+                        s.dv.slice_axis_mut(Axis(0), Slice::from(0..m_r))
+                            .slice_axis_move(Axis(1), Slice::from(0..m_c));
                     convolve_sparse_into(airy, mot, dv)?;
                     let dv =
-                        s.dv.slice_axis(Axis(0), Slice::from(0..m))
-                            .slice_axis_move(Axis(1), Slice::from(0..m));
+                        s.dv.slice_axis(Axis(0), Slice::from(0..m_r))
+                            .slice_axis_move(Axis(1), Slice::from(0..m_c));
                     self.conv.kernel_spectrum(dv, &mut s.work, &mut s.spec)?;
                 } else {
                     self.conv.kernel_spectrum(airy, &mut s.work, &mut s.spec)?;

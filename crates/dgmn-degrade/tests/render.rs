@@ -27,31 +27,75 @@ fn max_abs_diff(a: &Array2<f32>, b: &Array2<f32>) -> f32 {
 #[test]
 fn noise_free_render_equals_direct_convolution_with_composite_psf() {
     let ideal = droplet(40, 36);
+    // A θ range around 33° (a grid planned narrower across the flight) and all directions.
+    let mut grids: Vec<(usize, usize)> = Vec::new();
+    for theta in [[25.0, 40.0], [0.0, 180.0]] {
+        let ranges = ParamRanges {
+            kd: [11, 21],
+            gk: [11, 15],
+            kv: [5.0, 30.0],
+            theta,
+            ..ParamRanges::table3()
+        };
+        let r = Renderer::new(ideal.view(), &ranges, RenderOptions::default()).unwrap();
+        grids.push(r.fft_dim());
+        let mut s = r.scratch();
+        let mut out = Array2::zeros((40, 36));
+        for model in Model::ALL {
+            let p = DgmnParams {
+                na: 0.1,
+                kd: 15,
+                ks: 0.3,
+                gk: 13,
+                gs: 1.7,
+                kv: 7.5,
+                theta: 33.0,
+            };
+            r.render(&p, model, None, &mut s, &mut out).unwrap();
+            let psf = r.psf(&p, model).unwrap();
+            let direct = convolve_direct(ideal.view(), psf.view()).unwrap();
+            let d = max_abs_diff(&out, &direct);
+            assert!(d < 3e-5, "{model}: max diff {d}");
+        }
+    }
+    // Lines at 25°–40° span fewer rows than columns: fewer grid rows than for all angles.
+    assert!(
+        grids[0].0 < grids[1].0 && grids[0].1 == grids[1].1,
+        "{grids:?}"
+    );
+}
+
+#[test]
+fn a_flight_angle_outside_the_planned_range_is_refused_by_name() {
+    let ideal = droplet(64, 64);
     let ranges = ParamRanges {
-        kd: [11, 21],
-        gk: [11, 15],
-        kv: [5.0, 9.0],
+        kv: [5.0, 30.0],
+        theta: [85.0, 95.0],
         ..ParamRanges::table3()
     };
     let r = Renderer::new(ideal.view(), &ranges, RenderOptions::default()).unwrap();
     let mut s = r.scratch();
-    let mut out = Array2::zeros((40, 36));
-    for model in Model::ALL {
-        let p = DgmnParams {
-            na: 0.1,
-            kd: 15,
-            ks: 0.3,
-            gk: 13,
-            gs: 1.7,
-            kv: 7.5,
-            theta: 33.0,
-        };
-        r.render(&p, model, None, &mut s, &mut out).unwrap();
-        let psf = r.psf(&p, model).unwrap();
-        let direct = convolve_direct(ideal.view(), psf.view()).unwrap();
-        let d = max_abs_diff(&out, &direct);
-        assert!(d < 3e-5, "{model}: max diff {d}");
-    }
+    let mut out = Array2::zeros((64, 64));
+    let p = DgmnParams {
+        kv: 30.0,
+        theta: 90.0,
+        ..DgmnParams::default()
+    };
+    r.render(&p, Model::Dgmn, None, &mut s, &mut out).unwrap();
+    // Horizontal: 31 columns where the plan holds a few.
+    let sideways = DgmnParams { theta: 0.0, ..p };
+    let e = r
+        .render(&sideways, Model::Dgmn, None, &mut s, &mut out)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("theta = 0°") && e.contains("85°–95°"), "{e}");
+    // Short enough to fit the planned band at any angle: rendered.
+    let short = DgmnParams {
+        kv: 1.0,
+        ..sideways
+    };
+    r.render(&short, Model::Dgmn, None, &mut s, &mut out)
+        .unwrap();
 }
 
 #[test]

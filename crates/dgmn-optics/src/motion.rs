@@ -126,6 +126,89 @@ pub fn max_motion_kernel_size(kv: f64, model: MotionModel) -> Result<usize> {
     motion_kernel_size(kv, 0.0, model)
 }
 
+/// `2·(⌈ext⌉ + 1) + 1`: the odd side that holds a half-extent `ext` plus one pixel of
+/// margin for the bilinear splat (the rule of [`motion_kernel_size`]).
+fn band(ext: f64) -> usize {
+    2 * ((ext - 1e-9).ceil().max(0.0) as usize + 1) + 1
+}
+
+/// `(rows, columns)` of the band of the motion kernel that can hold non-zero values, both
+/// odd and centred on the kernel centre, for planning FFT grids axis by axis: a line at
+/// angle θ spans `k_v·|sin θ|` rows and `k_v·|cos θ|` columns (each with the one-pixel
+/// margin of [`motion_kernel_size`], which is the larger of the two). `Literal` kernels
+/// fill their square.
+///
+/// # Errors
+/// As [`motion_kernel_size`].
+pub fn motion_kernel_extent(kv: f64, theta_deg: f64, model: MotionModel) -> Result<(usize, usize)> {
+    let n = motion_kernel_size(kv, theta_deg, model)?;
+    Ok(match model {
+        MotionModel::Line => {
+            let t = theta_deg.to_radians();
+            (
+                band(0.5 * kv * t.sin().abs()).min(n),
+                band(0.5 * kv * t.cos().abs()).min(n),
+            )
+        }
+        MotionModel::Literal => (n, n),
+    })
+}
+
+/// The largest [`motion_kernel_extent`] for lengths up to `kv` and angles in
+/// `theta_deg = [lo, hi]` (degrees, `lo ≤ hi`): `|sin θ|` and `|cos θ|` are maximised over
+/// the interval (1 where it holds a multiple of 90° at which they peak), with a margin of
+/// 1e-12 for the rounding of `sin` and `cos`.
+///
+/// # Errors
+/// As [`motion_kernel_size`]; a reversed or non-finite interval.
+pub fn max_motion_kernel_extent(
+    kv: f64,
+    theta_deg: [f64; 2],
+    model: MotionModel,
+) -> Result<(usize, usize)> {
+    let [lo, hi] = theta_deg;
+    check_motion_args(kv, lo)?;
+    check_motion_args(kv, hi)?;
+    if lo > hi {
+        return Err(OpticsError::InvalidParameter {
+            name: "theta",
+            value: lo,
+            reason: "range start must not exceed its end",
+        });
+    }
+    let n = max_motion_kernel_size(kv, model)?;
+    if model == MotionModel::Literal {
+        return Ok((n, n));
+    }
+    // Multiples of 90° inside [lo, hi]: odd ones are peaks of |sin|, even ones of |cos|.
+    let (mut peak_sin, mut peak_cos) = (false, false);
+    let first = (lo / 90.0).ceil();
+    let mut k = first;
+    while k * 90.0 <= hi && k < first + 2.0 {
+        if (k as i64).rem_euclid(2) == 1 {
+            peak_sin = true;
+        } else {
+            peak_cos = true;
+        }
+        k += 1.0;
+    }
+    let (tl, th) = (lo.to_radians(), hi.to_radians());
+    let sin_max = if peak_sin {
+        1.0
+    } else {
+        (tl.sin().abs().max(th.sin().abs()) + 1e-12).min(1.0)
+    };
+    let cos_max = if peak_cos {
+        1.0
+    } else {
+        (tl.cos().abs().max(th.cos().abs()) + 1e-12).min(1.0)
+    };
+    Ok((
+        band(0.5 * kv * sin_max).min(n),
+        band(0.5 * kv * cos_max).min(n),
+    ))
+}
+
 /// The motion kernel `V` for length `kv` pixels and flight angle
 /// `theta_deg` (degrees; 0 = +x, 90 = +y).
 ///

@@ -272,3 +272,69 @@ fn default_mixture_weights_are_sphere_slab_volumes() {
         assert!((s - e).abs() < 1e-12, "{s} vs {e}");
     }
 }
+
+/// Half-extents of the non-zero rows and columns of a kernel around its centre.
+fn nonzero_band(k: &Kernel) -> (usize, usize) {
+    let a = k.array();
+    let c = a.nrows() / 2;
+    let (mut hr, mut hc) = (0, 0);
+    for ((i, j), v) in a.indexed_iter() {
+        if *v != 0.0 {
+            hr = hr.max(i.abs_diff(c));
+            hc = hc.max(j.abs_diff(c));
+        }
+    }
+    (2 * hr + 1, 2 * hc + 1)
+}
+
+#[test]
+fn motion_band_holds_the_line_and_the_plan_holds_every_band() {
+    // Ranges of flight angles, including ones across 0°, 90° and 180° and negative angles.
+    let ranges = [
+        [80.0, 100.0],
+        [88.0, 92.0],
+        [0.0, 180.0],
+        [-10.0, 10.0],
+        [25.0, 40.0],
+        [170.0, 200.0],
+        [90.0, 90.0],
+        [-95.0, -85.0],
+    ];
+    for range in ranges {
+        for kv_max in [0.0, 0.4, 3.0, 17.5, 40.0, 44.0, 120.0] {
+            let (pr, pc) = max_motion_kernel_extent(kv_max, range, MotionModel::Line).unwrap();
+            let n = max_motion_kernel_size(kv_max, MotionModel::Line).unwrap();
+            assert!(pr % 2 == 1 && pc % 2 == 1 && pr <= n && pc <= n);
+            for i in 0..=40 {
+                let theta = range[0] + (range[1] - range[0]) * i as f64 / 40.0;
+                for kv in [kv_max, 0.61 * kv_max, 0.0] {
+                    let k = motion_kernel(kv, theta, MotionModel::Line).unwrap();
+                    let (br, bc) = nonzero_band(&k);
+                    let (er, ec) = motion_kernel_extent(kv, theta, MotionModel::Line).unwrap();
+                    assert!(
+                        br <= er && bc <= ec,
+                        "kv {kv} θ {theta}: band {br}×{bc}, extent {er}×{ec}"
+                    );
+                    assert!(
+                        er <= pr && ec <= pc,
+                        "kv {kv} θ {theta}: extent {er}×{ec}, plan {pr}×{pc} for {range:?}"
+                    );
+                }
+            }
+        }
+    }
+    // A vertical 40-px line needs all its rows but a few columns; sideways the reverse.
+    let (r, c) = max_motion_kernel_extent(40.0, [88.0, 92.0], MotionModel::Line).unwrap();
+    assert_eq!((r, c), (43, 5));
+    let (r, c) = max_motion_kernel_extent(40.0, [-2.0, 2.0], MotionModel::Line).unwrap();
+    assert_eq!((r, c), (5, 43));
+    // The literal wedge fills its square; a reversed or non-finite range is refused.
+    let n = max_motion_kernel_size(35.0, MotionModel::Literal).unwrap();
+    assert_eq!(
+        max_motion_kernel_extent(35.0, [80.0, 100.0], MotionModel::Literal).unwrap(),
+        (n, n)
+    );
+    assert!(max_motion_kernel_extent(10.0, [100.0, 80.0], MotionModel::Line).is_err());
+    assert!(max_motion_kernel_extent(10.0, [f64::NAN, 80.0], MotionModel::Line).is_err());
+    assert!(max_motion_kernel_extent(10.0, [0.0, f64::INFINITY], MotionModel::Line).is_err());
+}

@@ -176,6 +176,11 @@ impl FolderPlanner {
         self.planner.max_kernels()
     }
 
+    /// The flight angles any sample can have ([`Planner::theta_range`]).
+    pub fn theta_range(&self) -> [f64; 2] {
+        self.planner.theta_range()
+    }
+
     /// The plan of sample `index`.
     ///
     /// # Errors
@@ -285,7 +290,15 @@ impl FolderGenerator {
     pub fn new(planner: &FolderPlanner) -> Result<Self, SynthError> {
         let c = planner.config();
         let (kd, gk, kv) = planner.max_kernels();
-        let renderer = SampleRenderer::new(c.size, c.size, kd, gk, kv, c.render.clone())?;
+        let renderer = SampleRenderer::new(
+            c.size,
+            c.size,
+            kd,
+            gk,
+            kv,
+            planner.theta_range(),
+            c.render.clone(),
+        )?;
         Ok(FolderGenerator {
             renderer,
             model: c.model,

@@ -26,7 +26,15 @@ impl Generator {
     pub fn new(planner: &Planner) -> Result<Self, SynthError> {
         let c = planner.config();
         let (kd, gk, kv) = planner.max_kernels();
-        let renderer = SampleRenderer::new(c.size, c.size, kd, gk, kv, c.render.clone())?;
+        let renderer = SampleRenderer::new(
+            c.size,
+            c.size,
+            kd,
+            gk,
+            kv,
+            planner.theta_range(),
+            c.render.clone(),
+        )?;
         Ok(Generator {
             renderer,
             model: c.model,

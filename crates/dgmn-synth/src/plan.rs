@@ -62,6 +62,7 @@ pub struct Planner {
     centres_x: Vec<Vec<f64>>,
     droplet: RandomDropletConfig,
     max_kernels: (usize, usize, f64),
+    theta_range: [f64; 2],
 }
 
 impl Planner {
@@ -100,16 +101,27 @@ impl Planner {
                 *c = c.max((v + half).min(BOX_HI));
             }
         }
+        let mut low = vec![BOX_HI; space.dim()];
+        for x in &centres_x {
+            for (c, &v) in low.iter_mut().zip(x) {
+                *c = c.min((v - half).max(BOX_LO));
+            }
+        }
         let top = space
             .decode(&corner)
             .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))?;
+        let bottom = space
+            .decode(&low)
+            .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))?;
         let max_kernels = (top.kd, top.gk, top.kv);
+        let theta_range = [bottom.theta.min(top.theta), bottom.theta.max(top.theta)];
         Ok(Planner {
             config,
             space,
             centres_x,
             droplet,
             max_kernels,
+            theta_range,
         })
     }
 
@@ -128,6 +140,13 @@ impl Planner {
     /// keeps the FFT grid as small as the dataset allows).
     pub fn max_kernels(&self) -> (usize, usize, f64) {
         self.max_kernels
+    }
+
+    /// The flight angles, degrees, any sample of this dataset can have (the lower and upper
+    /// corners of the jitter envelope): the renderers plan each axis of the FFT grid for the
+    /// motion kernels of these directions.
+    pub fn theta_range(&self) -> [f64; 2] {
+        self.theta_range
     }
 
     /// The plan of sample `index`.

@@ -39,22 +39,26 @@ impl std::fmt::Debug for SampleRenderer {
 
 impl SampleRenderer {
     /// Plan for `h × w` images and kernels up to `max_kd`, `max_gk` and a
-    /// motion length `max_kv` (any angle).
+    /// motion length `max_kv` at flight angles in `theta` (degrees; `[0, 180]` for any
+    /// direction).
     ///
     /// # Errors
-    /// Empty size, even kernel sizes, invalid options.
+    /// Empty size, even kernel sizes, a reversed or non-finite angle range, invalid
+    /// options.
     pub fn new(
         h: usize,
         w: usize,
         max_kd: usize,
         max_gk: usize,
         max_kv: f64,
+        theta: [f64; 2],
         options: RenderOptions,
     ) -> Result<Self, SynthError> {
         let ranges = ParamRanges {
             kd: [1, max_kd],
             gk: [1, max_gk],
             kv: [0.0, max_kv],
+            theta,
             ..ParamRanges::table3()
         };
         let renderer = Renderer::planned(h, w, &ranges, options).map_err(err)?;

@@ -36,14 +36,18 @@ fn config(centres: Vec<Centre>) -> SynthConfig {
 fn sample_renderer_matches_the_degrade_renderer_bit_for_bit() {
     let planner = Planner::new(config(vec![centre("a", 0.1, 31, 31)])).unwrap();
     let (kd, gk, kv) = planner.max_kernels();
-    let mut ours = SampleRenderer::new(96, 96, kd, gk, kv, RenderOptions::default()).unwrap();
+    let theta = planner.theta_range();
+    let mut ours =
+        SampleRenderer::new(96, 96, kd, gk, kv, theta, RenderOptions::default()).unwrap();
     let mut ranges = ParamRanges::table3();
     ranges.kd[1] = kd;
     ranges.gk[1] = gk;
     ranges.kv = [ranges.kv[0].min(kv), kv];
+    ranges.theta = theta;
     for model in [Model::Dgmn, Model::M1] {
         for i in [0u64, 7, 3] {
             let plan = planner.plan(i).unwrap();
+            assert!((theta[0]..=theta[1]).contains(&plan.params.theta));
             let ideal = dgmn_droplet::render_ideal(&plan.droplet).unwrap();
             let reference = Renderer::new(ideal.view(), &ranges, RenderOptions::default()).unwrap();
             assert_eq!(reference.fft_dim(), ours.fft_dim());
@@ -177,4 +181,34 @@ fn bad_settings_are_clear_errors() {
             .to_string()
             .contains("--fits")
     );
+}
+
+#[test]
+fn a_sideways_flight_far_from_table_3_angles_renders() {
+    // Flight along +x (θ around 0°, like the photographs x1–x9), ranges to match: the grid
+    // is planned for this θ envelope, not Table 3's 80°–100°, so every sample renders.
+    let mut c = centre("sideways", 0.1, 31, 31);
+    c.params.theta = 0.0;
+    c.params.kv = 45.0;
+    let mut cfg = config(vec![c]);
+    cfg.ranges = ParamRanges::table3().with_theta(-10.0, 10.0);
+    cfg.jitter = 0.3;
+    let planner = Planner::new(cfg).unwrap();
+    let [lo, hi] = planner.theta_range();
+    assert!(
+        lo < 0.0 && hi > 0.0 && lo >= -10.0 && hi <= 10.0,
+        "{lo} {hi}"
+    );
+    let mut g = Generator::new(&planner).unwrap();
+    let (gr, gc) = g.fft_dim();
+    assert!(
+        gc > gr,
+        "a horizontal streak needs the wider grid across columns: {gr}×{gc}"
+    );
+    for i in 0..20 {
+        let plan = planner.plan(i).unwrap();
+        assert!((lo..=hi).contains(&plan.params.theta));
+        let (_, degraded) = g.generate(&plan).unwrap();
+        assert!(degraded.iter().all(|v| v.is_finite()));
+    }
 }

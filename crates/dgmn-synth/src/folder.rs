@@ -289,16 +289,7 @@ impl FolderGenerator {
     /// Invalid render options or kernel sizes.
     pub fn new(planner: &FolderPlanner) -> Result<Self, SynthError> {
         let c = planner.config();
-        let (kd, gk, kv) = planner.max_kernels();
-        let renderer = SampleRenderer::new(
-            c.size,
-            c.size,
-            kd,
-            gk,
-            kv,
-            planner.theta_range(),
-            c.render.clone(),
-        )?;
+        let renderer = SampleRenderer::for_planner(&planner.planner)?;
         Ok(FolderGenerator {
             renderer,
             model: c.model,

@@ -25,16 +25,7 @@ impl Generator {
     /// Invalid render options or kernel sizes.
     pub fn new(planner: &Planner) -> Result<Self, SynthError> {
         let c = planner.config();
-        let (kd, gk, kv) = planner.max_kernels();
-        let renderer = SampleRenderer::new(
-            c.size,
-            c.size,
-            kd,
-            gk,
-            kv,
-            planner.theta_range(),
-            c.render.clone(),
-        )?;
+        let renderer = SampleRenderer::for_planner(planner)?;
         Ok(Generator {
             renderer,
             model: c.model,

@@ -66,6 +66,26 @@ impl SampleRenderer {
         Ok(SampleRenderer { renderer, scratch })
     }
 
+    /// [`SampleRenderer::new`] for `planner`'s image size, largest kernels
+    /// ([`crate::Planner::max_kernels`]), θ envelope ([`crate::Planner::theta_range`]) and
+    /// render options.
+    ///
+    /// # Errors
+    /// As [`SampleRenderer::new`].
+    pub fn for_planner(planner: &crate::Planner) -> Result<Self, SynthError> {
+        let c = planner.config();
+        let (kd, gk, kv) = planner.max_kernels();
+        Self::new(
+            c.size,
+            c.size,
+            kd,
+            gk,
+            kv,
+            planner.theta_range(),
+            c.render.clone(),
+        )
+    }
+
     /// The padded FFT grid.
     pub fn fft_dim(&self) -> (usize, usize) {
         self.renderer.fft_dim()

@@ -181,17 +181,17 @@ pub fn max_motion_kernel_extent(
         return Ok((n, n));
     }
     // Multiples of 90° inside [lo, hi]: odd ones are peaks of |sin|, even ones of |cos|.
-    let (mut peak_sin, mut peak_cos) = (false, false);
-    let first = (lo / 90.0).ceil();
-    let mut k = first;
-    while k * 90.0 <= hi && k < first + 2.0 {
-        if (k as i64).rem_euclid(2) == 1 {
-            peak_sin = true;
-        } else {
-            peak_cos = true;
-        }
-        k += 1.0;
-    }
+    // A range of half a turn or more holds both; otherwise its start is reduced to
+    // [0°, 180°) (exactly: `rem_euclid` of floats is exact) and the multiples below 360°
+    // are looked at, with no loop over the range (any finite angle answers at once).
+    let (peak_sin, peak_cos) = if hi - lo >= 180.0 {
+        (true, true)
+    } else {
+        let l = lo.rem_euclid(180.0);
+        let h = l + (hi - lo);
+        let has = |m: f64| l <= m && m <= h;
+        (has(90.0) || has(270.0), l == 0.0 || has(180.0))
+    };
     let (tl, th) = (lo.to_radians(), hi.to_radians());
     let sin_max = if peak_sin {
         1.0

@@ -334,6 +334,28 @@ fn motion_band_holds_the_line_and_the_plan_holds_every_band() {
         max_motion_kernel_extent(35.0, [80.0, 100.0], MotionModel::Literal).unwrap(),
         (n, n)
     );
+    // Absurd but finite angles answer at once, and a range of half a turn holds both peaks.
+    let n40 = max_motion_kernel_size(40.0, MotionModel::Line).unwrap();
+    for range in [
+        [1e18, 1e18 + 1e3],
+        [-1e300, 1e300],
+        [1e300, 1e300],
+        [3.0, 183.0],
+    ] {
+        let (r, c) = max_motion_kernel_extent(40.0, range, MotionModel::Line).unwrap();
+        assert!(
+            r <= n40 && c <= n40 && r % 2 == 1 && c % 2 == 1,
+            "{range:?}"
+        );
+        if range[1] - range[0] >= 180.0 {
+            assert_eq!((r, c), (n40, n40), "{range:?}");
+        }
+    }
+    // 360° + 88° to 360° + 92° is the same direction as 88°–92°.
+    assert_eq!(
+        max_motion_kernel_extent(40.0, [448.0, 452.0], MotionModel::Line).unwrap(),
+        (43, 5)
+    );
     assert!(max_motion_kernel_extent(10.0, [100.0, 80.0], MotionModel::Line).is_err());
     assert!(max_motion_kernel_extent(10.0, [f64::NAN, 80.0], MotionModel::Line).is_err());
     assert!(max_motion_kernel_extent(10.0, [0.0, f64::INFINITY], MotionModel::Line).is_err());

@@ -271,22 +271,27 @@ fn sin_cos_turn(u: f32) -> (f32, f32) {
     (sv * sin_sign, cv * cos_sign)
 }
 
-/// The uniforms of one word (see the module documentation): `(u₁, u₂)`.
+/// The pair of one word's two bit fields (see the module documentation): `(z₁, z₂)`.
 #[inline(always)]
-fn uniforms(hi31: i32, lo24: i32) -> (f32, f32) {
-    (
-        (hi31 as f32 + 0.5) * (1.0 / 2_147_483_648.0),
-        lo24 as f32 * (1.0 / 16_777_216.0),
-    )
+fn pair(hi31: i32, lo24: i32) -> (f32, f32) {
+    let u1 = (hi31 as f32 + 0.5) * (1.0 / 2_147_483_648.0);
+    let u2 = lo24 as f32 * (1.0 / 16_777_216.0);
+    let r = (-2.0 * ln_f32(u1)).sqrt();
+    let (s, c) = sin_cos_turn(u2);
+    (r * c, r * s)
 }
 
-/// The Box–Muller transform of one word, for tests and references: `(z₁, z₂)`.
+/// The top 31 bits and the 24 bits below bit 32 of a word.
+#[inline(always)]
+fn fields(word: u64) -> (i32, i32) {
+    ((word >> 33) as i32, ((word as u32) >> 8) as i32)
+}
+
+/// The Box–Muller transform of one word, for tests and references: `(z₁, z₂)`, the very
+/// operations of a batch.
 pub fn box_muller_pair(word: u64) -> (f32, f32) {
-    let mut out = [0.0f32; 2 * PAIRS];
-    let mut words = [0u64; PAIRS];
-    words[0] = word;
-    box_muller(&words, &mut out);
-    (out[0], out[PAIRS])
+    let (hi, lo) = fields(word);
+    pair(hi, lo)
 }
 
 #[inline(always)]
@@ -296,16 +301,11 @@ fn box_muller(words: &[u64; PAIRS], out: &mut [f32; 2 * PAIRS]) {
     let mut hi = [0i32; PAIRS];
     let mut lo = [0i32; PAIRS];
     for k in 0..PAIRS {
-        hi[k] = (words[k] >> 33) as i32;
-        lo[k] = ((words[k] as u32) >> 8) as i32;
+        (hi[k], lo[k]) = fields(words[k]);
     }
     let (cos_out, sin_out) = out.split_at_mut(PAIRS);
     for k in 0..PAIRS {
-        let (u1, u2) = uniforms(hi[k], lo[k]);
-        let r = (-2.0 * ln_f32(u1)).sqrt();
-        let (s, c) = sin_cos_turn(u2);
-        cos_out[k] = r * c;
-        sin_out[k] = r * s;
+        (cos_out[k], sin_out[k]) = pair(hi[k], lo[k]);
     }
 }
 

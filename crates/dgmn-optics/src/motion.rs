@@ -111,8 +111,7 @@ pub fn motion_kernel_size(kv: f64, theta_deg: f64, model: MotionModel) -> Result
     Ok(match model {
         MotionModel::Line => {
             let t = theta_deg.to_radians();
-            let ext = 0.5 * kv * t.cos().abs().max(t.sin().abs());
-            2 * ((ext - 1e-9).ceil().max(0.0) as usize + 1) + 1
+            band(0.5 * kv * t.cos().abs().max(t.sin().abs()))
         }
         MotionModel::Literal => round_to_odd(kv),
     })

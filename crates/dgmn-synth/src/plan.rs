@@ -92,27 +92,26 @@ impl Planner {
         droplet
             .validate()
             .map_err(|e| SynthError::Settings(format!("droplet generator: {e}")))?;
-        // The largest kernels any sample can have: decoding is monotone in
-        // every coordinate, so the upper corner of the jitter envelope.
+        // The largest kernels and the flight angles any sample can have: decoding is
+        // monotone in every coordinate, so the corners of the jitter envelope.
         let half = config.jitter * (BOX_HI - BOX_LO);
-        let mut corner = vec![BOX_LO; space.dim()];
-        for x in &centres_x {
-            for (c, &v) in corner.iter_mut().zip(x) {
-                *c = c.max((v + half).min(BOX_HI));
+        let corner = |side: f64| {
+            let mut c = vec![if side > 0.0 { BOX_LO } else { BOX_HI }; space.dim()];
+            for x in &centres_x {
+                for (c, &v) in c.iter_mut().zip(x) {
+                    let moved = (v + side * half).clamp(BOX_LO, BOX_HI);
+                    *c = if side > 0.0 {
+                        c.max(moved)
+                    } else {
+                        c.min(moved)
+                    };
+                }
             }
-        }
-        let mut low = vec![BOX_HI; space.dim()];
-        for x in &centres_x {
-            for (c, &v) in low.iter_mut().zip(x) {
-                *c = c.min((v - half).max(BOX_LO));
-            }
-        }
-        let top = space
-            .decode(&corner)
-            .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))?;
-        let bottom = space
-            .decode(&low)
-            .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))?;
+            space
+                .decode(&c)
+                .map_err(|e| SynthError::Settings(format!("parameter box: {e}")))
+        };
+        let (top, bottom) = (corner(1.0)?, corner(-1.0)?);
         let max_kernels = (top.kd, top.gk, top.kv);
         let theta_range = [bottom.theta.min(top.theta), bottom.theta.max(top.theta)];
         Ok(Planner {

@@ -34,11 +34,13 @@
 //! (up to 64 dimensions; one at a time beyond, with the same results).
 //! Before record version 2 of `dgmn-experiments` they were libm's `cos`/`sin`
 //! of the rounded `2πx` and `πy`, which differ from these in the last bit now
-//! and then. F6's `exp` and F7's `cos` are libm's.
+//! and then. F7's `cos(x_i/√i)` is [`dgmn_optim::trig::cos`] (fdlibm's
+//! reduction and kernels in plain arithmetic, within 1 ulp, vectorised
+//! likewise; libm's before record version 3). F6's `exp` is libm's.
 //!
 //! Evaluation allocates nothing.
 
-use dgmn_optim::trig::{cos_pi, sin_pi};
+use dgmn_optim::trig::{COS_MEDIUM_MAX, cos, cos_medium, cos_pi, sin_pi};
 use dgmn_optim::{Bounds, Objective};
 use rand::{Rng as _, SeedableRng};
 use std::fmt;
@@ -168,21 +170,33 @@ fn f8_y(z: f64) -> f64 {
     1.0 + (z + 1.0) / 4.0
 }
 
-/// The `sin`/`cos` term of F5/F6 (`cos(2π z_i)`) or F8 (`sin(π y_i)`).
+/// The `sin`/`cos` term of F5/F6 (`cos(2π z_i)`), F7 (`cos(z_i/√i)`,
+/// `i` 1-based) or F8 (`sin(π y_i)`).
 #[derive(Clone, Copy)]
 enum Trig {
     Cos2Pi,
+    Griewank,
     SinPiY,
 }
 
 impl Trig {
+    /// The term of coordinate `i` (0-based) at `z`.
     #[inline(always)]
-    fn term(self, z: f64) -> f64 {
+    fn term(self, i: usize, z: f64) -> f64 {
         match self {
             Trig::Cos2Pi => cos_pi(2.0 * z),
+            Trig::Griewank => cos(griewank_arg(i, z)),
             Trig::SinPiY => sin_pi(f8_y(z)),
         }
     }
+}
+
+/// F7's `z_i / √i` for the 0-based coordinate `i`.
+#[inline(always)]
+fn griewank_arg(i: usize, z: f64) -> f64 {
+    // Exact for any dimension below 2⁵³.
+    let k = (i + 1) as f64;
+    z / k.sqrt()
 }
 
 /// `out[i] = trig.term(z_i)` for every `i`, under `pulp`'s dispatch (the
@@ -206,15 +220,30 @@ impl pulp::WithSimd for TrigTerms<'_> {
             out,
         } = self;
         // One loop per shift case; `trig` is loop-invariant (hoisted).
+        // F7's cosine takes the branch-free `cos_medium` here; a coordinate
+        // past its range (never within F7's box) is redone below.
+        let term = |i: usize, z: f64| match trig {
+            Trig::Griewank => cos_medium(griewank_arg(i, z)),
+            t => t.term(i, z),
+        };
         match shift {
             None => {
-                for (o, &v) in out.iter_mut().zip(x) {
-                    *o = trig.term(v);
+                for (i, (o, &v)) in out.iter_mut().zip(x).enumerate() {
+                    *o = term(i, v);
                 }
             }
             Some(s) => {
-                for ((o, &v), &sv) in out.iter_mut().zip(x).zip(s) {
-                    *o = trig.term(v - sv);
+                for (i, ((o, &v), &sv)) in out.iter_mut().zip(x).zip(s).enumerate() {
+                    *o = term(i, v - sv);
+                }
+            }
+        }
+        if let Trig::Griewank = trig {
+            for (i, o) in out.iter_mut().enumerate() {
+                let z = shift.map_or(x[i], |s| x[i] - s[i]);
+                // |z/√i| ≤ |z|: only such a coordinate can be past the range.
+                if z.abs() > COS_MEDIUM_MAX {
+                    *o = trig.term(i, z);
                 }
             }
         }
@@ -224,32 +253,44 @@ impl pulp::WithSimd for TrigTerms<'_> {
 /// Evaluate `f` at `z_i = x_i − shift_i` (or `x_i`) without allocating.
 #[inline]
 fn eval_with(f: BenchFn, x: &[f64], shift: Option<&[f64]>) -> f64 {
-    use std::f64::consts::{E, PI};
     let n = x.len();
-    let z = |i: usize| match shift {
-        None => x[i],
-        Some(s) => x[i] - s[i],
-    };
-    let mut buf = [0.0; TRIG_BUF];
     let trig = match f {
         BenchFn::F5 | BenchFn::F6 => Some(Trig::Cos2Pi),
+        BenchFn::F7 => Some(Trig::Griewank),
         BenchFn::F8 => Some(Trig::SinPiY),
         _ => None,
     };
-    let pre = match trig {
-        Some(t) if n <= TRIG_BUF => {
+    // One copy of the sums per shift case and per source of the trig terms
+    // (precomputed by one vectorised loop, or computed in the sum), so that
+    // every coordinate access and term inlines into a plain loop.
+    match (trig, shift) {
+        (Some(t), _) if n <= TRIG_BUF => {
+            let mut buf = [0.0; TRIG_BUF];
             pulp::Arch::new().dispatch(TrigTerms {
                 x,
                 shift,
                 trig: t,
                 out: &mut buf[..n],
             });
-            true
+            let terms = &buf[..n];
+            match shift {
+                None => sums(f, n, |i| x[i], |i| terms[i]),
+                Some(s) => sums(f, n, |i| x[i] - s[i], |i| terms[i]),
+            }
         }
-        _ => false,
-    };
-    // The term of coordinate i: precomputed, or computed here.
-    let term = |i: usize, t: Trig| if pre { buf[i] } else { t.term(z(i)) };
+        (Some(t), None) => sums(f, n, |i| x[i], |i| t.term(i, x[i])),
+        (Some(t), Some(s)) => sums(f, n, |i| x[i] - s[i], |i| t.term(i, x[i] - s[i])),
+        (None, None) => sums(f, n, |i| x[i], |_| f64::NAN),
+        (None, Some(s)) => sums(f, n, |i| x[i] - s[i], |_| f64::NAN),
+    }
+}
+
+/// The sums of `f` over `n` coordinates `z(i)`, with `term(i)` the trig
+/// term of coordinate `i` (F5–F8; not called for F1–F4).
+#[inline(always)]
+fn sums(f: BenchFn, n: usize, z: impl Fn(usize) -> f64, term: impl Fn(usize) -> f64) -> f64 {
+    use std::f64::consts::{E, PI};
+    let term = |i: usize, _t: Trig| term(i);
     match f {
         BenchFn::F1 => (0..n).map(|i| z(i) * z(i)).sum(),
         BenchFn::F2 => {
@@ -295,7 +336,7 @@ fn eval_with(f: BenchFn, x: &[f64], shift: Option<&[f64]>) -> f64 {
             for i in 0..n {
                 let v = z(i);
                 s += v * v;
-                p *= (v / ((i + 1) as f64).sqrt()).cos();
+                p *= term(i, Trig::Griewank);
             }
             s / 4000.0 - p + 1.0
         }
@@ -484,13 +525,24 @@ mod trig_tests {
     #[test]
     fn precomputed_terms_are_the_inline_ones() {
         let mut g = rand_pcg::Pcg64Mcg::seed_from_u64(5);
-        for n in [1usize, 2, 3, 5, 8, 30, 63, 64] {
-            let x: Vec<f64> = (0..n).map(|_| g.random_range(-60.0..60.0)).collect();
+        for (n, wide) in [1usize, 2, 3, 5, 8, 30, 63, 64, 1, 30, 64]
+            .into_iter()
+            .enumerate()
+            .map(|(k, n)| (n, k >= 8))
+        {
+            let mut x: Vec<f64> = (0..n).map(|_| g.random_range(-60.0..60.0)).collect();
+            if wide {
+                // Past F7's vectorised cosine (redone with libm there), and
+                // within it.
+                x[0] = 2.5e6;
+                x[n - 1] = -1.0e7 - x[n - 1];
+                x[n / 2] = 8.0e5;
+            }
             let s: Vec<f64> = (0..n).map(|_| g.random_range(-5.0..5.0)).collect();
-            for trig in [Trig::Cos2Pi, Trig::SinPiY] {
+            for trig in [Trig::Cos2Pi, Trig::Griewank, Trig::SinPiY] {
                 for shift in [None, Some(&s[..])] {
                     let z = |i: usize| shift.map_or(x[i], |s| x[i] - s[i]);
-                    let inline: Vec<u64> = (0..n).map(|i| trig.term(z(i)).to_bits()).collect();
+                    let inline: Vec<u64> = (0..n).map(|i| trig.term(i, z(i)).to_bits()).collect();
                     let mut a = vec![0.0; n];
                     pulp::Arch::new().dispatch(TrigTerms {
                         x: &x,

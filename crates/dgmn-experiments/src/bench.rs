@@ -13,9 +13,10 @@ use std::time::Instant;
 /// Version of the record format and of the run semantics; part of every run
 /// key, so a change here never reuses old raw lines. 2: F5, F6 and F8 take
 /// their `sin`/`cos` from `dgmn_optim::trig` (every algorithm's runs on them
-/// changed); the algorithm's own revision is in the key too
+/// changed); 3: F7's `cos` is `dgmn_optim::trig::cos` instead of libm's
+/// (runs on F7 changed). The algorithm's own revision is in the key too
 /// ([`AlgoSpec::run_key`]).
-pub const RECORD_VERSION: u32 = 2;
+pub const RECORD_VERSION: u32 = 3;
 
 /// Parse algorithm names (AlgoSpec names, any case).
 ///

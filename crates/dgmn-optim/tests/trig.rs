@@ -41,3 +41,44 @@ fn within_two_ulp_of_mpmath() {
     eprintln!("trig: worst error {worst:.3} ulp (at x = {at})");
     assert!(worst <= 2.0, "worst error {worst} ulp at x = {at}");
 }
+
+#[test]
+fn cos_within_one_ulp_of_mpmath() {
+    use dgmn_optim::trig::{COS_MEDIUM_MAX, cos, cos_medium};
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/optim/cos_goldens.json"
+    );
+    let text = std::fs::read_to_string(path).expect("read the cos goldens");
+    let doc: serde_json::Value = serde_json::from_str(&text).expect("parse the cos goldens");
+    let rows = doc["rows"].as_array().expect("rows");
+    assert!(rows.len() > 4000, "only {} golden rows", rows.len());
+    let (mut worst, mut at) = (0.0f64, 0.0f64);
+    for r in rows {
+        let v: Vec<f64> = r
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap().parse().unwrap())
+            .collect();
+        let (x, want) = (v[0], v[1]);
+        assert!(x.abs() <= COS_MEDIUM_MAX);
+        let got = cos_medium(x);
+        assert_eq!(cos(x).to_bits(), got.to_bits());
+        // Relative to the value itself, also next to the zeros (the
+        // reduction keeps about 150 bits of π/2 where it cancels).
+        let e = (got - want).abs() / ulp_of(want);
+        if e > worst {
+            (worst, at) = (e, x);
+        }
+    }
+    eprintln!("cos: worst error {worst:.3} ulp (at x = {at})");
+    assert!(worst <= 1.0, "worst error {worst} ulp at x = {at}");
+    // Beyond the medium range, and the special values, libm's.
+    for x in [1e6, -3e7, 1e300, f64::MAX] {
+        assert_eq!(cos(x).to_bits(), x.cos().to_bits());
+    }
+    assert!(cos(f64::NAN).is_nan() && cos(f64::INFINITY).is_nan() && cos_medium(f64::NAN).is_nan());
+    assert_eq!(cos(0.0), 1.0);
+    assert_eq!(cos(-0.0), 1.0);
+}

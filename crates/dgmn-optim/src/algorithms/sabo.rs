@@ -245,6 +245,8 @@ impl Bits {
 /// Per-run work buffers (allocated once).
 struct Work {
     acc: Vec<f64>,
+    /// The rows of the SABO sum (non-zero signs) and their signs.
+    rows: Vec<usize>,
     signs: Vec<f64>,
     coef: Vec<f64>,
     center: Vec<f64>,
@@ -302,15 +304,21 @@ impl Sabo {
                 // instead of a 4-cycle one); it is never −0 as a float sum
                 // starting at +0 with round-to-nearest, so the conversion
                 // gives the very same bits.
+                // Only the rows with a non-zero sign enter the row sum
+                // (exactly the same sum, see `signed_row_sum`): all of
+                // them but the agent itself normally, none when every
+                // fitness ties (a collapsed population).
                 let mut c = 0i64;
-                for j in 0..n {
-                    let fj = fit[j];
+                let mut m = 0;
+                for (j, &fj) in fit.iter().enumerate() {
                     let si = i64::from(fj < fi) - i64::from(fj > fi);
                     c += si * w.bits.draw_i(rng);
-                    w.signs[j] = si as f64;
+                    w.rows[m] = j;
+                    w.signs[m] = si as f64;
+                    m += usize::from(si != 0);
                 }
                 let c = c as f64;
-                signed_row_sum(pop, &w.signs, d, &mut w.acc);
+                signed_row_sum(pop, &w.rows[..m], &w.signs[..m], d, &mut w.acc);
                 for k in 0..d {
                     let u: f64 = rng.random();
                     out[k] = xi[k] + u * (w.acc[k] - c * xi[k]) * inv_n;
@@ -613,6 +621,7 @@ impl Optimizer for Sabo {
         let schedule = budget.schedule_len(n as u64, self.evals_per_iteration());
         let mut w = Work {
             acc: vec![0.0; d],
+            rows: vec![0; n],
             signs: vec![0.0; n],
             coef: vec![0.0; d],
             center: (0..d).map(|k| bounds.center(k)).collect(),

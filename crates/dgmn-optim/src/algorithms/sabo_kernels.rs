@@ -10,10 +10,13 @@ const NB_GROUP: usize = 8;
 
 /// The population transposed (`d` rows of `np` agents, `np` = `N` rounded up
 /// to [`NB_GROUP`], padding zero), kept in step with the population row by
-/// row, for the DLH neighbourhood search.
+/// row, for the DLH neighbourhood search; with every agent's largest
+/// `|x_k|`, which bounds all distances at once (see [`Neighbours`]).
 pub(super) struct Transposed {
     data: Vec<f64>,
     np: usize,
+    /// `max_k |x_jk|` of every agent `j`.
+    amax: Vec<f64>,
 }
 
 impl Transposed {
@@ -22,6 +25,7 @@ impl Transposed {
         Self {
             data: vec![0.0; d * np],
             np,
+            amax: vec![0.0; n],
         }
     }
 
@@ -35,9 +39,41 @@ impl Transposed {
     /// Agent `j` moved to `row`.
     #[inline]
     pub(super) fn set_row(&mut self, j: usize, row: &[f64]) {
+        let mut m = 0.0f64;
+        let mut finite = true;
         for (k, &x) in row.iter().enumerate() {
             self.data[k * self.np + j] = x;
+            m = m.max(x.abs());
+            finite &= x.is_finite();
         }
+        self.amax[j] = if finite { m } else { f64::NAN };
+    }
+
+    /// An upper bound of every squared distance the search computes: the
+    /// search's own sum (same lanes, same order) of `D` terms
+    /// `(2M)·(2M)`, `M` the largest `|x_jk|` of the population. Each
+    /// computed `t = x_ik − x_jk` has `|t| ≤ 2M` (rounding is monotone and
+    /// `2M` is exact), so each `t·t ≤ (2M)·(2M)` and each rounded partial
+    /// sum of non-negative terms is at most the same sum of the bounds.
+    /// NaN if a coordinate is not finite (then nothing is certified).
+    pub(super) fn distance_bound(&self, d: usize) -> f64 {
+        let mut m = 0.0f64;
+        for &a in &self.amax {
+            if a.is_nan() {
+                return f64::NAN;
+            }
+            m = m.max(a);
+        }
+        let q = (2.0 * m) * (2.0 * m);
+        let mut lanes = [0.0f64; 4];
+        let full = d / 8 * 8;
+        for k in 0..full {
+            lanes[k % 4] += q;
+        }
+        for _ in full..d {
+            lanes[0] += q;
+        }
+        (lanes[0] + lanes[1]) + (lanes[2] + lanes[3])
     }
 }
 
@@ -56,7 +92,13 @@ impl Transposed {
 /// there are no unpredictable branches but one per group and 8-block: the
 /// group is left as soon as every agent in it is farther than the radius
 /// (partial sums of squares never exceed the full sum, so this changes
-/// nothing found; the earlier version left each pair likewise). Rust never
+/// nothing found; the earlier version left each pair likewise). And when
+/// [`Transposed::distance_bound`] is within the radius, every agent is a
+/// neighbour without computing a distance: this is what a population that
+/// has collapsed onto the origin (`|x| < 2⁻⁵³⁹`, where every `t·t`
+/// underflows to 0 and the SABO step leaves agents in place, radius 0)
+/// meets, as Table 2's functions with their optimum at the centre do for
+/// most of a run. Rust never
 /// contracts `a + t * t`
 /// to a fused multiply-add, so the bits do not depend on the instruction
 /// set.
@@ -91,6 +133,10 @@ impl WithSimd for Neighbours<'_> {
         let d = xi.len();
         let np = pt.np;
         out.clear();
+        if pt.distance_bound(d) <= r2 {
+            out.extend(0..n);
+            return;
+        }
         out.resize(np, 0);
         let mut m = 0;
         'group: for g in 0..np / NB_GROUP {
@@ -147,23 +193,43 @@ impl WithSimd for Neighbours<'_> {
 /// Most SIMD registers [`signed_row_sum`] keeps as accumulators at once.
 const ROW_SUM_REGS: usize = 8;
 
-/// `acc = Σ_j signs[j] · pop[j, ..]` (a transposed matrix-vector product).
+/// `acc = Σ_j s_j · pop[j, ..]` over the rows `j = rows[t]` with signs
+/// `s_j = signs[t]` (a transposed matrix-vector product), `rows` in
+/// increasing order.
 ///
 /// Every `acc[k]` is `((0 + s_0·x_0k) + s_1·x_1k) + …` in increasing `j`,
 /// one multiplication and one addition per term, exactly as the reference
-/// loop (see the tests); only the blocking differs: the `j` loop runs once
-/// per chunk of up to [`ROW_SUM_REGS`] SIMD registers (32 dimensions with
-/// AVX2, chosen at run time by `pulp`; 8 with the scalar fallback), so the
-/// accumulators stay in registers and form independent dependency chains.
-/// Explicit `mul` then `add` (never fused), so the bits do not depend on
-/// the instruction set.
+/// loop over all `N` rows (see the tests) provided the rows left out have
+/// `s_j = 0` and finite `x_j`: such a term is `±0`, and adding `±0` never
+/// changes a sum that starts at `+0`, because such a sum is never `−0`
+/// (with round-to-nearest `a + b = −0` needs `a = b = −0`, and an exact
+/// cancellation gives `+0`). Only the blocking differs: the row loop runs
+/// once per chunk of up to [`ROW_SUM_REGS`] SIMD registers (32 dimensions
+/// with AVX2, chosen at run time by `pulp`; 8 with the scalar fallback), so
+/// the accumulators stay in registers and form independent dependency
+/// chains. Explicit `mul` then `add` (never fused), so the bits do not
+/// depend on the instruction set.
 #[inline]
-pub(super) fn signed_row_sum(pop: &[f64], signs: &[f64], d: usize, acc: &mut [f64]) {
-    pulp::Arch::new().dispatch(SignedRowSum { pop, signs, d, acc });
+pub(super) fn signed_row_sum(
+    pop: &[f64],
+    rows: &[usize],
+    signs: &[f64],
+    d: usize,
+    acc: &mut [f64],
+) {
+    debug_assert_eq!(rows.len(), signs.len());
+    pulp::Arch::new().dispatch(SignedRowSum {
+        pop,
+        rows,
+        signs,
+        d,
+        acc,
+    });
 }
 
 struct SignedRowSum<'a> {
     pop: &'a [f64],
+    rows: &'a [usize],
     signs: &'a [f64],
     d: usize,
     acc: &'a mut [f64],
@@ -174,13 +240,20 @@ impl WithSimd for SignedRowSum<'_> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) {
-        let Self { pop, signs, d, acc } = self;
+        let Self {
+            pop,
+            rows,
+            signs,
+            d,
+            acc,
+        } = self;
         let lanes = S::F64_LANES;
         let mut k0 = 0;
         while k0 < d {
             let w = (d - k0).min(ROW_SUM_REGS * lanes);
             let c = RowChunk {
                 pop,
+                rows,
                 signs,
                 d,
                 k0,
@@ -204,6 +277,7 @@ impl WithSimd for SignedRowSum<'_> {
 /// Dimensions `k0..k0 + w` of [`signed_row_sum`].
 struct RowChunk<'a> {
     pop: &'a [f64],
+    rows: &'a [usize],
     signs: &'a [f64],
     d: usize,
     k0: usize,
@@ -220,7 +294,7 @@ impl RowChunk<'_> {
         let nfull = (R - 1) * lanes;
         debug_assert!(w > nfull && w <= R * lanes);
         let mut a = [simd.splat_f64s(0.0); R];
-        for (j, &s) in self.signs.iter().enumerate() {
+        for (&j, &s) in self.rows.iter().zip(self.signs) {
             let sv = simd.splat_f64s(s);
             let start = j * d + k0;
             if start + R * lanes <= self.pop.len() {
@@ -331,18 +405,60 @@ mod tests {
         v.iter().map(|x| x.to_bits()).collect()
     }
 
+    /// The rows with a non-zero sign, and their signs.
+    fn nonzero(signs: &[f64]) -> (Vec<usize>, Vec<f64>) {
+        signs
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| **s != 0.0)
+            .map(|(j, &s)| (j, s))
+            .unzip()
+    }
+
+    /// [`signed_row_sum`] over the non-zero rows, and its scalar fallback.
+    fn row_sum_new(pop: &[f64], signs: &[f64], d: usize) -> [Vec<f64>; 2] {
+        let (rows, nz) = nonzero(signs);
+        let mut acc = vec![f64::NAN; d];
+        signed_row_sum(pop, &rows, &nz, d, &mut acc);
+        let mut scalar = vec![f64::NAN; d];
+        pulp::WithSimd::with_simd(
+            SignedRowSum {
+                pop,
+                rows: &rows,
+                signs: &nz,
+                d,
+                acc: &mut scalar,
+            },
+            pulp::Scalar::new(),
+        );
+        [acc, scalar]
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(400))]
 
         #[test]
-        fn row_sum_is_the_reference_bit_for_bit((n, d, pop, signs) in case()) {
-            let mut acc = vec![f64::NAN; d];
-            signed_row_sum(&pop, &signs, d, &mut acc);
-            prop_assert_eq!(bits(&acc), bits(&row_sum_ref(&pop, &signs, d)), "n {} d {}", n, d);
-            // The scalar fallback (machines without AVX2) too.
-            let mut acc = vec![f64::NAN; d];
-            pulp::WithSimd::with_simd(SignedRowSum { pop: &pop, signs: &signs, d, acc: &mut acc }, pulp::Scalar::new());
-            prop_assert_eq!(bits(&acc), bits(&row_sum_ref(&pop, &signs, d)));
+        fn row_sum_is_the_reference_bit_for_bit((n, d, pop, signs) in case(), zeros in 0usize..4) {
+            // Signed zeros and exact cancellations in the population, so
+            // that leaving out the zero-sign rows is tested where it could
+            // matter (a `−0` term or sum).
+            let mut pop = pop;
+            for (v, x) in pop.iter_mut().enumerate() {
+                if v % 5 == zeros {
+                    *x = if v % 2 == 0 { -0.0 } else { 0.0 };
+                }
+            }
+            if n >= 2 && zeros % 2 == 1 {
+                let (first, rest) = pop.split_at_mut(d);
+                for (y, x) in rest[..d].iter_mut().zip(first.iter()) {
+                    *y = -*x;
+                }
+            }
+            let reference = row_sum_ref(&pop, &signs, d);
+            // The SIMD path, then the scalar fallback (machines without AVX2).
+            for acc in row_sum_new(&pop, &signs, d) {
+                prop_assert_eq!(bits(&acc), bits(&reference), "n {} d {}", n, d);
+            }
         }
 
         #[test]
@@ -380,13 +496,13 @@ mod tests {
                 .map(|v| ((v * 7919) % 1013) as f64 / 97.0 - 5.0)
                 .collect();
             let signs: Vec<f64> = (0..n).map(|j| [1.0, -1.0, 0.0][j * 5 % 3]).collect();
-            let mut acc = vec![0.0; d];
-            signed_row_sum(&pop, &signs, d, &mut acc);
-            assert_eq!(
-                bits(&acc),
-                bits(&row_sum_ref(&pop, &signs, d)),
-                "n {n} d {d}"
-            );
+            for acc in row_sum_new(&pop, &signs, d) {
+                assert_eq!(
+                    bits(&acc),
+                    bits(&row_sum_ref(&pop, &signs, d)),
+                    "n {n} d {d}"
+                );
+            }
         }
     }
 }

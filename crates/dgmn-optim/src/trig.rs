@@ -1,6 +1,6 @@
-//! `sin(πx)` and `cos(πx)` in plain `f64` arithmetic: the same bits on every
-//! platform and instruction set, and branch-free, so that a loop over them
-//! vectorises.
+//! `sin(πx)` and `cos(πx)`, and `cos(x)` in radians ([`cos`], for F7), in
+//! plain `f64` arithmetic: the same bits on every platform and instruction
+//! set, and branch-free, so that a loop over them vectorises.
 //!
 //! SCA draws its angle as `2π·U` and the benchmark functions F5, F6 and F8
 //! take `cos(2πx)` or `sin(πy)`. Through `f64::sin`/`f64::cos` those are calls

@@ -149,3 +149,23 @@ proptest! {
         prop_assert!(s.evaluate(&s.optimum()).abs() < 1e-12);
     }
 }
+
+proptest! {
+    /// F7 with `dgmn_optim::trig::cos` is the textbook Griewank with the
+    /// platform's `cos`, to rounding: in every dimension, through the
+    /// vectorised terms (D ≤ 64) and the inline ones (D > 64).
+    #[test]
+    fn griewank_is_the_textbook_formula(
+        x in prop::collection::vec(-600.0f64..600.0, 1..100),
+    ) {
+        let s: f64 = x.iter().map(|v| v * v).sum();
+        let p: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (v / ((i + 1) as f64).sqrt()).cos())
+            .product();
+        let want = s / 4000.0 - p + 1.0;
+        let got = f(BenchFn::F7, &x);
+        prop_assert!((got - want).abs() <= 1e-13 * want.abs().max(1.0), "got {got}, want {want}");
+    }
+}

@@ -8,24 +8,32 @@ fn ulp_of(v: f64) -> f64 {
     f64::EPSILON * 2f64.powi(a.log2().floor() as i32)
 }
 
+/// The rows of `fixtures/optim/<name>` (decimal strings), as numbers.
+fn golden_rows(name: &str) -> Vec<Vec<f64>> {
+    let path = format!("{}/../../fixtures/optim/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {path}: {e}"));
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("parse {path}: {e}"));
+    doc["rows"]
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c.as_str().unwrap().parse().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
 #[test]
 fn within_two_ulp_of_mpmath() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/optim/trig_goldens.json"
-    );
-    let text = std::fs::read_to_string(path).expect("read the trig goldens");
-    let doc: serde_json::Value = serde_json::from_str(&text).expect("parse the trig goldens");
-    let rows = doc["rows"].as_array().expect("rows");
+    let rows = golden_rows("trig_goldens.json");
     assert!(rows.len() > 2000, "only {} golden rows", rows.len());
     let (mut worst, mut at) = (0.0f64, 0.0f64);
-    for r in rows {
-        let v: Vec<f64> = r
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c.as_str().unwrap().parse().unwrap())
-            .collect();
+    for v in rows {
         let (x, s, c) = (v[0], v[1], v[2]);
         // Relative: the reduction is exact, so even values next to a zero
         // crossing are accurate to a few ulp of themselves.
@@ -45,22 +53,10 @@ fn within_two_ulp_of_mpmath() {
 #[test]
 fn cos_within_one_ulp_of_mpmath() {
     use dgmn_optim::trig::{COS_MEDIUM_MAX, cos, cos_medium};
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/optim/cos_goldens.json"
-    );
-    let text = std::fs::read_to_string(path).expect("read the cos goldens");
-    let doc: serde_json::Value = serde_json::from_str(&text).expect("parse the cos goldens");
-    let rows = doc["rows"].as_array().expect("rows");
+    let rows = golden_rows("cos_goldens.json");
     assert!(rows.len() > 4000, "only {} golden rows", rows.len());
     let (mut worst, mut at) = (0.0f64, 0.0f64);
-    for r in rows {
-        let v: Vec<f64> = r
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c.as_str().unwrap().parse().unwrap())
-            .collect();
+    for v in rows {
         let (x, want) = (v[0], v[1]);
         assert!(x.abs() <= COS_MEDIUM_MAX);
         let got = cos_medium(x);

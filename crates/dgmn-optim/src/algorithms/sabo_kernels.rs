@@ -489,6 +489,52 @@ mod tests {
     }
 
     #[test]
+    fn collapsed_populations_are_certified_as_the_reference_finds() {
+        // Populations within 2⁻⁵⁴⁰ of the origin (every t·t underflows, the
+        // certificate holds at radius 0), just above it (it does not, and
+        // the distances decide), with signed zeros and subnormals; and one
+        // NaN coordinate (nothing certified).
+        for (scale, d) in [
+            (2f64.powi(-541), 30),
+            (2f64.powi(-530), 30),
+            (1e-320, 7),
+            (0.0, 9),
+        ] {
+            let n = 13;
+            let pop: Vec<f64> = (0..n * d)
+                .map(|v| match v % 5 {
+                    0 => -0.0,
+                    1 => scale,
+                    2 => -scale * 0.75,
+                    _ => scale * ((v * 37 % 11) as f64 / 11.0 - 0.5),
+                })
+                .collect();
+            let mut pt = Transposed::new(n, d);
+            pt.load(&pop, d);
+            let certified = pt.distance_bound(d) <= 0.0;
+            assert_eq!(certified, scale < 2f64.powi(-538), "scale {scale:e}");
+            for i in [0, 5, n - 1] {
+                for r2 in [0.0, 5e-324, 1e-300] {
+                    assert_eq!(
+                        neighbours_new(&pop, d, i, r2),
+                        neighbours_ref(&pop, d, i, r2),
+                        "scale {scale:e} i {i} r2 {r2:e}"
+                    );
+                }
+            }
+            let mut bad = pop.clone();
+            bad[d + 3] = f64::NAN;
+            let mut pt = Transposed::new(n, d);
+            pt.load(&bad, d);
+            assert!(pt.distance_bound(d).is_nan());
+            assert_eq!(
+                neighbours_new(&bad, d, 0, 0.0),
+                neighbours_ref(&bad, d, 0, 0.0)
+            );
+        }
+    }
+
+    #[test]
     fn row_sum_fixed_shapes() {
         // D = 30 (the protocol), D a multiple of 8, D > 32, N = 50.
         for (n, d) in [(50, 30), (50, 32), (7, 33), (3, 65), (50, 8), (2, 1)] {

@@ -75,7 +75,7 @@ fn functions(c: &mut Criterion) {
         let b = Benchmark::new(f, 30).unwrap();
         let (lo, hi) = f.range();
         let opt = f.optimum_coord();
-        // A fixed, seedless spread: a multiplicative sequence of phases.
+        // A fixed, seedless spread: phases (31p + 17k) mod 97 over [0, 1].
         let phase = |p: usize, k: usize| ((p * 31 + k * 17) % 97) as f64 / 96.0;
         let spread: Vec<Vec<f64>> = (0..64)
             .map(|p| (0..30).map(|k| lo + (hi - lo) * phase(p, k)).collect())

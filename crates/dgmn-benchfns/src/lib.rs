@@ -290,7 +290,6 @@ fn eval_with(f: BenchFn, x: &[f64], shift: Option<&[f64]>) -> f64 {
 #[inline(always)]
 fn sums(f: BenchFn, n: usize, z: impl Fn(usize) -> f64, term: impl Fn(usize) -> f64) -> f64 {
     use std::f64::consts::{E, PI};
-    let term = |i: usize, _t: Trig| term(i);
     match f {
         BenchFn::F1 => (0..n).map(|i| z(i) * z(i)).sum(),
         BenchFn::F2 => {
@@ -316,7 +315,7 @@ fn sums(f: BenchFn, n: usize, z: impl Fn(usize) -> f64, term: impl Fn(usize) -> 
         BenchFn::F5 => (0..n)
             .map(|i| {
                 let v = z(i);
-                v * v - 10.0 * term(i, Trig::Cos2Pi) + 10.0
+                v * v - 10.0 * term(i) + 10.0
             })
             .sum(),
         BenchFn::F6 => {
@@ -325,7 +324,7 @@ fn sums(f: BenchFn, n: usize, z: impl Fn(usize) -> f64, term: impl Fn(usize) -> 
             for i in 0..n {
                 let v = z(i);
                 sq += v * v;
-                cs += term(i, Trig::Cos2Pi);
+                cs += term(i);
             }
             let nf = n as f64;
             -20.0 * (-0.2 * (sq / nf).sqrt()).exp() - (cs / nf).exp() + 20.0 + E
@@ -336,17 +335,17 @@ fn sums(f: BenchFn, n: usize, z: impl Fn(usize) -> f64, term: impl Fn(usize) -> 
             for i in 0..n {
                 let v = z(i);
                 s += v * v;
-                p *= term(i, Trig::Griewank);
+                p *= term(i);
             }
             s / 4000.0 - p + 1.0
         }
         BenchFn::F8 => {
             let y = |i: usize| f8_y(z(i));
-            let s1 = term(0, Trig::SinPiY);
+            let s1 = term(0);
             let mut s = 10.0 * s1 * s1;
             for i in 0..n - 1 {
                 let yi = y(i);
-                let s2 = term(i + 1, Trig::SinPiY);
+                let s2 = term(i + 1);
                 s += (yi - 1.0) * (yi - 1.0) * (1.0 + 10.0 * s2 * s2);
             }
             let yn = y(n - 1);

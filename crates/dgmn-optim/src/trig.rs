@@ -72,6 +72,40 @@ const C6: f64 = f64::from_bits(0xBDA8_FAE9_BE88_38D4); // -1.1359647557788194826
 /// (branch-free: SCA picks one per coordinate at random).
 #[inline(always)]
 pub fn sin_or_cos_pi(x: f64, cosine: bool) -> f64 {
+    let (x0, quad) = half_turns(x, cosine);
+    // Below 2⁻²⁷ the polynomials give exactly `x + 0` (sin) and 1 (cos)
+    // (module documentation), but on the way through subnormal powers of
+    // `x`, which cost a microcode assist per operation on x86: such a lane
+    // evaluates them at 0 instead (sin +0, cos 1) and adds `x` to the sine.
+    // (Not a select of the results: the compiler would then see the
+    // polynomials' value unused in those lanes and feed them `x` again.)
+    // The polynomials stay written out here: moved into a helper that takes
+    // the select as its argument (same bits), Table 2 took 14.6 s instead
+    // of 11.9 s, measured; presumably LLVM then folds the tiny lanes'
+    // constant kernels into a select of the results, as above.
+    let tiny = x0.abs() < TINY;
+    let x = if tiny { 0.0 } else { x0 };
+    let z = x * x;
+    // sin: x + x³·(S1 + z·(S2 + … + z·S6)), fdlibm's evaluation order.
+    let v = z * x;
+    let rs = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let s = x + v * (S1 + z * rs);
+    // cos: 1 − z/2 + z²·(C1 + …), with fdlibm's compensation of 1 − z/2.
+    let w2 = z * z;
+    let rc = z * (C1 + z * (C2 + z * C3)) + w2 * w2 * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    let c = w + (((1.0 - w) - hz) + z * rc);
+    // Non-tiny: `s ≠ 0`, so adding +0 changes nothing.
+    let s = s + if tiny { x0 } else { 0.0 };
+    by_quadrant(s, c, quad)
+}
+
+/// The exact reduction of `sin(πx)` (of `cos(πx)` with `cosine`): `y` in
+/// `[−π/4, π/4]` (rounded once, `(π/2)·f`) and the quadrant (mod 4) such
+/// that the value is `sin` or `cos` of `y` by [`by_quadrant`].
+#[inline(always)]
+fn half_turns(x: f64, cosine: bool) -> (f64, u64) {
     let t = 2.0 * x;
     let h = 0.25 * t;
     let a = h.abs();
@@ -92,28 +126,12 @@ pub fn sin_or_cos_pi(x: f64, cosine: bool) -> f64 {
     let q = rq - ROUND;
     let f = r - q;
     let quad = (rq.to_bits().wrapping_add(u64::from(cosine))) & 3;
-    let x0 = f * std::f64::consts::FRAC_PI_2;
-    // Below 2⁻²⁷ the polynomials give exactly `x + 0` (sin) and 1 (cos)
-    // (module documentation), but on the way through subnormal powers of
-    // `x`, which cost a microcode assist per operation on x86: such a lane
-    // evaluates them at 0 instead (sin +0, cos 1) and adds `x` to the sine.
-    // (Not a select of the results: the compiler would then see the
-    // polynomials' value unused in those lanes and feed them `x` again.)
-    let tiny = x0.abs() < TINY;
-    let x = if tiny { 0.0 } else { x0 };
-    let z = x * x;
-    // sin: x + x³·(S1 + z·(S2 + … + z·S6)), fdlibm's evaluation order.
-    let v = z * x;
-    let rs = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
-    let s = x + v * (S1 + z * rs);
-    // cos: 1 − z/2 + z²·(C1 + …), with fdlibm's compensation of 1 − z/2.
-    let w2 = z * z;
-    let rc = z * (C1 + z * (C2 + z * C3)) + w2 * w2 * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    let c = w + (((1.0 - w) - hz) + z * rc);
-    // Non-tiny: `s ≠ 0`, so adding +0 changes nothing.
-    let s = s + if tiny { x0 } else { 0.0 };
+    (f * std::f64::consts::FRAC_PI_2, quad)
+}
+
+/// Quadrant 0 → `s`, 1 → `c`, 2 → `−s`, 3 → `−c`.
+#[inline(always)]
+fn by_quadrant(s: f64, c: f64, quad: u64) -> f64 {
     let mag = if quad & 1 == 0 { s } else { c };
     f64::from_bits(mag.to_bits() ^ ((quad & 2) << 62))
 }
@@ -236,26 +254,11 @@ mod tests {
         (a - b).abs() / ulp
     }
 
-    /// `sin_or_cos_pi` as it was before the tiny-argument skip: the
-    /// polynomials for every argument.
+    /// `sin_or_cos_pi` as it was before the tiny-argument skip: the same
+    /// reduction and quadrant, the polynomials (frozen here as they were)
+    /// for every argument.
     fn sin_or_cos_pi_polynomials(x: f64, cosine: bool) -> f64 {
-        let t = 2.0 * x;
-        let h = 0.25 * t;
-        let a = h.abs();
-        let k1 = (h + ROUND) - ROUND;
-        let k2 = (h + ROUND2) - ROUND2;
-        let r = if a < TWO51 {
-            t - 4.0 * k1
-        } else if a < TWO52 {
-            t - 4.0 * k2
-        } else {
-            t * 0.0
-        };
-        let rq = r + ROUND;
-        let q = rq - ROUND;
-        let f = r - q;
-        let quad = (rq.to_bits().wrapping_add(u64::from(cosine))) & 3;
-        let x = f * std::f64::consts::FRAC_PI_2;
+        let (x, quad) = half_turns(x, cosine);
         let z = x * x;
         let v = z * x;
         let rs = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
@@ -265,8 +268,7 @@ mod tests {
         let hz = 0.5 * z;
         let w = 1.0 - hz;
         let c = w + (((1.0 - w) - hz) + z * rc);
-        let mag = if quad & 1 == 0 { s } else { c };
-        f64::from_bits(mag.to_bits() ^ ((quad & 2) << 62))
+        by_quadrant(s, c, quad)
     }
 
     #[test]

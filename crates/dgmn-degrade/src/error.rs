@@ -194,6 +194,14 @@ pub enum DegradeError {
     /// TOML text could not be parsed.
     #[error("TOML: {0}")]
     Toml(String),
+    /// A noise texture (kernel, JPEG table) that cannot be used.
+    #[error("invalid noise texture: {name}: {reason}")]
+    InvalidTexture {
+        /// What is wrong (`texture kernel`, `JPEG table`, …).
+        name: &'static str,
+        /// Why, with the value.
+        reason: String,
+    },
     /// An image is empty.
     #[error("empty image ({rows}x{cols})")]
     EmptyImage {

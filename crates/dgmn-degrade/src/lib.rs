@@ -13,6 +13,8 @@
 //!   model and noise seed that reproduce a render.
 //! * [`NoiseModel`]: fixed, intensity-dependent (eq. 1) or Poisson–Gaussian
 //!   Gaussian noise, seeded.
+//! * [`NoiseTexture`]: white, kernel-correlated or JPEG-coded noise (a camera's noise
+//!   texture).
 //! * [`Renderer`]: plans and the ideal image's spectrum cached once;
 //!   renders without allocating; `Send + Sync`.
 //!
@@ -30,6 +32,7 @@ pub mod params;
 pub mod params_file;
 pub mod render;
 pub mod space;
+pub mod texture;
 
 pub use budget::{MAX_WORKING_BYTES, kernel_side_limit};
 pub use dgmn_optics::{DefocusMixture, Kernel, MotionModel, Supersample};
@@ -43,6 +46,7 @@ pub use render::{
     planning_ranges, psf, psf_parts,
 };
 pub use space::{BOX_HI, BOX_LO, ParamSpace};
+pub use texture::NoiseTexture;
 
 /// The revision of the rendering arithmetic: it changes whenever a render of the same ideal,
 /// parameters and seed can change bits (an FFT grid rule, a noise stream, an operation

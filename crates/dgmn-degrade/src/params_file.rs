@@ -18,6 +18,10 @@
 //! a = 1.5e-4
 //! b = 2.0e-5
 //!
+//! [texture]           # optional: the noise's spatial texture (default white)
+//! kind = "jpeg"       # or "kernel" (size, taps)
+//! table = [8, 6, 5, …]  # the camera's 64 luminance quantisation steps
+//!
 //! [ranges]            # optional, informational: the ranges of the fit
 //! na = [0.02, 0.3]
 //! ```
@@ -29,6 +33,7 @@ use crate::error::{DegradeError, Result};
 use crate::model::Model;
 use crate::noise::NoiseModel;
 use crate::params::{DgmnParams, ParamRanges};
+use crate::texture::NoiseTexture;
 use serde::{Deserialize, Serialize};
 
 /// A parsed parameter file.
@@ -44,6 +49,8 @@ pub struct ParamsFile {
     pub noise_seed: Option<u64>,
     /// The ranges of the fit, if recorded.
     pub ranges: Option<ParamRanges>,
+    /// The noise's texture, if recorded (`None` = white).
+    pub texture: Option<NoiseTexture>,
 }
 
 #[derive(Serialize)]
@@ -54,6 +61,8 @@ struct Extras<'a> {
     noise_seed: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     noise: Option<&'a NoiseModel>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    texture: Option<&'a NoiseTexture>,
     #[serde(skip_serializing_if = "Option::is_none")]
     ranges: Option<&'a ParamRanges>,
 }
@@ -69,6 +78,8 @@ struct Loose {
     noise: Option<NoiseModel>,
     #[serde(default)]
     ranges: Option<ParamRanges>,
+    #[serde(default)]
+    texture: Option<NoiseTexture>,
 }
 
 impl ParamsFile {
@@ -92,7 +103,7 @@ impl ParamsFile {
             .parse()
             .map_err(|e: toml::de::Error| DegradeError::Toml(e.to_string()))?;
         let mut extras = toml::Table::new();
-        for key in ["model", "noise_seed", "noise", "ranges"] {
+        for key in ["model", "noise_seed", "noise", "ranges", "texture"] {
             if let Some(v) = table.remove(key) {
                 extras.insert(key.to_string(), v);
             }
@@ -107,12 +118,16 @@ impl ParamsFile {
         if let Some(r) = &loose.ranges {
             r.validate()?;
         }
+        if let Some(t) = &loose.texture {
+            t.validate()?;
+        }
         Ok(Self {
             params,
             model: loose.model,
             noise: loose.noise,
             noise_seed: loose.noise_seed,
             ranges: loose.ranges,
+            texture: loose.texture.filter(|t| !t.is_white()),
         })
     }
 
@@ -123,6 +138,7 @@ impl ParamsFile {
             model: self.model,
             noise_seed: self.noise_seed,
             noise: self.noise.as_ref(),
+            texture: self.texture.as_ref().filter(|t| !t.is_white()),
             ranges: self.ranges.as_ref(),
         };
         if let Ok(t) = toml::to_string(&extras)
@@ -157,6 +173,11 @@ mod tests {
             noise: Some(NoiseModel::PoissonGaussian { a: 1.5e-4, b: 2e-5 }),
             noise_seed: Some(7),
             ranges: Some(ParamRanges::table3()),
+            texture: Some(NoiseTexture::Jpeg {
+                table: crate::texture::ijg_luma_table(75).to_vec(),
+                grid_offset: [3, 1],
+                pre_kernel: Vec::new(),
+            }),
         };
         let text = f.to_toml_string();
         assert_eq!(ParamsFile::from_toml_str(&text).unwrap(), f, "{text}");

@@ -17,6 +17,7 @@ use crate::noise::{
 };
 use crate::params::{DgmnParams, ParamRanges};
 use crate::space::ParamSpace;
+use crate::texture::{NoiseTexture, apply_coding, fill_textured_normals};
 use dgmn_optics::{
     AiryOptions, ConvWork, DefocusMixture, FftConvolver, Kernel, MotionModel, Spectrum,
     Supersample, airy_kernel_with, compose, convolve_sparse_into, defocus_kernel, fill_airy,
@@ -52,6 +53,10 @@ pub struct RenderOptions {
     /// of M3/DGMN) for every model, e.g. a camera's measured
     /// Poisson–Gaussian noise; `None` (default) keeps the paper's noise.
     pub noise: Option<NoiseModel>,
+    /// The noise's spatial texture (default white, the paper's; left out of files when
+    /// white, so settings written before it existed read the same).
+    #[serde(skip_serializing_if = "NoiseTexture::is_white")]
+    pub texture: NoiseTexture,
 }
 
 impl Default for RenderOptions {
@@ -65,6 +70,7 @@ impl Default for RenderOptions {
             sigma_min: PAPER_SIGMA_MIN,
             sigma_max: PAPER_SIGMA_MAX,
             noise: None,
+            texture: NoiseTexture::White,
         }
     }
 }
@@ -112,6 +118,7 @@ impl RenderOptions {
         if let Some(n) = &self.noise {
             n.validate()?;
         }
+        self.texture.validate()?;
         Ok(())
     }
 }
@@ -140,6 +147,8 @@ pub struct RenderScratch {
     dv: Array2<f64>,
     normals: Array2<f32>,
     normals_seed: Option<u64>,
+    /// The white normals of a kernel texture, grown by the kernel's radius.
+    normals_pad: Array2<f32>,
     fft_dim: (usize, usize),
     image_dim: (usize, usize),
 }
@@ -322,6 +331,7 @@ impl Renderer {
             dv: Array2::zeros((self.max_kd + self.max_mv - 1, self.max_kd + self.max_mv - 1)),
             normals: Array2::zeros((self.h, self.w)),
             normals_seed: None,
+            normals_pad: Array2::zeros((0, 0)),
             fft_dim: self.conv.fft_dim(),
             image_dim: (self.h, self.w),
         }
@@ -416,10 +426,30 @@ impl Renderer {
                 // The normals of the last seed are kept: fits with common
                 // random numbers draw them once.
                 if scratch.normals_seed != Some(seed) {
-                    fill_standard_normals(scratch.normals.view_mut(), seed);
+                    match &self.options.texture {
+                        NoiseTexture::Kernel { size, taps } => fill_textured_normals(
+                            scratch.normals.view_mut(),
+                            seed,
+                            *size,
+                            taps,
+                            &mut scratch.normals_pad,
+                        ),
+                        NoiseTexture::Jpeg { pre_kernel, .. } if !pre_kernel.is_empty() => {
+                            let size = (pre_kernel.len() as f64).sqrt().round() as usize;
+                            fill_textured_normals(
+                                scratch.normals.view_mut(),
+                                seed,
+                                size,
+                                pre_kernel,
+                                &mut scratch.normals_pad,
+                            )
+                        }
+                        _ => fill_standard_normals(scratch.normals.view_mut(), seed),
+                    }
                     scratch.normals_seed = Some(seed);
                 }
-                n.apply_with_normals(out.view_mut(), scratch.normals.view())
+                n.apply_with_normals(out.view_mut(), scratch.normals.view())?;
+                apply_coding(out.view_mut(), &self.options.texture)
             }
             None => {
                 out.mapv_inplace(|v| v.clamp(0.0, 1.0));

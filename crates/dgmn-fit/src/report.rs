@@ -423,6 +423,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         noise: Some(prep.noise),
         noise_seed: Some(prep.settings.noise_seed),
         ranges: Some(prep.ranges),
+        texture: Some(prep.options.texture.clone()).filter(|t| !t.is_white()),
     };
     let mut text = format!(
         "# DGMN parameters fitted by `dgmn fit` ({} on {}, {label} = {:.6}).\n\

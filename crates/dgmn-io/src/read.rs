@@ -22,6 +22,32 @@ pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     decode_gray(path, &read_bytes(path)?, kind)
 }
 
+/// A photograph as a camera wrote it: its gray values and what its file tells of the camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Photo {
+    /// Gray values in `[0, 1]`, as [`read_gray`] reads them.
+    pub image: Array2<f32>,
+    /// The luminance quantisation table of a JPEG file (natural order), `None` for other
+    /// formats ([`crate::jpeg_luma_table`]).
+    pub jpeg_table: Option<Vec<u16>>,
+}
+
+/// Read a photograph: [`read_gray`]'s image, and for a JPEG its luminance quantisation table.
+///
+/// # Errors
+/// As [`read_gray`].
+pub fn read_photo(path: impl AsRef<Path>) -> Result<Photo, IoError> {
+    let path = path.as_ref();
+    let kind = FileKind::from_path(path)?;
+    let bytes = read_bytes(path)?;
+    let image = decode_gray(path, &bytes, kind)?;
+    let jpeg_table = match kind {
+        FileKind::Jpeg => crate::jpeg_luma_table(&bytes),
+        _ => None,
+    };
+    Ok(Photo { image, jpeg_table })
+}
+
 /// The bytes of `path`; an empty file is [`IoError::Corrupt`].
 fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
     let bytes = fs::read(path).map_err(|e| io_err(path, e))?;

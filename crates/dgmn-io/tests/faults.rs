@@ -222,6 +222,19 @@ fn valid_files() -> Vec<(FileKind, Vec<u8>)> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(384))]
 
+    /// Arbitrary bytes, and arbitrary bytes after a JPEG start, never make the table reader
+    /// panic.
+    #[test]
+    fn jpeg_table_reader_never_panics(mut bytes in proptest::collection::vec(any::<u8>(), 0..400), soi in any::<bool>()) {
+        if soi && bytes.len() >= 2 {
+            bytes[0] = 0xFF;
+            bytes[1] = 0xD8;
+        }
+        if let Some(t) = dgmn_io::jpeg_luma_table(&bytes) {
+            prop_assert_eq!(t.len(), 64);
+        }
+    }
+
     /// Arbitrary bytes under every extension: an error, never a panic.
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600), kind in 0usize..3) {

@@ -9,6 +9,8 @@
 //! * [`edges`]: **edge profiles** across a droplet's outline, their 10–90 % width, the width per
 //!   direction of the outline's normal, and from it the **blur ellipse** (the flight direction
 //!   and a motion-length estimate);
+//! * [`texture`]: the **spatial correlation** of the noise (its texture) at lags up to 2 px,
+//!   from second differences at short and long lags;
 //! * [`realism`]: the **realism report** of a synthetic image against a photograph: background
 //!   noise σ, noise level functions, noise correlation, edge widths and profiles, and a low-pass
 //!   structure error relative to the droplet's contrast.
@@ -21,6 +23,7 @@ pub mod edges;
 pub mod noise;
 pub mod realism;
 mod stats;
+pub mod texture;
 
 pub use edges::{
     BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame,
@@ -31,6 +34,7 @@ pub use realism::{
     ImageStats, RealismOptions, RealismReport, compare, compare_images, lowpass_error,
 };
 pub use stats::{clipped_sigma, median};
+pub use texture::{CORRELATION_RADIUS, NoiseCorrelation, estimate_correlation};
 
 /// Errors of the measurements.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

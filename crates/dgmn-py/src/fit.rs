@@ -206,6 +206,7 @@ pub fn fit(
         noise: Some(prep.noise),
         noise_seed: Some(prep.settings.noise_seed),
         ranges: Some(prep.ranges),
+        texture: Some(prep.options.texture.clone()).filter(|t| !t.is_white()),
     };
     let report = json::to_py(py, &json::value(&outputs.report)?)?
         .cast_into::<PyDict>()

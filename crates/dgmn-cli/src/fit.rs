@@ -87,6 +87,11 @@ pub struct Args {
     /// `measured-eq1` (eq. 1 with measured σ_min/σ_max) or `paper` (σ 0.009–0.031).
     #[arg(long)]
     pub noise: Option<String>,
+    /// Noise texture: `auto` (default: by the photograph's evidence — the camera's JPEG coding
+    /// with the file's own table, a kernel made from the measured noise correlation, or white
+    /// when the noise is not correlated), `white` (the paper's), `kernel`, `jpeg`.
+    #[arg(long)]
+    pub texture: Option<String>,
     /// Backlight of the derived ideal: poly2 (default), poly1–poly4, or flat (the paper's
     /// one level).
     #[arg(long)]
@@ -109,6 +114,14 @@ pub struct Args {
     /// fit's own `fit.toml`); the command-line options override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// The window of the photograph to fit, `x,y,w,h` in its pixels (default: the whole
+    /// photograph, or in a camera's whole frame a window around its main drop).
+    #[arg(long, value_name = "X,Y,W,H")]
+    pub roi: Option<String>,
+    /// In a whole frame, fit the object numbered N in the summary's list instead of the main
+    /// drop.
+    #[arg(long, value_name = "N")]
+    pub drop: Option<usize>,
     /// Output directory (created; files of an earlier fit there are replaced).
     #[arg(long)]
     pub out: PathBuf,
@@ -201,6 +214,28 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
     if let Some(n) = &args.noise {
         s.noise = NoiseSetting::Named(n.parse().map_err(|e: String| anyhow!("--noise: {e}"))?);
     }
+    if let Some(r) = &args.roi {
+        let v: Vec<usize> = r
+            .split(',')
+            .map(|p| p.trim().parse::<usize>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| usage(format!("--roi {r}: expected four whole numbers x,y,w,h")))?;
+        let [x, y, w, h] = v[..] else {
+            return Err(usage(format!("--roi {r}: expected four numbers x,y,w,h")));
+        };
+        s.roi = Some([x, y, w, h]);
+        s.drop = None;
+    }
+    if let Some(n) = args.drop {
+        s.drop = Some(n);
+        s.roi = None;
+    }
+    if let Some(t) = &args.texture {
+        s.texture = dgmn_fit::TextureSetting::Named(
+            t.parse()
+                .map_err(|e: String| usage(format!("--texture: {e}")))?,
+        );
+    }
     if let Some(b) = &args.backlight {
         s.ideal.backlight = b.parse().context("--backlight")?;
     }
@@ -228,8 +263,9 @@ fn check_out_dir(dir: &Path) -> Result<()> {
 /// Run `dgmn fit`.
 pub fn run(args: Args) -> Result<()> {
     let settings = settings(&args)?;
-    let real = dgmn_io::read_gray(&args.real)
+    let photo = dgmn_io::read_photo(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
+    let real = photo.image;
     let ideal = match &args.ideal {
         Some(p) => Some(
             dgmn_io::read_gray(p)
@@ -243,6 +279,10 @@ pub fn run(args: Args) -> Result<()> {
         ideal,
         real_name: args.real.display().to_string(),
         ideal_name: args.ideal.as_ref().map(|p| p.display().to_string()),
+        jpeg: photo.jpeg_table.map(|table| dgmn_fit::JpegOrigin {
+            table,
+            grid_offset: [0, 0],
+        }),
     };
     let mut prep = dgmn_fit::prepare(&input, &settings, args.dists_weights.as_deref())?;
     let passes = dgmn_fit::job::passes(&prep);

@@ -359,6 +359,16 @@ pub fn jpeg_code(
     Ok(())
 }
 
+/// `x` rounded to the nearest integer, halves away from zero (as `f32::round`), for `|x| <
+/// 2³¹`: the sum `x + ½·sign(x)` is exact in `f64`, and the conversion truncates. Unlike
+/// `f32::round` this compiles to two instructions on every x86-64 (no call to libm's `roundf`,
+/// which was a tenth of a fit's time).
+#[inline(always)]
+fn round_half_away(x: f32) -> f32 {
+    let d = f64::from(x);
+    (d + 0.5f64.copysign(d)) as i64 as f32
+}
+
 /// The JPEG stage's constants (basis, steps) and block buffers.
 struct JpegCoder {
     c: [[f32; 8]; 8],
@@ -391,46 +401,69 @@ impl JpegCoder {
         let clampi = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
         let mut blk = [[0f32; 8]; 8];
         let mut tmp = [[0f32; 8]; 8];
+        let mut out = [[0f32; 8]; 8];
+        let mut ct = [[0f32; 8]; 8];
+        for (x, row) in ct.iter_mut().enumerate() {
+            for (v, e) in row.iter_mut().enumerate() {
+                *e = c[v][x];
+            }
+        }
         for &by in &ys {
             for &bx in &xs {
                 for (y, row) in blk.iter_mut().enumerate() {
                     let r = clampi(by + y as isize, h);
                     for (x, v) in row.iter_mut().enumerate() {
                         let cc = clampi(bx + x as isize, w);
-                        let s = (img[[r, cc]].clamp(0.0, 1.0) * 255.0).round();
+                        let s = round_half_away(img[[r, cc]].clamp(0.0, 1.0) * 255.0);
                         *v = s - 128.0;
                     }
                 }
-                // Forward: F = C · B · Cᵀ.
+                // Forward: T = C · B, then F = T · Cᵀ, each row a sum of scaled rows (the inner
+                // loops run over eight contiguous lanes).
                 for u in 0..8 {
-                    for x in 0..8 {
-                        let mut s = 0f32;
-                        for y in 0..8 {
-                            s += c[u][y] * blk[y][x];
-                        }
-                        tmp[u][x] = s;
-                    }
-                }
-                for u in 0..8 {
-                    for v in 0..8 {
-                        let mut s = 0f32;
+                    let mut acc = [0f32; 8];
+                    for y in 0..8 {
+                        let k = c[u][y];
                         for x in 0..8 {
-                            s += tmp[u][x] * c[v][x];
+                            acc[x] += k * blk[y][x];
                         }
-                        // Quantise and dequantise.
+                    }
+                    tmp[u] = acc;
+                }
+                for u in 0..8 {
+                    let mut acc = [0f32; 8];
+                    for x in 0..8 {
+                        let k = tmp[u][x];
+                        for v in 0..8 {
+                            acc[v] += k * ct[x][v];
+                        }
+                    }
+                    // Quantise and dequantise.
+                    for v in 0..8 {
                         let q = self.q[u * 8 + v];
-                        blk[u][v] = (s / q).round() * q;
+                        blk[u][v] = round_half_away(acc[v] / q) * q;
                     }
                 }
-                // Inverse: B = Cᵀ · F · C.
+                // Inverse: T = Cᵀ · F, then B = T · C.
                 for y in 0..8 {
-                    for v in 0..8 {
-                        let mut s = 0f32;
-                        for u in 0..8 {
-                            s += c[u][y] * blk[u][v];
+                    let mut acc = [0f32; 8];
+                    for u in 0..8 {
+                        let k = c[u][y];
+                        for v in 0..8 {
+                            acc[v] += k * blk[u][v];
                         }
-                        tmp[y][v] = s;
                     }
+                    tmp[y] = acc;
+                }
+                for y in 0..8 {
+                    let mut acc = [0f32; 8];
+                    for v in 0..8 {
+                        let k = tmp[y][v];
+                        for x in 0..8 {
+                            acc[x] += k * c[v][x];
+                        }
+                    }
+                    out[y] = acc;
                 }
                 for y in 0..8 {
                     let r = by + y as isize;
@@ -442,11 +475,7 @@ impl JpegCoder {
                         if cc < 0 || cc >= w as isize {
                             continue;
                         }
-                        let mut s = 0f32;
-                        for v in 0..8 {
-                            s += tmp[y][v] * c[v][x];
-                        }
-                        let p = (s + 128.0).round().clamp(0.0, 255.0);
+                        let p = round_half_away(out[y][x] + 128.0).clamp(0.0, 255.0);
                         img[[r as usize, cc as usize]] = p / 255.0;
                     }
                 }
@@ -593,6 +622,34 @@ mod tests {
         assert_eq!(&q75[..8], &[8, 6, 5, 8, 12, 20, 26, 31]);
         for q in [10, 50, 75, 90, 95] {
             assert_eq!(jpeg_quality_estimate(&ijg_luma_table(q)), Some(q));
+        }
+    }
+
+    #[test]
+    fn rounding_matches_f32_round() {
+        for x in [
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.499_999_97,
+            -0.499_999_97,
+            254.5,
+            1e7 + 0.5,
+            -3.2,
+            7.7,
+            1e9,
+        ] {
+            assert_eq!(round_half_away(x), x.round(), "{x}");
+        }
+        let mut s = 1u32;
+        for _ in 0..100_000 {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let x = (s as f32 / u32::MAX as f32 - 0.5) * 600.0;
+            assert_eq!(round_half_away(x), x.round(), "{x}");
         }
     }
 

@@ -21,6 +21,7 @@
 //! This crate is pure: no file I/O, no printing.
 
 pub mod backlight;
+pub mod frame;
 mod morph;
 mod random;
 mod render;
@@ -29,6 +30,10 @@ mod segment;
 mod spec;
 
 pub use backlight::{Backlight, BacklightField, fit_backlight};
+pub use frame::{
+    FrameAnalysis, FrameObject, FrameOptions, ObjectKind, analyze_frame, fit_window,
+    frame_backlight,
+};
 pub use morph::distance_to as distance_to_mask;
 pub use random::{RandomDropletConfig, sample_seed, splitmix64};
 pub use render::{render_ideal, render_ideal_into};

@@ -18,6 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ideal: None,
             real_name: path.clone(),
             ideal_name: None,
+            jpeg: None,
         };
         let mut prep = dgmn_fit::prepare(&input, &FitSettings::default(), None)?;
         let t1 = Instant::now();

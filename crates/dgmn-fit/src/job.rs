@@ -5,13 +5,16 @@
 
 use crate::camera::{NoiseChoice, camera_ranges, noise_model};
 use crate::error::FitError;
-use crate::settings::{FitSettings, NoiseSetting, RangesName, RangesSetting};
+use crate::settings::{FitSettings, NoiseSetting, RangesName, RangesSetting, TextureSetting};
+use crate::texture::{JpegOrigin, TextureChoice, TextureDecision, choose_texture};
 use crate::{FitProblem, FitResult};
 use dgmn_degrade::{Model, NoiseModel, ParamRanges, RenderOptions};
-use dgmn_droplet::{IdealFromReal, ideal_from_real};
+use dgmn_droplet::{
+    FrameAnalysis, IdealFromReal, ObjectKind, analyze_frame, fit_window, ideal_from_real,
+};
 use dgmn_measure::{
-    BlurEllipse, EdgeOptions, EdgeStats, NoiseEstimate, NoiseOptions, edge_frame, edge_stats,
-    estimate_noise,
+    BlurEllipse, EdgeOptions, EdgeStats, NoiseCorrelation, NoiseEstimate, NoiseOptions, edge_frame,
+    edge_stats, estimate_correlation, estimate_noise,
 };
 use dgmn_optim::algorithms::AlgoSpec;
 use dgmn_optim::{EvalMode, Observer};
@@ -30,6 +33,9 @@ pub struct FitInput {
     pub real_name: String,
     /// A name of the ideal image, if given.
     pub ideal_name: Option<String>,
+    /// The JPEG file the photograph's pixels come from (its quantisation table and block grid),
+    /// if it is one: the noise texture is then the camera's own coding.
+    pub jpeg: Option<JpegOrigin>,
 }
 
 /// What was measured of the camera in the photograph.
@@ -43,6 +49,12 @@ pub struct CameraReport {
     pub edges: Option<EdgeStats>,
     /// Why the edges could not be measured, if they could not.
     pub edges_error: Option<String>,
+    /// The spatial correlation of the noise.
+    #[serde(default)]
+    pub noise_correlation: Option<NoiseCorrelation>,
+    /// The noise texture chosen from it.
+    #[serde(default)]
+    pub texture: Option<TextureDecision>,
 }
 
 impl CameraReport {
@@ -100,6 +112,15 @@ pub struct PreparedFit {
     /// The passes of the fit, once run: `(score, evaluations, whether the ideal was the
     /// refined one)`.
     pub passes: Vec<PassSummary>,
+    /// The window of the photograph that is fitted, `[x0, y0, width, height]` (the whole
+    /// photograph unless it is a frame or a window was asked for).
+    pub roi: [usize; 4],
+    /// The size of the photograph as given, `(width, height)`.
+    pub frame_size: (usize, usize),
+    /// The objects of the frame, when the window was chosen in a whole frame.
+    pub frame: Option<FrameAnalysis>,
+    /// Which of `frame`'s objects is fitted.
+    pub fitted_object: Option<usize>,
 }
 
 /// One pass of a fit.
@@ -193,13 +214,37 @@ pub fn prepare(
             });
         }
     }
-    let real = &input.real;
+    // A whole frame: find the drops and fit in a window around one.
+    let window = choose_window(&input.real, settings, &input.real_name)?;
+    let crop = |img: &Array2<f32>| -> Array2<f32> {
+        let [x0, y0, w, h] = window.roi;
+        Array2::from_shape_fn((h, w), |(r, c)| img[[y0 + r, x0 + c]])
+    };
+    let cropped = window.roi != [0, 0, input.real.ncols(), input.real.nrows()];
+    let real_owned;
+    let real = if cropped {
+        real_owned = crop(&input.real);
+        &real_owned
+    } else {
+        &input.real
+    };
+    let given_ideal = input
+        .ideal
+        .as_ref()
+        .map(|i| if cropped { crop(i) } else { i.clone() });
+    let jpeg = input.jpeg.as_ref().map(|j| JpegOrigin {
+        table: j.table.clone(),
+        grid_offset: [
+            (j.grid_offset[0] + window.roi[0]) % 8,
+            (j.grid_offset[1] + window.roi[1]) % 8,
+        ],
+    });
     let scene = ideal_from_real(real, &settings.ideal);
     let (scene, scene_error) = match scene {
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };
-    if input.ideal.is_none()
+    if given_ideal.is_none()
         && let Some(e) = &scene_error
     {
         return Err(invalid(
@@ -221,11 +266,16 @@ pub fn prepare(
         }
         None => (None, scene_error.clone()),
     };
-    let camera = CameraReport {
+    let noise_correlation = noise
+        .as_ref()
+        .and_then(|n| estimate_correlation(real, None, n, &NoiseOptions::default()).ok());
+    let mut camera = CameraReport {
         noise,
         noise_error,
         edges,
         edges_error,
+        noise_correlation,
+        texture: None,
     };
     // Ranges.
     let ranges = match &settings.ranges {
@@ -256,7 +306,7 @@ pub fn prepare(
     }
     ranges.validate().map_err(|e| invalid("ranges", e))?;
     // The ideal.
-    let (ideal, ideal_derived) = match (&input.ideal, &scene) {
+    let (ideal, ideal_derived) = match (&given_ideal, &scene) {
         (Some(i), _) => (quantise16(i), false),
         (None, Some(s)) => (quantise16(&s.ideal), true),
         (None, None) => unreachable!("checked above"),
@@ -284,8 +334,41 @@ pub fn prepare(
             noise_model(*choice, est, imin, imax)
         }
     };
+    // The texture, and with a JPEG texture the sensor noise before the coding.
+    let paper_noise = matches!(settings.noise, NoiseSetting::Named(NoiseChoice::Paper));
+    let (texture, noise_override) = match &settings.texture {
+        TextureSetting::Explicit(t) => (t.clone(), noise_override),
+        TextureSetting::Named(TextureChoice::Auto) if paper_noise => {
+            (dgmn_degrade::NoiseTexture::White, noise_override)
+        }
+        TextureSetting::Named(choice) => {
+            let base = noise_override.unwrap_or_else(|| RenderOptions::default().noise_for(model));
+            let (decision, sensor) = choose_texture(
+                *choice,
+                base,
+                camera.noise.as_ref(),
+                camera.noise_correlation.as_ref(),
+                jpeg.as_ref(),
+            )?;
+            let t = decision.texture.clone();
+            // Only a measured noise level is of the coded photograph and moves to the
+            // sensor's; an explicit noise model is the sensor's already.
+            let measured =
+                matches!(settings.noise, NoiseSetting::Named(c) if c != NoiseChoice::Paper);
+            camera.texture = Some(decision);
+            (
+                t,
+                if measured && sensor != base {
+                    Some(sensor)
+                } else {
+                    noise_override
+                },
+            )
+        }
+    };
     let options = RenderOptions {
         noise: noise_override,
+        texture,
         ..RenderOptions::default()
     };
     let noise = options.noise_for(model);
@@ -305,6 +388,9 @@ pub fn prepare(
         ranges: RangesSetting::Explicit(ranges),
         set_range: Vec::new(),
         noise: NoiseSetting::Explicit(noise),
+        texture: TextureSetting::Explicit(options.texture.clone()),
+        roi: Some(window.roi),
+        drop: None,
         ..settings.clone()
     };
     Ok(PreparedFit {
@@ -326,6 +412,102 @@ pub fn prepare(
         options,
         metric,
         passes: Vec::new(),
+        roi: window.roi,
+        frame_size: (input.real.ncols(), input.real.nrows()),
+        frame: window.analysis,
+        fitted_object: window.object,
+    })
+}
+
+/// The window of a fit in its photograph (see [`FitSettings::roi`]).
+struct Window {
+    roi: [usize; 4],
+    analysis: Option<FrameAnalysis>,
+    object: Option<usize>,
+}
+
+fn choose_window(
+    img: &Array2<f32>,
+    settings: &FitSettings,
+    name: &str,
+) -> Result<Window, FitError> {
+    let (h, w) = img.dim();
+    if let Some([x0, y0, rw, rh]) = settings.roi {
+        if x0.checked_add(rw).is_none_or(|e| e > w) || y0.checked_add(rh).is_none_or(|e| e > h) {
+            return Err(invalid(
+                "roi",
+                format!("[{x0}, {y0}, {rw}, {rh}] reaches beyond the {w}×{h} photograph {name}"),
+            ));
+        }
+        return Ok(Window {
+            roi: [x0, y0, rw, rh],
+            analysis: None,
+            object: None,
+        });
+    }
+    let whole = h.max(w) <= settings.window_max;
+    if whole && settings.drop.is_none() {
+        return Ok(Window {
+            roi: [0, 0, w, h],
+            analysis: None,
+            object: None,
+        });
+    }
+    let analysis = analyze_frame(img, &settings.frame)
+        .map_err(|e| invalid("real image", format!("{name}: {e}")))?;
+    let index = match settings.drop {
+        Some(n) => {
+            let Some(i) = analysis.objects.iter().position(|o| o.number == n) else {
+                return Err(invalid(
+                    "drop",
+                    format!(
+                        "{n}: the frame {name} has {} objects ({})",
+                        analysis.objects.len(),
+                        analysis.describe().join("; ")
+                    ),
+                ));
+            };
+            if analysis.objects[i].kind == ObjectKind::Edge {
+                return Err(invalid(
+                    "drop",
+                    format!(
+                        "{n} touches the frame's edge (the nozzle, or an object cut by the frame) \
+                         and cannot be fitted; the objects are: {}",
+                        analysis.describe().join("; ")
+                    ),
+                ));
+            }
+            i
+        }
+        None => match analysis.main {
+            Some(i) => i,
+            None => {
+                let count = |k: ObjectKind| analysis.objects.iter().filter(|o| o.kind == k).count();
+                return Err(invalid(
+                    "real image",
+                    format!(
+                        "{name}: no drop found in the {w}×{h} frame: {} dark object(s) touch the \
+                         frame's edge (the nozzle, or objects cut by the frame) and are left out, \
+                         {} are too faint for a drop (their darkest pixel is above {} of the \
+                         backlight); give a window with --roi x,y,w,h if there is a drop",
+                        count(ObjectKind::Edge),
+                        count(ObjectKind::Faint),
+                        settings.frame.drop_level
+                    ),
+                ));
+            }
+        },
+    };
+    let roi = fit_window(
+        &analysis,
+        &analysis.objects[index],
+        settings.window_min,
+        settings.window_max,
+    );
+    Ok(Window {
+        roi,
+        analysis: Some(analysis),
+        object: Some(index),
     })
 }
 

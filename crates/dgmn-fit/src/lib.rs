@@ -22,6 +22,8 @@
 //!
 //! * [`camera`]: camera-adaptive ranges (sized by the photograph's measured edge width, θ over
 //!   the half-circle centred on the measured blur direction) and measured noise;
+//! * [`texture`]: the noise texture chosen by the photograph's evidence (the camera's JPEG
+//!   coding, a kernel from the measured correlation, or white);
 //! * [`settings`]: [`FitSettings`], everything that decides a fit (TOML, `fit.toml`);
 //! * [`job`]: [`prepare`] (measure, derive the ideal, choose ranges and noise, build the
 //!   problem) and [`run`];
@@ -39,6 +41,7 @@ mod error;
 pub mod job;
 pub mod report;
 pub mod settings;
+pub mod texture;
 
 pub use camera::{NoiseChoice, camera_ranges};
 pub use dgmn::{DgmnForward, FitProblem, FitResult, MetricDistance, fit, render_once};
@@ -50,5 +53,6 @@ pub use report::{
 };
 pub use settings::{
     DEFAULT_ALGO, DEFAULT_FIT_METRIC, FitSettings, NoiseSetting, RangesName, RangesSetting,
-    score_label,
+    TextureSetting, score_label,
 };
+pub use texture::{JpegOrigin, TextureChoice, TextureDecision};

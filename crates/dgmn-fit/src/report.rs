@@ -165,6 +165,25 @@ pub struct SceneReport {
     pub notes: Vec<String>,
 }
 
+/// The frame a fit's window was cut from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameReport {
+    /// Frame width, px.
+    pub width: usize,
+    /// Frame height, px.
+    pub height: usize,
+    /// The number of the fitted object in `objects`.
+    pub fitted: usize,
+    /// Every object found (drops, satellites, ligaments, faint objects, objects at the edge).
+    pub objects: Vec<dgmn_droplet::FrameObject>,
+    /// The flight direction (degrees), if it could be inferred.
+    pub flight_deg: Option<f64>,
+    /// How it was inferred.
+    pub flight_from: String,
+    /// Median backlight of the lit frame.
+    pub backlight_median: f32,
+}
+
 /// `report.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FitReport {
@@ -174,6 +193,13 @@ pub struct FitReport {
     pub real: String,
     /// The ideal image, or `"derived from the real image"`.
     pub ideal: String,
+    /// The window of the photograph that was fitted, `[x0, y0, width, height]` in the
+    /// photograph's pixels (the whole photograph unless it is a frame or a window was given).
+    pub roi: [usize; 4],
+    /// The photograph's size `[width, height]`.
+    pub photo_size: [usize; 2],
+    /// The frame the window was chosen in, when it was (a whole camera frame).
+    pub frame: Option<FrameReport>,
     /// The settings as given.
     pub settings: FitSettings,
     /// Optimizer label.
@@ -561,6 +587,17 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
             .ideal_name
             .clone()
             .unwrap_or_else(|| "derived from the real image".into()),
+        roi: prep.roi,
+        photo_size: [prep.frame_size.0, prep.frame_size.1],
+        frame: prep.frame.as_ref().map(|a| FrameReport {
+            width: a.width,
+            height: a.height,
+            fitted: prep.fitted_object.map_or(0, |i| a.objects[i].number),
+            objects: a.objects.clone(),
+            flight_deg: a.flight_deg,
+            flight_from: a.flight_from.clone(),
+            backlight_median: a.backlight_median,
+        }),
         settings: prep.settings.clone(),
         algorithm: prep.algo.label().into(),
         score_name: label.clone(),
@@ -601,6 +638,47 @@ pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
         "{} {} = {:.5} after {} evaluations in {:.2} s (lower is better)",
         r.algorithm, r.score_name, r.score, r.evaluations, r.wall_s
     )];
+    if let Some(f) = &r.frame {
+        let [x0, y0, w, h] = r.roi;
+        let fitted = f.objects.iter().find(|o| o.number == f.fitted);
+        lines.push(format!(
+            "frame {}×{}: fitted object {}{} in the window x {x0}–{}, y {y0}–{} (roi [{x0}, {y0}, {w}, {h}]){}",
+            f.width,
+            f.height,
+            f.fitted,
+            fitted
+                .map(|o| format!(" ({}, {:.0} px across)", o.kind.name(), o.equivalent_diameter))
+                .unwrap_or_default(),
+            x0 + w,
+            y0 + h,
+            f.flight_deg
+                .map(|d| format!("; flight along {d:.0}°"))
+                .unwrap_or_default()
+        ));
+        let others: Vec<String> = f
+            .objects
+            .iter()
+            .filter(|o| o.number != f.fitted)
+            .map(|o| {
+                format!(
+                    "{}: {} at ({:.0}, {:.0}), {:.0} px",
+                    o.number,
+                    o.kind.name(),
+                    o.cx,
+                    o.cy,
+                    o.equivalent_diameter
+                )
+            })
+            .collect();
+        if !others.is_empty() {
+            lines.push(format!(
+                "other objects (fit one with --drop N): {}",
+                others.join("; ")
+            ));
+        }
+    } else if r.roi != [0, 0, r.photo_size[0], r.photo_size[1]] {
+        lines.push(format!("window of the photograph: roi {:?}", r.roi));
+    }
     if r.passes.len() > 1 {
         let p: Vec<String> = r
             .passes
@@ -620,17 +698,31 @@ pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
             .collect();
         lines.push(format!("passes: {}", p.join(", ")));
     }
+    let corr = prep
+        .camera
+        .noise_correlation
+        .as_ref()
+        .map(|c| format!("lag-1 ρ {:.2}, lag-2 ρ {:.2}", c.lag1, c.lag2))
+        .unwrap_or_else(|| "correlation not measured".into());
     match &prep.camera.noise {
         Some(n) => lines.push(format!(
-            "noise measured: σ {:.4} (σ² = {:.3e}·I + {:.3e}, lag-1 correlation {:.2}); rendered as {}",
+            "noise measured: σ {:.4} (σ² = {:.3e}·I + {:.3e}; {corr}); rendered as {}",
             n.sigma,
             n.a,
             n.b,
-            n.lag1_correlation,
             prep.noise.describe()
         )),
         None => lines.push(format!("noise: {}", prep.noise.describe())),
     }
+    lines.push(format!(
+        "noise texture: {}{}",
+        prep.options.texture.describe(),
+        prep.camera
+            .texture
+            .as_ref()
+            .map(|t| format!(" ({})", t.reason))
+            .unwrap_or_default()
+    ));
     if let Some(w) = prep.camera.edge_width_px() {
         let dir = prep
             .camera
@@ -652,10 +744,22 @@ pub fn summary_lines(prep: &PreparedFit, out: &FitOutputs) -> Vec<String> {
         ));
     }
     match (&r.realism, &out.realism_error) {
-        (Some(s), _) => lines.push(format!(
-            "realism: noise σ ratio {:.2}, edge width ratio {:.2}, low-pass structure error {:.3} (synthetic/real; see realism.png)",
-            s.noise_ratio, s.edge_width_ratio, s.lowpass_error
-        )),
+        (Some(s), _) => {
+            lines.push(format!(
+                "realism: noise σ ratio {:.2}, edge width ratio {:.2}, low-pass structure error {:.3} (synthetic/real; see realism.png)",
+                s.noise_ratio, s.edge_width_ratio, s.lowpass_error
+            ));
+            if let Some(r) = &out.realism {
+                let l2 = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.2}"));
+                lines.push(format!(
+                    "noise correlation: lag 1 real {:.2}, synthetic {:.2}; lag 2 real {}, synthetic {}",
+                    r.real.noise_correlation,
+                    r.synthetic.noise_correlation,
+                    l2(r.real.noise_lag2),
+                    l2(r.synthetic.noise_lag2)
+                ));
+            }
+        }
         (None, Some(e)) => lines.push(format!("realism: not measured ({e})")),
         (None, None) => {}
     }

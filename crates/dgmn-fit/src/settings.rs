@@ -4,8 +4,9 @@
 
 use crate::camera::NoiseChoice;
 use crate::error::FitError;
-use dgmn_degrade::{NoiseModel, ParamRanges};
-use dgmn_droplet::SegmentOptions;
+use crate::texture::TextureChoice;
+use dgmn_degrade::{NoiseModel, NoiseTexture, ParamRanges};
+use dgmn_droplet::{FrameOptions, SegmentOptions};
 use serde::{Deserialize, Serialize};
 
 /// The default optimizer of a fit: L-SHADE, chosen on the evidence of the droplet studies
@@ -71,6 +72,24 @@ impl Default for NoiseSetting {
     }
 }
 
+/// How the noise texture of a fit is chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TextureSetting {
+    /// `"auto"` (default: by the photograph's evidence), `"white"`, `"kernel"` or `"jpeg"` (see
+    /// [`crate::texture`]).
+    Named(TextureChoice),
+    /// An explicit texture (`kind = "white"`, `"kernel"` with `size` and `taps`, or `"jpeg"`
+    /// with `table`).
+    Explicit(NoiseTexture),
+}
+
+impl Default for TextureSetting {
+    fn default() -> Self {
+        Self::Named(TextureChoice::Auto)
+    }
+}
+
 /// Everything that decides a fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -98,6 +117,24 @@ pub struct FitSettings {
     pub set_range: Vec<String>,
     /// The noise.
     pub noise: NoiseSetting,
+    /// The noise's spatial texture (with `noise = "paper"`, `auto` is white).
+    pub texture: TextureSetting,
+    /// The window of the photograph to fit, `[x0, y0, width, height]` in its pixels. `None`
+    /// (default): the whole photograph when neither side exceeds `window_max`, otherwise (a
+    /// camera's whole frame) the window [`dgmn_droplet::fit_window`] chooses around the drop
+    /// numbered `drop`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub roi: Option<[usize; 4]>,
+    /// The object of the frame to fit (its number in the frame's list, from 1; default the
+    /// main drop).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub drop: Option<usize>,
+    /// Smallest side of a fit window in a frame (default 256 px).
+    pub window_min: usize,
+    /// Largest side of a fit window, and the largest photograph fitted whole (default 512 px).
+    pub window_max: usize,
+    /// How drops are found in a whole frame.
+    pub frame: FrameOptions,
     /// How the ideal image is derived from the photograph (when none is given).
     pub ideal: SegmentOptions,
     /// Refine a derived ideal once (default true): deconvolve the photograph with the first
@@ -122,6 +159,12 @@ impl Default for FitSettings {
             ranges: RangesSetting::default(),
             set_range: Vec::new(),
             noise: NoiseSetting::default(),
+            texture: TextureSetting::default(),
+            roi: None,
+            drop: None,
+            window_min: 256,
+            window_max: 512,
+            frame: FrameOptions::default(),
             ideal: SegmentOptions::default(),
             refine_ideal: true,
         }
@@ -228,6 +271,39 @@ impl FitSettings {
                     name: "set_range",
                     reason: e.to_string(),
                 })?;
+        }
+        if self.window_min < 16 || self.window_min > self.window_max || self.window_max > 4096 {
+            return Err(FitError::Invalid {
+                name: "window_min / window_max",
+                reason: format!(
+                    "{} / {} (need 16 ≤ window_min ≤ window_max ≤ 4096 px)",
+                    self.window_min, self.window_max
+                ),
+            });
+        }
+        if let Some([_, _, w, h]) = self.roi
+            && (w < 16 || h < 16)
+        {
+            return Err(FitError::Invalid {
+                name: "roi",
+                reason: format!("{w}×{h} (a fit needs at least 16×16 pixels)"),
+            });
+        }
+        if self.drop == Some(0) {
+            return Err(FitError::Invalid {
+                name: "drop",
+                reason: "objects are numbered from 1 (the summary of a frame lists them)".into(),
+            });
+        }
+        self.frame.validate().map_err(|e| FitError::Invalid {
+            name: "frame",
+            reason: e.to_string(),
+        })?;
+        if let TextureSetting::Explicit(t) = &self.texture {
+            t.validate().map_err(|e| FitError::Invalid {
+                name: "texture",
+                reason: e.to_string(),
+            })?;
         }
         if let NoiseSetting::Explicit(n) = &self.noise {
             n.validate().map_err(|e| FitError::Invalid {

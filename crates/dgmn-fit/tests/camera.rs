@@ -50,6 +50,7 @@ fn input(real: Array2<f32>) -> FitInput {
         ideal: None,
         real_name: "test photo".into(),
         ideal_name: None,
+        jpeg: None,
     }
 }
 

@@ -4,8 +4,9 @@
 //! * **Background noise σ**, real and synthetic, by [`estimate_noise`] over the background
 //!   (pixels farther than `3 + 2 ×` the edge width from any droplet, less when that leaves
 //!   fewer than 3000 pixels), and their ratio; the
-//!   **noise level functions** of both over the whole frame; the **lag-1 correlation** of the
-//!   noise (DGMN's noise is white, a JPEG photograph's is not).
+//!   **noise level functions** of both over the whole frame; the **lag-1 and lag-2
+//!   correlation** of the background noise ([`crate::texture`]; white DGMN noise has 0, a
+//!   JPEG photograph's lag 1 is ≈ 0.5).
 //! * **Edge width** (10–90 %) across the outline, real and synthetic, measured at the same
 //!   outline points of the photograph's sharp scene ([`crate::edges`]), and their ratio; the
 //!   median edge profiles of both.
@@ -24,6 +25,7 @@
 
 use crate::edges::{EdgeFrame, EdgeOptions, EdgeStats, edge_frame, edge_stats};
 use crate::noise::{NoiseEstimate, NoiseOptions, estimate_noise};
+use crate::texture::{NoiseCorrelation, estimate_correlation};
 use crate::{MeasureError, Result, check_image};
 use dgmn_droplet::{IdealFromReal, SegmentOptions, gaussian_smooth, ideal_from_real};
 use ndarray::Array2;
@@ -56,8 +58,17 @@ impl Default for RealismOptions {
 pub struct ImageStats {
     /// Noise σ over the background.
     pub background_sigma: f64,
-    /// Lag-1 correlation of the background noise.
+    /// Lag-1 correlation of the background noise (mean of horizontal and vertical neighbours,
+    /// [`crate::texture`]; the first-difference estimate of [`NoiseEstimate`] when the
+    /// background is too small for it).
     pub noise_correlation: f64,
+    /// Lag-2 correlation of the background noise (mean of `ρ(0, 2)` and `ρ(2, 0)`), when it
+    /// could be measured.
+    #[serde(default)]
+    pub noise_lag2: Option<f64>,
+    /// The background noise's autocorrelation at lags up to 2 px, when it could be measured.
+    #[serde(default)]
+    pub noise_texture: Option<NoiseCorrelation>,
     /// The noise level function over the whole frame.
     pub nlf: NoiseEstimate,
     /// Edge measurements at the photograph's outline.
@@ -193,9 +204,12 @@ fn image_stats(
 ) -> Result<ImageStats> {
     let bg = estimate_noise(img, Some(background), &opts.noise)?;
     let nlf = estimate_noise(img, None, &opts.noise)?;
+    let texture = estimate_correlation(img, Some(background), &bg, &opts.noise).ok();
     Ok(ImageStats {
         background_sigma: bg.sigma,
-        noise_correlation: bg.lag1_correlation,
+        noise_correlation: texture.as_ref().map_or(bg.lag1_correlation, |t| t.lag1),
+        noise_lag2: texture.as_ref().map(|t| t.lag2),
+        noise_texture: texture,
         nlf,
         edge: edge_stats(img, frame)?,
     })

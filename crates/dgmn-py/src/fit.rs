@@ -168,6 +168,7 @@ pub fn fit(
         },
         real_name: "<array>".into(),
         ideal_name: ideal.filter(|o| !o.is_none()).map(|_| "<array>".into()),
+        jpeg: None,
     };
     let (prep, result, outputs) = detached(py, || {
         let mut prep =

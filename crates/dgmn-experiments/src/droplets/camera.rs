@@ -202,6 +202,7 @@ pub fn run(
                 ideal: None,
                 real_name: path.display().to_string(),
                 ideal_name: None,
+                jpeg: None,
             };
             let mut prep = dgmn_fit::prepare(&input, &v.settings, None).map_err(inv)?;
             let res = dgmn_fit::run(&mut prep, &mut NoObserver).map_err(inv)?;

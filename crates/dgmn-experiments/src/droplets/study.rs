@@ -299,6 +299,7 @@ impl ImageSet {
                     .ideal_path
                     .as_ref()
                     .map(|p| p.display().to_string()),
+                jpeg: None,
             };
             let prep = dgmn_fit::prepare(&input, &dgmn_fit::FitSettings::default(), None)
                 .map_err(fit_err)?;

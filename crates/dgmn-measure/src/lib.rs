@@ -11,7 +11,11 @@
 //!   and a motion-length estimate);
 //! * [`realism`]: the **realism report** of a synthetic image against a photograph: background
 //!   noise σ, noise level functions, noise correlation, edge widths and profiles, and a low-pass
-//!   structure error relative to the droplet's contrast.
+//!   structure error relative to the droplet's contrast;
+//! * [`twosample`]: generic **two-sample tests** on feature vectors (Kolmogorov–Smirnov, ROC
+//!   AUC, logistic regression, random forest, grouped cross-validation and the classifier
+//!   two-sample test with a group-level permutation p-value), to judge whether synthetic
+//!   images can be told apart from photographs.
 //!
 //! Images are `Array2<f32>` in `[0, 1]`, `[row, col]`; angles in degrees, 0° along +x
 //! (columns), 90° along +y (rows, downward), as everywhere in the toolkit. The crate is pure:
@@ -21,6 +25,7 @@ pub mod edges;
 pub mod noise;
 pub mod realism;
 mod stats;
+pub mod twosample;
 
 pub use edges::{
     BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame,
@@ -84,6 +89,9 @@ pub enum MeasureError {
     /// The droplet of the photograph could not be segmented.
     #[error(transparent)]
     Droplet(#[from] dgmn_droplet::DropletError),
+    /// A two-sample test refused its input.
+    #[error(transparent)]
+    TwoSample(#[from] twosample::TwoSampleError),
 }
 
 /// Result alias of this crate.

@@ -23,9 +23,13 @@ scikit-learn 1.9.1.
   two solvers, a measure of how well the goldens themselves are converged. Feature values are
   rounded to 6 decimals before fitting (a shorter file).
 * "forest": RandomForestClassifier(n_estimators=200) cross-validated out of fold on fixed folds
-  (fold = i mod 5) for ten random_state values: the pooled AUC of each, on two Gaussian blobs,
+  (fold = i mod 5) for twenty random_state values: the pooled AUC of each, on two Gaussian blobs,
   an XOR problem (with the AUC of logistic regression, which cannot solve it) and two classes
   of one distribution.
+* "tree": DecisionTreeClassifier (every feature at every node) on float32-exact features, for
+  several max_depth / min_samples_leaf: its probabilities on the training and held-out rows,
+  and which rows all of 20 random_state values agree on (ties between features that split a
+  node's samples alike are broken by sklearn's random feature order).
 """
 import json
 import os
@@ -209,7 +213,7 @@ def forest_cases(rng):
         x = np.round(x, 6)
         fold = np.arange(len(y)) % 5
         aucs = []
-        for seed in range(10):
+        for seed in range(20):
             s = np.zeros(len(y))
             for f in range(5):
                 tr, te = fold != f, fold == f
@@ -228,6 +232,48 @@ def forest_cases(rng):
     return out
 
 
+def tree_cases(rng):
+    """Single deterministic CART trees: DecisionTreeClassifier with every feature tried at every
+    node (max_features=None), which our forest reproduces with trees=1, bootstrap=False and
+    max_features=d. sklearn's trees work in float32, so the features are float32 values (exact
+    in float64): the splits, thresholds and leaves are then the same, not just alike."""
+    from sklearn.tree import DecisionTreeClassifier
+    out = []
+    n = 200
+    x = rng.normal(0, 1, (n, 4))
+    y = rng.random(n) < 1 / (1 + np.exp(-(1.5 * x[:, 0] - x[:, 1] + 0.5 * x[:, 2] * x[:, 3])))
+    datasets = [("logit-200x4", x, y)]
+    x = rng.uniform(-1, 1, (n, 3))
+    y = (x[:, 0] * x[:, 1] > 0) ^ (rng.random(n) < 0.1)
+    datasets.append(("noisy-xor-200x3", x, y))
+    for name, x, y in datasets:
+        x = x.astype(np.float32).astype(np.float64)
+        train = np.arange(n) < 150
+        fits = []
+        for max_depth, min_leaf in [(None, 1), (3, 1), (None, 5), (5, 3)]:
+            probas, counts = [], set()
+            for seed in range(20):
+                t = DecisionTreeClassifier(max_depth=max_depth, min_samples_leaf=min_leaf,
+                                           random_state=seed).fit(x[train], y[train])
+                probas.append(t.predict_proba(x)[:, 1])
+                counts.add(int(t.tree_.node_count))
+            # Features that split a node's samples identically tie; sklearn takes the first in
+            # its random feature order, so rows that such a split sends apart depend on the
+            # seed. "stable" marks the rows on which all 20 seeds agree.
+            stable = np.all(np.array(probas) == probas[0], axis=0)
+            t = DecisionTreeClassifier(max_depth=max_depth, min_samples_leaf=min_leaf,
+                                       random_state=0).fit(x[train], y[train])
+            fits.append({"max_depth": max_depth, "min_samples_leaf": min_leaf,
+                         "node_count": int(t.tree_.node_count) if len(counts) == 1 else None,
+                         "proba": probas[0].tolist(),
+                         "stable": stable.tolist()})
+            print(f"tree {name} depth {max_depth} leaf {min_leaf}: {int(t.tree_.node_count)} "
+                  f"nodes, {int(np.sum(~stable))} rows depend on the seed "
+                  f"({int(np.sum(~stable[train]))} of them training rows)", file=sys.stderr)
+        out.append({"name": name, "x": x.tolist(), "y": y.tolist(), "train": 150, "fits": fits})
+    return out
+
+
 def main():
     versions = (f"Python {platform.python_version()}, numpy {np.__version__}, scipy "
                 f"{scipy.__version__}, scikit-learn {sklearn.__version__}")
@@ -239,6 +285,7 @@ def main():
         "auc": auc_cases(rng),
         "logistic": logistic_cases(rng),
         "forest": forest_cases(rng),
+        "tree": tree_cases(rng),
     }
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, "w") as f:

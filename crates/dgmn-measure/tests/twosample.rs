@@ -197,6 +197,51 @@ fn logistic_regression_matches_sklearn() {
     );
 }
 
+/// One tree with every feature tried at every node and no bootstrap is deterministic up to ties
+/// between features that split a node's samples alike (sklearn breaks them by its random
+/// feature order, we by ours): on the rows that all of sklearn's seeds agree on it must give
+/// sklearn's `DecisionTreeClassifier` probabilities exactly, with as many nodes where the count
+/// does not depend on the seed (the features are float32 values, which is what sklearn's trees
+/// compute with).
+#[test]
+fn single_tree_matches_sklearn_decision_tree() {
+    let (mut rows, mut counted) = (0, 0);
+    for c in cases("tree") {
+        let name = c["name"].as_str().unwrap();
+        let (x, y) = (matrix(&c["x"]), vec_bool(&c["y"]));
+        let train = c["train"].as_u64().unwrap() as usize;
+        for f in c["fits"].as_array().unwrap() {
+            let tree = RandomForest {
+                trees: 1,
+                max_depth: f["max_depth"].as_u64().map(|d| d as usize),
+                min_samples_leaf: f["min_samples_leaf"].as_u64().unwrap() as usize,
+                max_features: Some(x[0].len()),
+                bootstrap: false,
+                seed: 5,
+            };
+            let m = tree.fit(&x[..train], &y[..train]).unwrap();
+            let what = format!("{name} {tree:?}");
+            if let Some(nodes) = f["node_count"].as_u64() {
+                assert_eq!(m.node_counts()[0] as u64, nodes, "{what}: nodes");
+                counted += 1;
+            }
+            let proba = m.predict_proba(&x).unwrap();
+            let stable = vec_bool(&f["stable"]);
+            for (i, (a, b)) in proba.iter().zip(vec_f64(&f["proba"])).enumerate() {
+                if stable[i] {
+                    rows += 1;
+                    assert!((a - b).abs() < 1e-12, "{what}: row {i}: {a} vs sklearn {b}");
+                }
+            }
+        }
+    }
+    assert!(
+        rows > 1500 && counted >= 6,
+        "{rows} rows, {counted} node counts"
+    );
+    eprintln!("tree: {rows} rows and {counted} node counts equal to sklearn's");
+}
+
 /// The folds of a forest golden: fold `f` tests the samples with `fold[i] == f`.
 fn fixed_folds(fold: &[u64]) -> Vec<Fold> {
     let k = fold.iter().max().unwrap() + 1;
@@ -215,12 +260,13 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 }
 
 /// Our forest's out-of-fold AUC on the golden data sets (200 trees, sklearn's defaults, the
-/// golden's folds) against sklearn's `RandomForestClassifier` over ten seeds. Both forests are
-/// random functions of their seeds on fixed data and folds, so if they are the same algorithm
-/// their AUCs have one distribution, of spread σ across seeds. With 10 sklearn seeds and R of
-/// ours, the difference of the means has standard deviation σ √(1/10 + 1/R); we allow 4 of
-/// those (σ the larger of the two spreads), plus 0.002 for the part of the spread that 10 and
-/// R seeds estimate poorly.
+/// golden's folds) against sklearn's `RandomForestClassifier` over S = 20 seeds. Both forests
+/// are random functions of their seeds on fixed data and folds, so if they are the same
+/// algorithm their AUCs have one distribution, of spread σ across seeds (0.002–0.01 here). With
+/// S sklearn seeds and R of ours, the difference of the means has standard deviation
+/// σ √(1/S + 1/R); we allow 4 of those (σ the larger of the two spreads), plus 0.002 for the
+/// part of the spread that S and R seeds estimate poorly. (With R = 20 of ours and 30 more
+/// sklearn seeds the means agreed within 1.3 standard deviations on every data set.)
 #[test]
 fn forest_agrees_with_sklearn_out_of_fold() {
     const R: u64 = 4;
@@ -243,10 +289,11 @@ fn forest_agrees_with_sklearn_out_of_fold() {
             .collect();
         let sk = vec_f64(&c["sklearn_forest_aucs"]);
         let ((m_ours, sd_ours), (m_sk, sd_sk)) = (mean_sd(&ours), mean_sd(&sk));
-        let tol = 4.0 * sd_ours.max(sd_sk) * (1.0 / 10.0 + 1.0 / R as f64).sqrt() + 0.002;
+        let s = sk.len() as f64;
+        let tol = 4.0 * sd_ours.max(sd_sk) * (1.0 / s + 1.0 / R as f64).sqrt() + 0.002;
         eprintln!(
             "forest {name}: ours {m_ours:.4} (sd {sd_ours:.4}, {R} seeds), sklearn {m_sk:.4} \
-             (sd {sd_sk:.4}, 10 seeds), |diff| {:.4} <= tol {tol:.4}",
+             (sd {sd_sk:.4}, {s} seeds), |diff| {:.4} <= tol {tol:.4}",
             (m_ours - m_sk).abs()
         );
         assert!(

@@ -149,7 +149,6 @@ impl Data<'_> {
     fn grow(&self, t: u64) -> Vec<Node> {
         let mut rng = rng_for(self.opts.seed, TREE_STREAM, t);
         let n = self.y.len();
-        let d = self.cols.len();
         let mut weight = vec![0.0f64; n];
         if self.opts.bootstrap {
             for _ in 0..n {
@@ -158,6 +157,13 @@ impl Data<'_> {
         } else {
             weight.fill(1.0);
         }
+        self.grow_weighted(&weight, &mut rng)
+    }
+
+    /// One tree on the samples of positive `weight` (their weights in every class count).
+    fn grow_weighted(&self, weight: &[f64], rng: &mut rand_pcg::Pcg64Mcg) -> Vec<Node> {
+        let n = self.y.len();
+        let d = self.cols.len();
         let mut samples: Vec<u32> = (0..n as u32)
             .filter(|&i| weight[i as usize] > 0.0)
             .collect();
@@ -186,7 +192,7 @@ impl Data<'_> {
             let split = if is_leaf {
                 None
             } else {
-                self.best_split(idx, &weight, &mut features, &mut sorted, &mut rng)
+                self.best_split(idx, weight, &mut features, &mut sorted, rng)
             };
             let Some((feature, threshold)) = split else {
                 nodes[p.node] = leaf(frac);
@@ -316,6 +322,11 @@ impl ForestModel {
         self.trees.len()
     }
 
+    /// The number of nodes (splits and leaves) of each tree.
+    pub fn node_counts(&self) -> Vec<usize> {
+        self.trees.iter().map(Vec::len).collect()
+    }
+
     /// The mean over trees of the leaf fraction of positives for one row. Panics if its length
     /// is not [`Self::features`].
     pub fn predict_proba_row(&self, row: &[f64]) -> f64 {
@@ -393,6 +404,54 @@ mod tests {
         assert_eq!(rf.fit(&x, &y).unwrap(), rf.fit(&x, &y).unwrap());
         let other = RandomForest { seed: 5, ..rf };
         assert_ne!(rf.fit(&x, &y).unwrap(), other.fit(&x, &y).unwrap());
+    }
+
+    /// Bootstrap counts are weights: a tree grown with integer weights is the tree grown on the
+    /// rows repeated that many times (same draws, same splits, same leaf values).
+    #[test]
+    fn weights_are_repeated_rows() {
+        let x: Vec<Vec<f64>> = (0..40)
+            .map(|i| {
+                let t = i as f64;
+                vec![(t * 0.7).sin(), (t * 1.3).cos(), (t * 0.29).sin() * 3.0]
+            })
+            .collect();
+        let y: Vec<bool> = (0..40).map(|i| (i * 31) % 11 < 5).collect();
+        let counts: Vec<usize> = (0..40).map(|i| (i * 7) % 4).collect();
+        let (mut xr, mut yr) = (vec![], vec![]);
+        for i in 0..40 {
+            for _ in 0..counts[i] {
+                xr.push(x[i].clone());
+                yr.push(y[i]);
+            }
+        }
+        let opts = RandomForest {
+            trees: 1,
+            bootstrap: false,
+            max_features: Some(2),
+            ..Default::default()
+        };
+        let grow = |x: &[Vec<f64>], y: &[bool], w: &[f64]| {
+            let cols: Vec<Vec<f64>> = (0..3).map(|j| x.iter().map(|r| r[j]).collect()).collect();
+            let data = Data {
+                cols: &cols,
+                y,
+                mtry: 2,
+                opts: &opts,
+            };
+            let nodes = data.grow_weighted(w, &mut rng_for(9, TREE_STREAM, 0));
+            ForestModel {
+                trees: vec![nodes],
+                features: 3,
+            }
+        };
+        let w: Vec<f64> = counts.iter().map(|&c| c as f64).collect();
+        let weighted = grow(&x, &y, &w);
+        let repeated = grow(&xr, &yr, &vec![1.0; xr.len()]);
+        assert!(weighted.trees[0].len() > 5);
+        for r in &x {
+            assert_eq!(weighted.predict_proba_row(r), repeated.predict_proba_row(r));
+        }
     }
 
     #[test]

@@ -1,5 +1,8 @@
 //! Feature standardisation and L2-regularised logistic regression.
 
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+
 use super::{Result, TwoSampleError, check_features, check_labels};
 
 /// Per-feature standardisation `(x − mean) / scale`, sklearn's `StandardScaler` with its
@@ -100,10 +103,12 @@ pub(crate) fn check_width(x: &[Vec<f64>], d: usize) -> Result<()> {
 /// C · Σᵢ log(1 + exp(−sᵢ (w·xᵢ + b))) + ½ ‖w‖²,   sᵢ = ±1,
 /// ```
 ///
-/// by Newton's method (the exact Hessian, a Cholesky solve, a backtracking Armijo line search)
-/// from `w = 0, b = 0`, until the largest gradient component of the objective divided by
-/// `C n` is at most `tol`. The objective is strictly convex, so the minimiser is unique and any
-/// solver that converges gives the same coefficients (sklearn's `lbfgs` to its tolerance).
+/// by Newton's method (the exact Hessian as one single-threaded `faer` GEMM, `faer`'s Cholesky
+/// solve, a backtracking Armijo line search) from `w = 0, b = 0`, until the largest gradient
+/// component of the objective divided by `C n` is at most `tol`. The objective is strictly
+/// convex, so the minimiser is unique and any solver that converges gives the same
+/// coefficients (sklearn's `lbfgs` to its tolerance). A step costs `O(n d² + d³)`: about 4 ms
+/// for 400 rows of 300 features.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogisticRegression {
     /// The inverse regularisation strength (sklearn's `C`), finite and positive.
@@ -198,36 +203,33 @@ fn newton(x: &[Vec<f64>], y: &[bool], d: usize, opts: &LogisticRegression) -> Lo
     let mut f = objective(x, y, &theta, lambda, &mut z);
     let mut grad = vec![0.0; dim];
     let mut hess = vec![0.0; dim * dim];
+    let mut ysw = vec![0.0; n * dim];
+    let mut factor = Vec::with_capacity(dim * dim);
     let mut step = vec![0.0; dim];
     let mut trial = vec![0.0; dim];
     let mut z_trial = vec![0.0; n];
     let mut iterations = 0;
     let mut converged = false;
     loop {
-        // Gradient and Hessian (upper triangle) of the scaled objective.
+        // Gradient and Hessian of the scaled objective. The Hessian (1/n) X̃ᵀ W X̃ of the
+        // features with a column of ones is one GEMM Yᵀ Y of Y = W^½ X̃ (column-major).
         grad.fill(0.0);
-        hess.fill(0.0);
         for (i, r) in x.iter().enumerate() {
             let p = sigmoid(z[i]);
             let resid = p - if y[i] { 1.0 } else { 0.0 };
-            let wgt = p * (1.0 - p);
+            let sw = (p * (1.0 - p)).sqrt();
             for a in 0..d {
                 grad[a] += resid * r[a];
-                let wa = wgt * r[a];
-                let row = &mut hess[a * dim..(a + 1) * dim];
-                for (h, &rb) in row[a..d].iter_mut().zip(&r[a..d]) {
-                    *h += wa * rb;
-                }
-                row[d] += wa;
+                ysw[a * n + i] = sw * r[a];
             }
             grad[d] += resid;
-            hess[d * dim + d] += wgt;
+            ysw[d * n + i] = sw;
         }
-        for a in 0..dim {
-            grad[a] /= nf;
-            for b in a..dim {
-                hess[a * dim + b] /= nf;
-            }
+        grad.iter_mut().for_each(|g| *g /= nf);
+        {
+            let yv = MatRef::from_column_major_slice(&ysw, n, dim);
+            let hv = MatMut::from_column_major_slice_mut(&mut hess, dim, dim);
+            matmul(hv, Accum::Replace, yv.transpose(), yv, 1.0 / nf, Par::Seq);
         }
         for a in 0..d {
             grad[a] += lambda * theta[a];
@@ -245,7 +247,7 @@ fn newton(x: &[Vec<f64>], y: &[bool], d: usize, opts: &LogisticRegression) -> Lo
         // Newton direction; a saturated fit (Hessian singular in the intercept) gets a ridge.
         let mut ridge = 0.0;
         loop {
-            if solve_spd(&hess, dim, ridge, &grad, &mut step) {
+            if solve_spd(&hess, dim, ridge, &grad, &mut step, &mut factor) {
                 break;
             }
             ridge = if ridge == 0.0 { 1e-12 } else { ridge * 100.0 };
@@ -283,38 +285,50 @@ fn newton(x: &[Vec<f64>], y: &[bool], d: usize, opts: &LogisticRegression) -> Lo
     }
 }
 
-/// Solves `(H + ridge I) s = g` for the symmetric `H` given by its upper triangle (row-major
-/// `dim × dim`) by Cholesky; `false` if the matrix is not numerically positive definite.
-fn solve_spd(h: &[f64], dim: usize, ridge: f64, g: &[f64], s: &mut [f64]) -> bool {
-    // L stored row-major lower triangle.
-    let mut l = vec![0.0; dim * dim];
+/// Solves `(H + ridge I) s = g` for the symmetric `dim × dim` matrix `H` (its lower triangle in
+/// column-major order is read) by Cholesky (faer's, single-threaded) into `s`, with `work` as
+/// scratch for the factor; `false` if the matrix is not numerically positive definite.
+fn solve_spd(
+    h: &[f64],
+    dim: usize,
+    ridge: f64,
+    g: &[f64],
+    s: &mut [f64],
+    work: &mut Vec<f64>,
+) -> bool {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::cholesky::llt;
+    work.clear();
+    work.extend_from_slice(h);
     for i in 0..dim {
-        for j in 0..=i {
-            let mut sum = h[j * dim + i] + if i == j { ridge } else { 0.0 };
-            sum -= dot(&l[i * dim..i * dim + j], &l[j * dim..j * dim + j]);
-            if i == j {
-                if sum.is_nan() || sum <= 1e-300 || sum.is_infinite() {
-                    return false;
-                }
-                l[i * dim + i] = sum.sqrt();
-            } else {
-                l[i * dim + j] = sum / l[j * dim + j];
-            }
-        }
+        work[i * dim + i] += ridge;
     }
-    // Forward then back substitution.
-    for i in 0..dim {
-        let sum = g[i] - dot(&l[i * dim..i * dim + i], &s[..i]);
-        s[i] = sum / l[i * dim + i];
+    let mut factor = MatMut::from_column_major_slice_mut(work, dim, dim);
+    let params = Default::default();
+    let mut buf = MemBuffer::new(llt::factor::cholesky_in_place_scratch::<f64>(
+        dim,
+        Par::Seq,
+        params,
+    ));
+    let no_regularization = llt::factor::LltRegularization {
+        dynamic_regularization_delta: 0.0,
+        dynamic_regularization_epsilon: 0.0,
+    };
+    if llt::factor::cholesky_in_place(
+        factor.as_mut(),
+        no_regularization,
+        Par::Seq,
+        MemStack::new(&mut buf),
+        params,
+    )
+    .is_err()
+    {
+        return false;
     }
-    for i in (0..dim).rev() {
-        let mut sum = s[i];
-        for k in i + 1..dim {
-            sum -= l[k * dim + i] * s[k];
-        }
-        s[i] = sum / l[i * dim + i];
-    }
-    true
+    s.copy_from_slice(g);
+    let rhs = MatMut::from_column_major_slice_mut(s, dim, 1);
+    llt::solve::solve_in_place(factor.as_ref(), rhs, Par::Seq, MemStack::new(&mut []));
+    s.iter().all(|v| v.is_finite())
 }
 
 impl LogisticModel {

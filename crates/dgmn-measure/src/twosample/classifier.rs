@@ -169,7 +169,8 @@ pub struct ClassifierTest {
     pub p_value: f64,
     /// The mean AUC of each permutation, in permutation order.
     pub null_aucs: Vec<f64>,
-    /// The folds per repeat actually used (`k` clamped to the number of groups).
+    /// The folds per repeat actually used (`k` clamped to the number of groups; the fewest over
+    /// the repeats if a repeat's balancing left a fold empty, see [`grouped_folds`]).
     pub folds: usize,
     /// Groups holding both labels; their samples keep their labels in every permutation.
     pub mixed_groups: usize,
@@ -254,7 +255,6 @@ pub fn classifier_test_with(
         }
     }
     let mixed_groups = group_label.values().filter(|l| l.is_none()).count();
-    let n_groups = group_label.len();
     let fit_base = match classifier {
         Classifier::Forest(rf) => sub_seed(options.seed, FIT_STREAM, rf.seed),
         Classifier::Logistic(_) => 0,
@@ -263,9 +263,12 @@ pub fn classifier_test_with(
     // The mean AUC over repeats for one labelling (p = 0 observed, p ≥ 1 permuted).
     let evaluate = |p: usize, labels: &[bool]| -> Result<f64> {
         let aucs = repeat_aucs(x, labels, groups, classifier, options, fit_base, p)?;
-        Ok(aucs.iter().sum::<f64>() / aucs.len() as f64)
+        Ok(aucs.iter().map(|a| a.0).sum::<f64>() / aucs.len() as f64)
     };
-    let observed = repeat_aucs(x, labels, groups, classifier, options, fit_base, 0)?;
+    let (observed, fold_counts): (Vec<f64>, Vec<usize>) =
+        repeat_aucs(x, labels, groups, classifier, options, fit_base, 0)?
+            .into_iter()
+            .unzip();
     let auc = observed.iter().sum::<f64>() / observed.len() as f64;
 
     let null: Vec<Result<f64>> = (0..options.permutations)
@@ -282,7 +285,7 @@ pub fn classifier_test_with(
         repeat_aucs: observed,
         p_value: (1 + exceed) as f64 / (1 + options.permutations) as f64,
         null_aucs,
-        folds: options.k.min(n_groups),
+        folds: fold_counts.into_iter().min().unwrap_or(0),
         mixed_groups,
     })
 }
@@ -341,7 +344,8 @@ fn groups_with(groups: &[u64], labels: &[bool], label: bool) -> usize {
         .len()
 }
 
-/// The AUC of each repeat's pooled out-of-fold scores under labelling `p`.
+/// The AUC of each repeat's pooled out-of-fold scores under labelling `p`, with its number of
+/// folds.
 fn repeat_aucs(
     x: &[Vec<f64>],
     labels: &[bool],
@@ -350,8 +354,8 @@ fn repeat_aucs(
     options: &ClassifierTestOptions,
     fit_base: u64,
     p: usize,
-) -> Result<Vec<f64>> {
-    let per: Vec<Result<f64>> = (0..options.repeats)
+) -> Result<Vec<(f64, usize)>> {
+    let per: Vec<Result<(f64, usize)>> = (0..options.repeats)
         .into_par_iter()
         .map(|r| {
             let folds = grouped_folds(
@@ -363,7 +367,7 @@ fn repeat_aucs(
             let fit_seed = sub_seed(fit_base, (p * options.repeats + r) as u64, 0);
             let scores = out_of_fold_scores(x, labels, &folds, classifier, fit_seed)
                 .map_err(|e| in_repeat(e, r))?;
-            roc_auc(&scores, labels)
+            Ok((roc_auc(&scores, labels)?, folds.len()))
         })
         .collect();
     per.into_iter().collect()

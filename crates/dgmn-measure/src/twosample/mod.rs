@@ -38,11 +38,12 @@ mod logistic;
 
 pub use auc::roc_auc;
 pub use classifier::{
-    Classifier, ClassifierTest, ClassifierTestOptions, DEFAULT_PERMUTATIONS, FittedClassifier,
-    classifier_test, classifier_test_with, out_of_fold_scores,
+    Classifier, ClassifierTest, ClassifierTestOptions, DEFAULT_PERMUTATIONS, FIT_STREAM,
+    FittedClassifier, PERMUTATION_STREAM, REPEAT_STREAM, classifier_test, classifier_test_with,
+    out_of_fold_scores,
 };
-pub use cv::{Fold, grouped_folds};
-pub use forest::{ForestModel, RandomForest};
+pub use cv::{FOLD_STREAM, Fold, grouped_folds};
+pub use forest::{ForestModel, RandomForest, TREE_STREAM};
 pub use ks::{KsMethod, KsResult, ks_2samp};
 pub use logistic::{LogisticModel, LogisticRegression, Standardizer};
 

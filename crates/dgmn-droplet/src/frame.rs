@@ -517,29 +517,46 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
 
 /// The square window `[x0, y0, side, side]` of a fit around `object`: side `2 × its larger
 /// bounding-box side + 32` rounded up to a multiple of 8, at least `min_side` and at most
-/// `max_side` (and the frame); centred on the object's bounding box, then moved (by the least
-/// shift, in 4-px steps, that keeps the object's box at least 8 px inside) to hold as few
-/// pixels of the frame's edge objects as it can. A frame no larger than the window in both
-/// directions is its own window.
+/// `max_side` (and the frame); then placed as [`window_around`] places it, unshifted. A frame
+/// no larger than the window in both directions is its own window.
 pub fn fit_window(
     analysis: &FrameAnalysis,
     object: &FrameObject,
     min_side: usize,
     max_side: usize,
 ) -> [usize; 4] {
-    let (w, h) = (analysis.width, analysis.height);
-    let [bx, by, bw, bh] = object.bbox;
+    let [_, _, bw, bh] = object.bbox;
     let want = (2 * bw.max(bh) + 32).div_ceil(8) * 8;
     let side = want.clamp(min_side.min(max_side), max_side);
-    let (sw, sh) = (side.min(w), side.min(h));
+    window_around(analysis, object, side, side, (0, 0))
+}
+
+/// A `width × height` window `[x0, y0, w, h]` (each side at most the frame's) centred on
+/// `object`'s bounding box moved by `shift` px, inside the frame; then moved (by the least
+/// shift, in 4-px steps, that keeps the object's box at least 8 px inside where the window is
+/// large enough) to hold as few pixels of the frame's edge objects as it can. This is the one
+/// rule by which fits and photo crops (`dgmn compare --dataset`) are placed.
+pub fn window_around(
+    analysis: &FrameAnalysis,
+    object: &FrameObject,
+    width: usize,
+    height: usize,
+    shift: (isize, isize),
+) -> [usize; 4] {
+    let (w, h) = (analysis.width, analysis.height);
+    let [bx, by, bw, bh] = object.bbox;
+    let (sw, sh) = (width.min(w).max(1), height.min(h).max(1));
     if sw == w && sh == h {
         return [0, 0, w, h];
     }
-    let centre = |b: usize, bl: usize, s: usize, n: usize| -> isize {
-        let c = b as isize + bl as isize / 2 - s as isize / 2;
+    let centre = |b: usize, bl: usize, s: usize, n: usize, d: isize| -> isize {
+        let c = b as isize + bl as isize / 2 - s as isize / 2 + d;
         c.clamp(0, (n - s) as isize)
     };
-    let (x0, y0) = (centre(bx, bw, sw, w), centre(by, bh, sh, h));
+    let (x0, y0) = (
+        centre(bx, bw, sw, w, shift.0),
+        centre(by, bh, sh, h, shift.1),
+    );
     // Summed-area table of the edge mask.
     let em = &analysis.edge_mask;
     let mut sat = vec![0u32; (h + 1) * (w + 1)];
@@ -558,6 +575,9 @@ pub fn fit_window(
             - sat[y * (w + 1) + x1]
             - sat[y1 * (w + 1) + x]
     };
+    if count(x0 as usize, y0 as usize) == 0 {
+        return [x0 as usize, y0 as usize, sw, sh];
+    }
     let margin = 8isize;
     let lo_x = (bx as isize + bw as isize + margin - sw as isize).max(0);
     let hi_x = (bx as isize - margin).min((w - sw) as isize);
@@ -583,9 +603,9 @@ pub fn fit_window(
     for &x in &xs {
         for &y in &ys {
             let n = count(x as usize, y as usize);
-            let shift = (x - x0).abs() + (y - y0).abs();
-            if (n, shift) < (best.0, best.1) {
-                best = (n, shift, x, y);
+            let moved = (x - x0).abs() + (y - y0).abs();
+            if (n, moved) < (best.0, best.1) {
+                best = (n, moved, x, y);
             }
         }
     }

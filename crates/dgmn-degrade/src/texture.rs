@@ -360,126 +360,131 @@ pub fn jpeg_code(
 }
 
 /// `x` rounded to the nearest integer, halves away from zero (as `f32::round`), for `|x| <
-/// 2³¹`: the sum `x + ½·sign(x)` is exact in `f64`, and the conversion truncates. Unlike
-/// `f32::round` this compiles to two instructions on every x86-64 (no call to libm's `roundf`,
-/// which was a tenth of a fit's time).
+/// 2²²` (the stage's values are below 2¹²): `(|x| + 2²³) − 2²³` rounds `|x|` to the nearest
+/// integer with ties to even (both operations are exact but for that rounding), a tie rounded
+/// down is moved up, and the sign is put back. Plain `f32` operations, so the loops vectorise
+/// (libm's `roundf` was a tenth of a fit's time; an integer conversion does not vectorise).
 #[inline(always)]
 fn round_half_away(x: f32) -> f32 {
-    let d = f64::from(x);
-    (d + 0.5f64.copysign(d)) as i64 as f32
+    const M: f32 = 8_388_608.0; // 2²³
+    let a = x.abs();
+    let n = (a + M) - M;
+    let n = if a - n == 0.5 { n + 1.0 } else { n };
+    n.copysign(x)
 }
 
-/// The JPEG stage's constants (basis, steps) and block buffers.
+/// The JPEG stage's constants (basis, steps) and strip buffers.
 struct JpegCoder {
     c: [[f32; 8]; 8],
-    q: [f32; 64],
+    /// `qt[v][u]`: the step of coefficient `(u, v)` (vertical `u`, horizontal `v`) in the
+    /// transposed layout the coder quantises in.
+    qt: [[f32; 8]; 8],
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+/// `dst[x][8k + u] = src[u][8k + x]` for every 8 × 8 block `k` of two 8-row strips.
+fn transpose_blocks(src: &[f32], dst: &mut [f32], pw: usize) {
+    let rows: [&[f32]; 8] = std::array::from_fn(|u| &src[u * pw..(u + 1) * pw]);
+    for (x, drow) in dst.chunks_exact_mut(pw).take(8).enumerate() {
+        for (k, d) in drow.chunks_exact_mut(8).enumerate() {
+            for (u, e) in d.iter_mut().enumerate() {
+                *e = rows[u][8 * k + x];
+            }
+        }
+    }
+}
+
+/// `out[i] = Σ_j m[i][j] · inp[j]` for the eight rows of two 8-row strips (each row `pw`
+/// long): the 1-D DCT (or its inverse, with `m` transposed) along the strips' columns. The
+/// inner loop runs along a row; the first term initialises the sum.
+fn column_transform(m: &[[f32; 8]; 8], inp: &[f32], out: &mut [f32], pw: usize) {
+    let rows: [&[f32]; 8] = std::array::from_fn(|j| &inp[j * pw..(j + 1) * pw]);
+    for (mi, o) in m.iter().zip(out.chunks_exact_mut(pw)) {
+        for (d, &v) in o.iter_mut().zip(rows[0]) {
+            *d = mi[0] * v;
+        }
+        for (&k, row) in mi.iter().zip(&rows).skip(1) {
+            for (d, &v) in o.iter_mut().zip(row.iter()) {
+                *d += k * v;
+            }
+        }
+    }
 }
 
 impl JpegCoder {
     fn new(table: &[u16]) -> Self {
-        let mut q = [0f32; 64];
-        for (d, &s) in q.iter_mut().zip(table) {
-            *d = f32::from(s);
+        let mut qt = [[0f32; 8]; 8];
+        for (i, &s) in table.iter().enumerate().take(64) {
+            qt[i % 8][i / 8] = f32::from(s);
         }
-        Self { c: dct_basis(), q }
+        Self {
+            c: dct_basis(),
+            qt,
+            a: Vec::new(),
+            b: Vec::new(),
+        }
     }
 
+    /// Code `img` by strips of eight rows (one row of blocks). Every transform runs along
+    /// whole rows of a strip: the vertical DCT, a transpose of each block, the vertical DCT
+    /// again (the horizontal one), quantisation in that transposed layout, the inverse in the
+    /// reverse order. Fixed order of operations: the same bits on every instruction set.
     fn code(&mut self, mut img: ArrayViewMut2<'_, f32>, [ox, oy]: [usize; 2]) {
         let (h, w) = img.dim();
-        let c = &self.c;
-        // Blocks start at -oy, -ox (the frame's grid), up to the image's end.
-        let starts = |o: usize, n: usize| -> Vec<isize> {
-            let mut v = Vec::new();
-            let mut s = -(o as isize);
-            while s < n as isize {
-                v.push(s);
-                s += 8;
-            }
-            v
-        };
-        let (ys, xs) = (starts(oy, h), starts(ox, w));
-        let clampi = |v: isize, n: usize| v.clamp(0, n as isize - 1) as usize;
-        let mut blk = [[0f32; 8]; 8];
-        let mut tmp = [[0f32; 8]; 8];
-        let mut out = [[0f32; 8]; 8];
+        let pw = (w + ox).div_ceil(8) * 8;
         let mut ct = [[0f32; 8]; 8];
         for (x, row) in ct.iter_mut().enumerate() {
             for (v, e) in row.iter_mut().enumerate() {
-                *e = c[v][x];
+                *e = self.c[v][x];
             }
         }
-        for &by in &ys {
-            for &bx in &xs {
-                for (y, row) in blk.iter_mut().enumerate() {
-                    let r = clampi(by + y as isize, h);
-                    for (x, v) in row.iter_mut().enumerate() {
-                        let cc = clampi(bx + x as isize, w);
-                        let s = round_half_away(img[[r, cc]].clamp(0.0, 1.0) * 255.0);
-                        *v = s - 128.0;
-                    }
+        let (c, qt) = (&self.c, &self.qt);
+        self.a.resize(8 * pw, 0.0);
+        self.b.resize(8 * pw, 0.0);
+        let (a, b) = (&mut self.a, &mut self.b);
+        let mut by = -(oy as isize);
+        while by < h as isize {
+            // The strip's samples, level-shifted; edge blocks padded by replication.
+            for y in 0..8 {
+                let r = (by + y as isize).clamp(0, h as isize - 1) as usize;
+                let src = img.row(r);
+                let row = &mut a[y * pw..(y + 1) * pw];
+                let sample = |v: f32| round_half_away(v.clamp(0.0, 1.0) * 255.0) - 128.0;
+                let (first, last) = (sample(src[0]), sample(src[w - 1]));
+                row[..ox].fill(first);
+                for (d, &v) in row[ox..ox + w].iter_mut().zip(src.iter()) {
+                    *d = sample(v);
                 }
-                // Forward: T = C · B, then F = T · Cᵀ, each row a sum of scaled rows (the inner
-                // loops run over eight contiguous lanes).
-                for u in 0..8 {
-                    let mut acc = [0f32; 8];
-                    for y in 0..8 {
-                        let k = c[u][y];
-                        for x in 0..8 {
-                            acc[x] += k * blk[y][x];
-                        }
-                    }
-                    tmp[u] = acc;
-                }
-                for u in 0..8 {
-                    let mut acc = [0f32; 8];
-                    for x in 0..8 {
-                        let k = tmp[u][x];
-                        for v in 0..8 {
-                            acc[v] += k * ct[x][v];
-                        }
-                    }
-                    // Quantise and dequantise.
-                    for v in 0..8 {
-                        let q = self.q[u * 8 + v];
-                        blk[u][v] = round_half_away(acc[v] / q) * q;
-                    }
-                }
-                // Inverse: T = Cᵀ · F, then B = T · C.
-                for y in 0..8 {
-                    let mut acc = [0f32; 8];
-                    for u in 0..8 {
-                        let k = c[u][y];
-                        for v in 0..8 {
-                            acc[v] += k * blk[u][v];
-                        }
-                    }
-                    tmp[y] = acc;
-                }
-                for y in 0..8 {
-                    let mut acc = [0f32; 8];
-                    for v in 0..8 {
-                        let k = tmp[y][v];
-                        for x in 0..8 {
-                            acc[x] += k * c[v][x];
-                        }
-                    }
-                    out[y] = acc;
-                }
-                for y in 0..8 {
-                    let r = by + y as isize;
-                    if r < 0 || r >= h as isize {
-                        continue;
-                    }
-                    for x in 0..8 {
-                        let cc = bx + x as isize;
-                        if cc < 0 || cc >= w as isize {
-                            continue;
-                        }
-                        let p = round_half_away(out[y][x] + 128.0).clamp(0.0, 255.0);
-                        img[[r as usize, cc as usize]] = p / 255.0;
+                row[ox + w..].fill(last);
+            }
+            // F = (C·B)·Cᵀ, held transposed: b[v][8k + u] = F_k[u][v].
+            column_transform(c, a, b, pw);
+            transpose_blocks(b, a, pw);
+            column_transform(c, a, b, pw);
+            // Quantise and dequantise.
+            for (qrow, row) in qt.iter().zip(b.chunks_exact_mut(pw)) {
+                for blk in row.chunks_exact_mut(8) {
+                    for (f, &step) in blk.iter_mut().zip(qrow) {
+                        *f = round_half_away(*f / step) * step;
                     }
                 }
             }
+            // B = Cᵀ·(F·C): the horizontal inverse on the transposed layout, back, vertical.
+            column_transform(&ct, b, a, pw);
+            transpose_blocks(a, b, pw);
+            column_transform(&ct, b, a, pw);
+            for y in 0..8 {
+                let r = by + y as isize;
+                if r < 0 || r >= h as isize {
+                    continue;
+                }
+                let mut dst = img.row_mut(r as usize);
+                for (d, &v) in dst.iter_mut().zip(&a[y * pw + ox..y * pw + ox + w]) {
+                    *d = round_half_away(v + 128.0).clamp(0.0, 255.0) / 255.0;
+                }
+            }
+            by += 8;
         }
     }
 }

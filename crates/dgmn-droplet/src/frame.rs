@@ -338,7 +338,7 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
     let mut bvals: Vec<f32> = b.iter().copied().collect();
     bvals.sort_by(f32::total_cmp);
     let bmed = bvals[bvals.len() / 2];
-    if !(bmed > 0.0) {
+    if bmed.is_nan() || bmed <= 0.0 {
         return Err(DropletError::NoDroplet(
             "the frame is dark: no backlight to find drops against".into(),
         ));
@@ -515,10 +515,10 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
     })
 }
 
-/// The square window `[x0, y0, side, side]` of a fit around `object`: side `2 × its larger
-/// bounding-box side + 32` rounded up to a multiple of 8, at least `min_side` and at most
-/// `max_side` (and the frame); then placed as [`window_around`] places it, unshifted. A frame
-/// no larger than the window in both directions is its own window.
+/// The window `[x0, y0, width, height]` of a fit around `object`: each side `2 ×` the
+/// object's bounding box along it `+ 32`, rounded up to a multiple of 8, at least `min_side`
+/// and at most `max_side` (and the frame); then placed as [`window_around`] places it,
+/// unshifted. A frame no larger than the window in both directions is its own window.
 pub fn fit_window(
     analysis: &FrameAnalysis,
     object: &FrameObject,
@@ -526,10 +526,13 @@ pub fn fit_window(
     max_side: usize,
 ) -> [usize; 4] {
     let [_, _, bw, bh] = object.bbox;
-    let want = (2 * bw.max(bh) + 32).div_ceil(8) * 8;
-    let side = want.clamp(min_side.min(max_side), max_side);
-    window_around(analysis, object, side, side, (0, 0))
+    let side = |b: usize| ((2 * b + 32).div_ceil(8) * 8).clamp(min_side.min(max_side), max_side);
+    window_around(analysis, object, side(bw), side(bh), (0, 0))
 }
+
+/// How far (px) a window keeps from the frame's edge objects when it can (the backlight is
+/// dark next to a nozzle).
+pub const EDGE_CLEARANCE_PX: usize = 48;
 
 /// A `width × height` window `[x0, y0, w, h]` (each side at most the frame's) centred on
 /// `object`'s bounding box moved by `shift` px, inside the frame; then moved (by the least
@@ -569,11 +572,21 @@ pub fn window_around(
             }
         }
     }
+    // Edge-object pixels within the window grown by `EDGE_CLEARANCE_PX` on every side: the
+    // backlight falls steeply next to the nozzle, and a window that only grazes it is dark
+    // along that side.
     let count = |x: usize, y: usize| -> u32 {
-        let (x1, y1) = (x + sw, y + sh);
-        sat[y1 * (w + 1) + x1] + sat[y * (w + 1) + x]
-            - sat[y * (w + 1) + x1]
-            - sat[y1 * (w + 1) + x]
+        let (x0, y0) = (
+            x.saturating_sub(EDGE_CLEARANCE_PX),
+            y.saturating_sub(EDGE_CLEARANCE_PX),
+        );
+        let (x1, y1) = (
+            (x + sw + EDGE_CLEARANCE_PX).min(w),
+            (y + sh + EDGE_CLEARANCE_PX).min(h),
+        );
+        sat[y1 * (w + 1) + x1] + sat[y0 * (w + 1) + x0]
+            - sat[y0 * (w + 1) + x1]
+            - sat[y1 * (w + 1) + x0]
     };
     if count(x0 as usize, y0 as usize) == 0 {
         return [x0 as usize, y0 as usize, sw, sh];

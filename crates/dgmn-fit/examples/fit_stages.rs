@@ -9,7 +9,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let path = args.next().ok_or("usage: fit_stages PHOTO [REPEATS]")?;
     let repeats: usize = args.next().map_or(Ok(3), |s| s.parse())?;
-    let real = dgmn_io::read_gray(&path)?;
+    let photo = dgmn_io::read_photo(&path)?;
+    let real = photo.image;
     println!("{path}: {} rayon threads", rayon::current_num_threads());
     for _ in 0..repeats {
         let t0 = Instant::now();
@@ -18,7 +19,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ideal: None,
             real_name: path.clone(),
             ideal_name: None,
-            jpeg: None,
+            jpeg: photo.jpeg_table.clone().map(|table| dgmn_fit::JpegOrigin {
+                table,
+                grid_offset: [0, 0],
+            }),
         };
         let mut prep = dgmn_fit::prepare(&input, &FitSettings::default(), None)?;
         let t1 = Instant::now();

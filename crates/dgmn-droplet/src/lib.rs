@@ -28,6 +28,7 @@ mod render;
 pub mod scene;
 mod segment;
 mod spec;
+pub mod spot;
 
 pub use backlight::{Backlight, BacklightField, fit_backlight};
 pub use frame::{
@@ -42,6 +43,7 @@ pub use segment::{
     Component, IdealFromReal, SegmentOptions, gaussian_smooth, ideal_from_real, otsu_threshold,
 };
 pub use spec::{BrightSpot, DropletSpec, Satellite, Shape};
+pub use spot::{Ellipse, SpotMeasurement, SpotModel, drop_bodies, measure_spot};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

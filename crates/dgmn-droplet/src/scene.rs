@@ -5,7 +5,8 @@
 //!   light behind it into a bright spot near its centre, often saturated. The segmentation fills
 //!   it into the droplet mask (it is enclosed by the dark annulus). [`SpotMode::Copy`] keeps the
 //!   photograph's own (lightly smoothed) brightness wherever it rises above the droplet level
-//!   near the spot; [`SpotMode::Level`] paints the spot region at its median level with an
+//!   near the spot; [`SpotMode::Model`] (the default) paints the ball-lens model of
+//!   [`crate::spot`] measured from the photograph; [`SpotMode::Level`] paints the spot region at its median level with an
 //!   anti-aliased boundary; [`SpotMode::None`] paints it dark (the paper's filled silhouette).
 //! * **The rim.** Just outside the outline, photographs of transparent drops show a thin ring
 //!   brighter than the backlight (light refracted at grazing incidence and the coherent edge
@@ -30,9 +31,12 @@ pub enum SpotMode {
     /// The spot region painted at its median brightness, anti-aliased.
     Level,
     /// The photograph's smoothed brightness kept where it exceeds the droplet level near the
-    /// spot (default).
-    #[default]
+    /// spot (photograph pixels in the ideal: the camera's blur and half its noise there).
     Copy,
+    /// The ball-lens model of [`crate::spot`], measured from the photograph and painted in
+    /// every drop body that shows a spot (default): no photograph pixel enters the ideal.
+    #[default]
+    Model,
 }
 
 impl std::str::FromStr for SpotMode {
@@ -42,9 +46,10 @@ impl std::str::FromStr for SpotMode {
             "none" => Ok(Self::None),
             "level" => Ok(Self::Level),
             "copy" => Ok(Self::Copy),
+            "model" => Ok(Self::Model),
             _ => Err(crate::DropletError::InvalidParameter {
                 name: "spot",
-                detail: format!("`{s}` (expected none, level or copy)"),
+                detail: format!("`{s}` (expected model, copy, level or none)"),
             }),
         }
     }
@@ -56,6 +61,7 @@ impl std::fmt::Display for SpotMode {
             Self::None => "none",
             Self::Level => "level",
             Self::Copy => "copy",
+            Self::Model => "model",
         })
     }
 }
@@ -105,6 +111,12 @@ pub struct SpotInfo {
     pub peak: f32,
     /// How it was painted.
     pub mode: SpotMode,
+    /// The ball-lens model measured in the largest drop body ([`SpotMode::Model`]).
+    #[serde(default)]
+    pub model: Option<crate::spot::SpotMeasurement>,
+    /// How many drop bodies the model was painted in.
+    #[serde(default)]
+    pub bodies: usize,
 }
 
 /// The rim ring found in a photograph.

@@ -50,7 +50,8 @@ pub struct SegmentOptions {
     /// The backlight of the sharp scene (default: a degree-2 polynomial fitted to the
     /// background, see [`crate::backlight`]); [`Backlight::Flat`] is the paper's one level.
     pub backlight: Backlight,
-    /// The bright central spot (default [`SpotMode::Copy`], see [`crate::scene`]).
+    /// The bright central spot (default [`SpotMode::Model`], see [`crate::scene`] and
+    /// [`crate::spot`]).
     pub spot: SpotMode,
     /// The bright rim ring (default [`RimMode::Auto`], see [`crate::scene`]).
     pub rim: RimMode,
@@ -601,10 +602,45 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
             transmission: median(ratios).unwrap_or(transmission),
             peak,
             mode: opts.spot,
+            model: None,
+            bodies: 0,
         })
     } else {
         None
     };
+    // The ball-lens model: measured in the largest drop body, painted in every body with a
+    // spot of its own in the photograph.
+    let mut spot = spot;
+    let mut model_bodies: Vec<(crate::spot::Ellipse, Array2<bool>, crate::spot::Ellipse)> =
+        Vec::new();
+    let mut model: Option<crate::spot::SpotModel> = None;
+    if let Some(s) = spot.as_mut()
+        && s.mode == SpotMode::Model
+    {
+        let ratio = ndarray::Zip::from(&smooth)
+            .and(b)
+            .map_collect(|&v, &bb| v / bb.max(1e-6));
+        let bodies = crate::spot::drop_bodies(&mask, opts.min_area_px.max(30));
+        if let Some((e0, m0)) = bodies.first()
+            && let Some(meas) =
+                crate::spot::measure_spot(&ratio, m0, e0, transmission, f64::from(edge_width))
+        {
+            let m = meas.model;
+            for (e, body) in bodies {
+                let has_spot = ndarray::Zip::from(&body)
+                    .and(&spot_region)
+                    .fold(0usize, |n, &bm, &sr| n + usize::from(bm && sr))
+                    >= 2;
+                if has_spot {
+                    let se = m.ellipse_in(&e);
+                    model_bodies.push((e, body, se));
+                }
+            }
+            s.bodies = model_bodies.len();
+            s.model = Some(meas);
+            model = Some(m);
+        }
+    }
     // Where the copied spot may be painted: near the spot, inside the droplet, 3 px away from
     // its outline (the outline's blur is what the fit measures).
     let spot_zone = match &spot {
@@ -663,6 +699,15 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
                     .as_ref()
                     .map_or(0.0, |ri| ri.excess_at(dist_out[[r, c]]));
             let inside = match &spot {
+                Some(s) if s.mode == SpotMode::Model => match (
+                    &model,
+                    model_bodies.iter().find(|(_, body, _)| body[[r, c]]),
+                ) {
+                    (Some(m), Some((_, _, se))) => {
+                        m.transmission(se, transmission, c as f64, r as f64)
+                    }
+                    _ => transmission,
+                },
                 Some(s) if s.mode == SpotMode::Copy && spot_zone[[r, c]] => {
                     transmission.max(smooth[[r, c]] / b[[r, c]].max(1e-6))
                 }

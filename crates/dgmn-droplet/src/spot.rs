@@ -1,0 +1,516 @@
+//! The bright spot of a backlit drop as a model: the focus of a ball lens.
+//!
+//! # The model
+//!
+//! A transparent drop in a backlight is a ball lens. Rays through its centre leave it nearly
+//! undeviated and reach the camera; rays at a larger impact parameter `b = R sin i` are bent by
+//! `δ = 2 (i − arcsin(sin i / n))` (refractive index `n`) and miss the lens's aperture once `δ`
+//! exceeds its acceptance angle `θ`. So the drop shows a bright central disc of radius
+//! `r_s = R sin i*`, where `2 (i* − arcsin(sin i*/n)) = θ`, inside a dark annulus: `r_s / R`
+//! depends on the liquid and the optics, **not on the drop's size**, which is what the
+//! photographs show (on the InkJetDroplet frames `r_s / R` = 0.22–0.34 for drops of 25 to
+//! 130 px). A drop flattened or stretched by its oscillation is an ellipsoid, and its spot an
+//! ellipse with the drop's axes. A backlight not on the optical axis moves the spot off the
+//! centre by a fixed fraction of `R`. The lens's spherical aberration and the extent of the
+//! source soften its edge.
+//!
+//! [`SpotModel`] has these parameters, all relative to the drop so that one model serves every
+//! drop of a camera:
+//!
+//! * `ratio_major`, `ratio_minor`: the semi-axes of the spot's half-maximum ellipse over the
+//!   drop's, along the drop's major and minor axes;
+//! * `offset_x`, `offset_y`: the spot centre minus the drop's centroid, in units of the drop's
+//!   mean radius `R = √(a b)`, in image axes;
+//! * `level`: the transmission `I/B` at the spot's centre; above 1 where the lens concentrates
+//!   the light, and above what a saturated photograph can show (the camera clips it, and so
+//!   does the sharp image, which is at most 1);
+//! * `shape`: the exponent β of the profile, 2 for a Gaussian spot, large for a flat disc.
+//!
+//! The transmission inside a drop is `τ(x) = τ_d + (level − τ_d) · 2^(−ρ(x)^β)`, `ρ` the
+//! normalised elliptical radius of `x` in the half-maximum ellipse (a generalised Gaussian: on
+//! the InkJetDroplet frames the spots fall off over a whole radius, β ≈ 2–3, and saturate in
+//! their core).
+//!
+//! # Measuring it ([`measure_spot`])
+//!
+//! On the photograph's transmission `I/B` (lightly smoothed) inside the drop body, away from its
+//! outline: the spot is the connected region above half-way between `τ_d` and the 99th
+//! percentile, nearest the centre; its second moments give the ellipse (semi-axes `2√λ` of a
+//! uniform ellipse) and the offset. The profile (medians in 0.1-wide bins of ρ) is fitted by
+//! least squares over a grid of the ellipse's scale `c`, `β` and `level`, where bins at the
+//! photograph's clipping level (within 2 % of the brightest) only bound the model from below.
+//! The half-maximum radius is then corrected for the camera's blur in quadrature (a Gaussian
+//! blur of σ = W/2.563 for the 10–90 % edge width `W` widens it by its half width at half
+//! maximum, 1.177 σ).
+
+use crate::morph::{components, dilate, erode};
+use ndarray::Array2;
+use serde::{Deserialize, Serialize};
+
+/// An ellipse: centre, semi-axes `a ≥ b` (px) and the direction of `a` (degrees, 0° along
+/// +x, 90° along +y).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Ellipse {
+    /// Centre column.
+    pub cx: f64,
+    /// Centre row.
+    pub cy: f64,
+    /// Major semi-axis, px.
+    pub a: f64,
+    /// Minor semi-axis, px.
+    pub b: f64,
+    /// Direction of the major axis, degrees.
+    pub angle_deg: f64,
+}
+
+impl Ellipse {
+    /// The ellipse of a uniform region with these moments: `n` pixels, centroid, and central
+    /// second moments `sxx`, `syy`, `sxy` (per pixel).
+    pub fn from_moments(cx: f64, cy: f64, sxx: f64, syy: f64, sxy: f64) -> Ellipse {
+        let tr = sxx + syy;
+        let det = (sxx * syy - sxy * sxy).max(0.0);
+        let disc = (tr * tr / 4.0 - det).max(0.0).sqrt();
+        let (l1, l2) = (tr / 2.0 + disc, (tr / 2.0 - disc).max(0.0));
+        // A uniform ellipse of semi-axes a, b has variances a²/4 and b²/4 along its axes.
+        Ellipse {
+            cx,
+            cy,
+            a: 2.0 * l1.sqrt(),
+            b: 2.0 * l2.sqrt(),
+            angle_deg: 0.5 * (2.0 * sxy).atan2(sxx - syy).to_degrees(),
+        }
+    }
+
+    /// The ellipse of the pixels of `mask` (`None` when empty).
+    pub fn of_mask(mask: &Array2<bool>) -> Option<Ellipse> {
+        let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for ((r, c), &m) in mask.indexed_iter() {
+            if m {
+                let (x, y) = (c as f64, r as f64);
+                n += 1.0;
+                sx += x;
+                sy += y;
+                sxx += x * x;
+                syy += y * y;
+                sxy += x * y;
+            }
+        }
+        if n == 0.0 {
+            return None;
+        }
+        let (cx, cy) = (sx / n, sy / n);
+        Some(Ellipse::from_moments(
+            cx,
+            cy,
+            sxx / n - cx * cx,
+            syy / n - cy * cy,
+            sxy / n - cx * cy,
+        ))
+    }
+
+    /// Mean radius `√(a b)`.
+    pub fn mean_radius(&self) -> f64 {
+        (self.a * self.b).sqrt()
+    }
+
+    /// Coordinates of `(x, y)` in the ellipse's frame: along the major and the minor axis.
+    pub fn local(&self, x: f64, y: f64) -> (f64, f64) {
+        let t = self.angle_deg.to_radians();
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        (dx * t.cos() + dy * t.sin(), -dx * t.sin() + dy * t.cos())
+    }
+
+    /// The normalised elliptical radius of `(x, y)` (1 on the ellipse).
+    pub fn rho(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = self.local(x, y);
+        ((u / self.a.max(1e-9)).powi(2) + (v / self.b.max(1e-9)).powi(2)).sqrt()
+    }
+}
+
+/// The bright spot of a camera's drops (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpotModel {
+    /// Spot semi-axis over the drop's, along the drop's major axis.
+    pub ratio_major: f64,
+    /// Spot semi-axis over the drop's, along its minor axis.
+    pub ratio_minor: f64,
+    /// Spot centre minus drop centroid along x, in drop mean radii.
+    pub offset_x: f64,
+    /// Spot centre minus drop centroid along y, in drop mean radii.
+    pub offset_y: f64,
+    /// Transmission `I/B` at the spot's centre.
+    pub level: f32,
+    /// The profile's exponent β (2 = Gaussian; large = a flat disc).
+    pub shape: f64,
+}
+
+impl SpotModel {
+    /// Check the parameters.
+    ///
+    /// # Errors
+    /// Ratios outside `(0, 1)`, offsets beyond one radius, a level outside `[0, 20]`, a shape
+    /// outside `[0.5, 20]`.
+    pub fn validate(&self) -> crate::Result<()> {
+        let bad = |detail: String| {
+            Err(crate::DropletError::InvalidParameter {
+                name: "spot model",
+                detail,
+            })
+        };
+        for (n, v) in [
+            ("ratio_major", self.ratio_major),
+            ("ratio_minor", self.ratio_minor),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                return bad(format!("{n} = {v} (must be in (0, 1))"));
+            }
+        }
+        for (n, v) in [("offset_x", self.offset_x), ("offset_y", self.offset_y)] {
+            if !(v.is_finite() && v.abs() <= 1.0) {
+                return bad(format!("{n} = {v} (must be within one radius)"));
+            }
+        }
+        if !(self.level.is_finite() && self.level >= 0.0 && self.level <= 20.0) {
+            return bad(format!("level = {} (must be in [0, 20])", self.level));
+        }
+        if !(self.shape.is_finite() && (0.5..=20.0).contains(&self.shape)) {
+            return bad(format!("shape = {} (must be in [0.5, 20])", self.shape));
+        }
+        Ok(())
+    }
+
+    /// The spot's ellipse in a drop of ellipse `drop`.
+    pub fn ellipse_in(&self, drop: &Ellipse) -> Ellipse {
+        let r = drop.mean_radius();
+        Ellipse {
+            cx: drop.cx + self.offset_x * r,
+            cy: drop.cy + self.offset_y * r,
+            a: (self.ratio_major * drop.a).max(0.25),
+            b: (self.ratio_minor * drop.b).max(0.25),
+            angle_deg: drop.angle_deg,
+        }
+    }
+
+    /// The spot's weight `2^(−ρ^β)` at normalised elliptical radius ρ (1 at the centre, ½ on
+    /// the half-maximum ellipse).
+    pub fn weight(&self, rho: f64) -> f64 {
+        (-std::f64::consts::LN_2 * rho.powf(self.shape)).exp()
+    }
+
+    /// The transmission inside a drop at `(x, y)` for the spot ellipse `spot` (from
+    /// [`SpotModel::ellipse_in`]) and the drop's own transmission `tau_d`; averaged over 4 × 4
+    /// points of the pixel for spots under 4 px across.
+    pub fn transmission(&self, spot: &Ellipse, tau_d: f32, x: f64, y: f64) -> f32 {
+        let w = if spot.b >= 2.0 {
+            self.weight(spot.rho(x, y))
+        } else {
+            let mut s = 0.0;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let (xx, yy) = (x + (sx as f64 - 1.5) / 4.0, y + (sy as f64 - 1.5) / 4.0);
+                    s += self.weight(spot.rho(xx, yy));
+                }
+            }
+            s / 16.0
+        };
+        tau_d + (self.level - tau_d) * w as f32
+    }
+}
+
+/// What [`measure_spot`] measured besides the model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpotMeasurement {
+    /// The model.
+    pub model: SpotModel,
+    /// The drop body it was measured in.
+    pub drop: Ellipse,
+    /// The half-maximum spot region's ellipse.
+    pub spot: Ellipse,
+    /// The fitted half-maximum mean radius before the camera's blur was removed, px.
+    pub apparent_radius_px: f64,
+    /// The blur σ removed, px.
+    pub blur_sigma_px: f64,
+    /// Whether the photograph's spot is clipped (its core at the brightest level).
+    pub saturated: bool,
+    /// Pixels of the half-maximum region.
+    pub area_px: usize,
+    /// RMS of the fitted profile against the measured one, in transmission.
+    pub profile_rms: f64,
+    /// The measured radial profile: `(ρ, median transmission)` in 0.1-wide bins of the
+    /// normalised elliptical radius of the half-maximum moment ellipse.
+    pub profile: Vec<(f64, f64)>,
+}
+
+/// The drop bodies of a mask: the mask opened (eroded, then dilated, square) by a radius of a
+/// fifth of each component's equivalent radius (at least 2 px), which cuts ligaments and necks
+/// thinner than the drops they join, then the ellipses of the pieces of at least `min_area`
+/// pixels, largest first.
+pub fn drop_bodies(mask: &Array2<bool>, min_area: usize) -> Vec<(Ellipse, Array2<bool>)> {
+    let (labels, comps) = components(mask);
+    let mut out = Vec::new();
+    for (k, comp) in comps.iter().enumerate() {
+        if comp.area < min_area.max(1) {
+            continue;
+        }
+        let r = ((comp.area as f64 / std::f64::consts::PI).sqrt() * 0.2).max(2.0) as usize;
+        // Work in the component's bounding box grown by the radius.
+        let [r0, c0, r1, c1] = comp.bbox;
+        let (h, w) = mask.dim();
+        let (y0, x0) = (r0.saturating_sub(r + 1), c0.saturating_sub(r + 1));
+        let (y1, x1) = ((r1 + r + 1).min(h), (c1 + r + 1).min(w));
+        let sub = Array2::from_shape_fn((y1 - y0, x1 - x0), |(y, x)| {
+            labels[[y0 + y, x0 + x]] == k as u32 + 1
+        });
+        let opened = dilate(&erode(&sub, r), r);
+        let (pl, pieces) = components(&opened);
+        for (j, p) in pieces.iter().enumerate() {
+            if p.area < min_area.max(1) {
+                continue;
+            }
+            let piece = Array2::from_shape_fn((h, w), |(y, x)| {
+                y >= y0 && y < y1 && x >= x0 && x < x1 && pl[[y - y0, x - x0]] == j as u32 + 1
+            });
+            if let Some(e) = Ellipse::of_mask(&piece) {
+                out.push((e, piece));
+            }
+        }
+    }
+    out.sort_by(|a, b| {
+        let (aa, ab) = (a.0.a * a.0.b, b.0.a * b.0.b);
+        ab.total_cmp(&aa)
+    });
+    out
+}
+
+/// Measure the spot model (see the module docs) from the transmission `ratio` (`I/B`, lightly
+/// smoothed) in the drop body `body` (with its ellipse `drop`), the drop's transmission `tau_d`
+/// and the photograph's 10–90 % edge width `edge_width_px` (its blur, removed from the
+/// softness). `None` when the body holds no spot (fewer than 4 px above half-way, or a peak
+/// not above `tau_d` by 0.05).
+pub fn measure_spot(
+    ratio: &Array2<f32>,
+    body: &Array2<bool>,
+    drop: &Ellipse,
+    tau_d: f32,
+    edge_width_px: f64,
+) -> Option<SpotMeasurement> {
+    let (h, w) = ratio.dim();
+    // Inside, away from the outline's blur.
+    let margin = (edge_width_px.max(1.0).ceil() as usize).min(8);
+    let inner = erode(body, margin);
+    let mut vals: Vec<f32> = ratio
+        .iter()
+        .zip(inner.iter())
+        .filter(|(_, m)| **m)
+        .map(|(v, _)| *v)
+        .collect();
+    if vals.len() < 16 {
+        return None;
+    }
+    vals.sort_by(f32::total_cmp);
+    let peak = vals[((vals.len() - 1) as f64 * 0.99).round() as usize];
+    if peak < tau_d + 0.05 {
+        return None;
+    }
+    let half = tau_d + 0.5 * (peak - tau_d);
+    let above = ndarray::Zip::from(ratio)
+        .and(&inner)
+        .map_collect(|&v, &m| m && v > half);
+    let (labels, comps) = components(&above);
+    // The piece nearest the drop's centre, weighted by size.
+    let best = comps
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.area >= 4)
+        .min_by(|(_, a), (_, b)| {
+            let d = |c: &crate::Component| {
+                ((c.centroid_x - drop.cx).powi(2) + (c.centroid_y - drop.cy).powi(2)).sqrt()
+                    / (c.area as f64).sqrt()
+            };
+            d(a).total_cmp(&d(b))
+        })?;
+    let lab = best.0 as u32 + 1;
+    let region = labels.mapv(|l| l == lab);
+    let spot_e = Ellipse::of_mask(&region)?;
+    // The spot's second moments along the drop's axes.
+    let (mut n, mut su, mut sv, mut suu, mut svv) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    for ((r, c), &m) in region.indexed_iter() {
+        if m {
+            let (u, v) = drop.local(c as f64, r as f64);
+            n += 1.0;
+            su += u;
+            sv += v;
+            suu += u * u;
+            svv += v * v;
+        }
+    }
+    let (mu, mv) = (su / n, sv / n);
+    let (ra, rb) = (
+        2.0 * (suu / n - mu * mu).max(0.0).sqrt(),
+        2.0 * (svv / n - mv * mv).max(0.0).sqrt(),
+    );
+    let rdrop = drop.mean_radius();
+    let spot_ellipse = Ellipse {
+        cx: spot_e.cx,
+        cy: spot_e.cy,
+        a: ra.max(0.5),
+        b: rb.max(0.5),
+        angle_deg: drop.angle_deg,
+    };
+    // Profile: medians of (τ − τ_d) in bins of ρ of width 0.1 up to ρ = 2.
+    const NB: usize = 20;
+    let mut bins: Vec<Vec<f32>> = vec![Vec::new(); NB];
+    let near = dilate(&region, (2.0 * spot_ellipse.mean_radius()).ceil() as usize);
+    for r in 0..h {
+        for c in 0..w {
+            if !inner[[r, c]] || !near[[r, c]] {
+                continue;
+            }
+            let rho = spot_ellipse.rho(c as f64, r as f64);
+            let k = (rho / 0.1) as usize;
+            if k < NB {
+                bins[k].push(ratio[[r, c]]);
+            }
+        }
+    }
+    let prof: Vec<(f64, f64)> = bins
+        .iter_mut()
+        .enumerate()
+        .filter(|(_, b)| b.len() >= 3)
+        .map(|(k, b)| {
+            b.sort_by(f32::total_cmp);
+            ((k as f64 + 0.5) * 0.1, f64::from(b[b.len() / 2]))
+        })
+        .collect();
+    let top = prof.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    // Clipped: two or more bins of the profile within 2 % of the brightest smoothed pixel.
+    let clip = f64::from(vals[vals.len() - 1]);
+    let saturated = prof.iter().filter(|p| p.1 >= 0.98 * clip).count() >= 2;
+    let td = f64::from(tau_d);
+    let fit = |c: f64, beta: f64, lvl: f64| -> f64 {
+        let e: f64 = prof
+            .iter()
+            .map(|&(rho, t)| {
+                let p = td + (lvl - td) * (-std::f64::consts::LN_2 * (rho / c).powf(beta)).exp();
+                let p = if saturated { p.min(clip) } else { p };
+                (p - t).powi(2)
+            })
+            .sum();
+        (e / prof.len().max(1) as f64).sqrt()
+    };
+    let mut best_s = (f64::INFINITY, 1.0, 2.0, top);
+    for ci in 0..=40 {
+        let c = 0.6 + 0.025 * ci as f64;
+        for bi in 0..=28 {
+            let beta = 1.0 + 0.25 * bi as f64;
+            let nl = if saturated { 24 } else { 0 };
+            for li in 0..=nl {
+                let lvl = top * (1.0 + 0.05 * li as f64);
+                let e = fit(c, beta, lvl);
+                if e < best_s.0 {
+                    best_s = (e, c, beta, lvl);
+                }
+            }
+        }
+    }
+    let (c, beta, level) = (best_s.1, best_s.2, best_s.3 as f32);
+    let blur_sigma_px = edge_width_px.max(0.0) / 2.563;
+    let apparent = spot_ellipse.mean_radius() * c;
+    let intrinsic = (apparent.powi(2) - (1.177 * blur_sigma_px).powi(2))
+        .max((0.5 * apparent).powi(2))
+        .sqrt();
+    let k = c * intrinsic / apparent.max(1e-9);
+    let (ra, rb) = (ra * k, rb * k);
+    let spot_ellipse = Ellipse {
+        a: (spot_ellipse.a * k).max(0.5),
+        b: (spot_ellipse.b * k).max(0.5),
+        ..spot_ellipse
+    };
+    let model = SpotModel {
+        ratio_major: (ra / drop.a.max(1e-9)).clamp(0.01, 0.99),
+        ratio_minor: (rb / drop.b.max(1e-9)).clamp(0.01, 0.99),
+        offset_x: ((spot_e.cx - drop.cx) / rdrop).clamp(-1.0, 1.0),
+        offset_y: ((spot_e.cy - drop.cy) / rdrop).clamp(-1.0, 1.0),
+        level,
+        shape: beta,
+    };
+    Some(SpotMeasurement {
+        model,
+        drop: *drop,
+        spot: spot_ellipse,
+        apparent_radius_px: apparent,
+        blur_sigma_px,
+        saturated,
+        area_px: best.1.area,
+        profile_rms: best_s.0,
+        profile: prof,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ellipse_of_a_disc_and_of_a_rotated_ellipse() {
+        let disc = Array2::from_shape_fn((101, 101), |(r, c)| {
+            (r as f64 - 50.0).powi(2) + (c as f64 - 50.0).powi(2) <= 30.0f64.powi(2)
+        });
+        let e = Ellipse::of_mask(&disc).unwrap();
+        assert!(
+            (e.a - 30.0).abs() < 0.5 && (e.b - 30.0).abs() < 0.5,
+            "{e:?}"
+        );
+        let t = 30f64.to_radians();
+        let ell = Array2::from_shape_fn((121, 121), |(r, c)| {
+            let (dx, dy) = (c as f64 - 60.0, r as f64 - 55.0);
+            let (u, v) = (dx * t.cos() + dy * t.sin(), -dx * t.sin() + dy * t.cos());
+            (u / 40.0).powi(2) + (v / 20.0).powi(2) <= 1.0
+        });
+        let e = Ellipse::of_mask(&ell).unwrap();
+        assert!(
+            (e.a - 40.0).abs() < 0.6 && (e.b - 20.0).abs() < 0.6,
+            "{e:?}"
+        );
+        assert!((e.angle_deg - 30.0).abs() < 0.5, "{e:?}");
+        assert!((e.cx - 60.0).abs() < 0.05 && (e.cy - 55.0).abs() < 0.05);
+        let exact = Ellipse {
+            a: 40.0,
+            b: 20.0,
+            angle_deg: 30.0,
+            ..e
+        };
+        let (x, y) = (e.cx + 40.0 * t.cos(), e.cy + 40.0 * t.sin());
+        assert!((exact.rho(x, y) - 1.0).abs() < 1e-9);
+        let (x, y) = (e.cx - 20.0 * t.sin(), e.cy + 20.0 * t.cos());
+        assert!((exact.rho(x, y) - 1.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bodies_cut_a_ligament() {
+        // A disc of radius 30 with a 6-px-wide ligament 60 px long and a small head drop.
+        let m = Array2::from_shape_fn((120, 220), |(r, c)| {
+            let (y, x) = (r as f64, c as f64);
+            (x - 160.0).powi(2) + (y - 60.0).powi(2) <= 900.0
+                || ((y - 60.0).abs() <= 3.0 && x > 60.0 && x < 140.0)
+                || (x - 50.0).powi(2) + (y - 60.0).powi(2) <= 144.0
+        });
+        let b = drop_bodies(&m, 30);
+        assert_eq!(
+            b.len(),
+            2,
+            "{:?}",
+            b.iter().map(|x| x.0).collect::<Vec<_>>()
+        );
+        assert!(
+            (b[0].0.cx - 160.0).abs() < 1.0 && (b[0].0.a - 30.0).abs() < 2.0,
+            "{:?}",
+            b[0].0
+        );
+        assert!(
+            (b[1].0.cx - 50.0).abs() < 1.0 && (b[1].0.a - 12.0).abs() < 2.0,
+            "{:?}",
+            b[1].0
+        );
+    }
+}

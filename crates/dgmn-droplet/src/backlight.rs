@@ -128,7 +128,7 @@ pub fn monomials(degree: u8) -> Vec<(u32, u32)> {
 
 /// Solve the symmetric positive (semi-)definite system `A x = b` by Gaussian elimination with
 /// partial pivoting; `None` when it is singular.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+pub(crate) fn solve_spd(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
     let n = b.len();
     for col in 0..n {
         let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
@@ -250,7 +250,7 @@ pub fn fit_backlight(
                 }
             }
         }
-        let Some(x) = solve(ata, atb) else {
+        let Some(x) = solve_spd(ata, atb) else {
             return Ok(flat(&pts));
         };
         coef = x;

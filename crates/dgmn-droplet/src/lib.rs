@@ -27,6 +27,7 @@ mod random;
 mod render;
 pub mod scene;
 mod segment;
+pub mod sharp;
 mod spec;
 pub mod spot;
 
@@ -42,6 +43,7 @@ pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};
 pub use segment::{
     Component, IdealFromReal, SegmentOptions, gaussian_smooth, ideal_from_real, otsu_threshold,
 };
+pub use sharp::{BacklightSpec, Body, FoundBody, SharpScene, describe_mask};
 pub use spec::{BrightSpot, DropletSpec, Satellite, Shape};
 pub use spot::{Ellipse, SpotMeasurement, SpotModel, drop_bodies, measure_spot};
 

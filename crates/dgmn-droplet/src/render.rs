@@ -14,7 +14,7 @@ use crate::{DropletError, Result};
 
 /// A primitive of the silhouette, in image coordinates.
 #[derive(Debug, Clone, Copy)]
-enum Prim {
+pub(crate) enum Prim {
     Disc {
         x: f64,
         y: f64,
@@ -35,8 +35,42 @@ enum Prim {
 }
 
 impl Prim {
+    /// The round cone (tapered capsule) from `(x0, y0)` with radius `r0` to `(x1, y1)` with
+    /// radius `r1`; a disc when one end's disc holds the other's.
+    pub(crate) fn cone(x0: f64, y0: f64, r0: f64, x1: f64, y1: f64, r1: f64) -> Prim {
+        let (dx, dy) = (x1 - x0, y1 - y0);
+        let h = (dx * dx + dy * dy).sqrt();
+        let b = if h > 0.0 { (r0 - r1) / h } else { 2.0 };
+        if b.abs() >= 1.0 {
+            return if r0 >= r1 {
+                Prim::Disc {
+                    x: x0,
+                    y: y0,
+                    r: r0,
+                }
+            } else {
+                Prim::Disc {
+                    x: x1,
+                    y: y1,
+                    r: r1,
+                }
+            };
+        }
+        Prim::RoundCone {
+            x: x0,
+            y: y0,
+            ax: dx / h,
+            ay: dy / h,
+            r1: r0,
+            r2: r1,
+            h,
+            a: (1.0 - b * b).sqrt(),
+            b,
+        }
+    }
+
     #[inline]
-    fn sdf(&self, px: f64, py: f64) -> f64 {
+    pub(crate) fn sdf(&self, px: f64, py: f64) -> f64 {
         match *self {
             Prim::Disc { x, y, r } => ((px - x).powi(2) + (py - y).powi(2)).sqrt() - r,
             Prim::RoundCone {
@@ -69,7 +103,7 @@ impl Prim {
     }
 
     /// Bounding box (xmin, ymin, xmax, ymax).
-    fn bbox(&self) -> (f64, f64, f64, f64) {
+    pub(crate) fn bbox(&self) -> (f64, f64, f64, f64) {
         match *self {
             Prim::Disc { x, y, r } => (x - r, y - r, x + r, y + r),
             Prim::RoundCone {

@@ -1,0 +1,688 @@
+//! Sharp scenes of a camera: drop bodies and ligaments in the camera's backlight, with the
+//! camera's bright spot and rim ring — the ideal images a camera model draws (no photograph
+//! pixels).
+//!
+//! A [`SharpScene`] is `I(x) = B(x) · τ(x)`:
+//!
+//! * `B` a smooth backlight ([`BacklightSpec`]: a level times a polynomial in pixel offsets
+//!   from an origin, usually the main drop's centre);
+//! * `τ` the transmission: inside a body `τ_d`, raised in each drop body by the camera's bright
+//!   spot ([`crate::spot::SpotModel`]); outside, 1 plus the rim ring's excess at the distance
+//!   to the outline ([`SharpScene::rim`]); blended over the outline by the coverage
+//!   `clamp(0.5 − d, 0, 1)` of the signed distance `d` (as [`crate::render_ideal`] does).
+//!
+//! Bodies are ellipses (drops and satellites; their distance is the first-order
+//! `(ρ − 1)/|∇ρ|`, accurate within a small fraction of a pixel near the outline) and chains of
+//! round cones (ligaments and necks; exact distances). The image is walked in 8 × 8 tiles: a
+//! tile that lies, by a conservative bound (`|d| ≥ min(a, b) · |ρ − 1|` for an ellipse, exact
+//! for cones), wholly outside the bodies beyond the rim's reach is backlight only; no other
+//! shortcut is taken.
+
+use crate::backlight::monomials;
+use crate::render::Prim;
+use crate::spot::{Ellipse, SpotModel};
+use crate::{DropletError, Result};
+use ndarray::Array2;
+use serde::{Deserialize, Serialize};
+
+/// A backlight `B(x, y) = level · Σ c_k u^p v^q` with `u = (x − ox)/100`, `v = (y − oy)/100`
+/// (monomials of [`monomials`]; `c_0 = 1` for a field that is `level` at the origin).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BacklightSpec {
+    /// The level at the origin.
+    pub level: f32,
+    /// The origin `(x, y)`, px.
+    pub origin: (f64, f64),
+    /// Total degree of the polynomial (0–4).
+    pub degree: u8,
+    /// Coefficients in the order of [`monomials`]`(degree)`.
+    pub coefficients: Vec<f64>,
+}
+
+impl BacklightSpec {
+    /// A flat backlight.
+    pub fn flat(level: f32) -> Self {
+        Self {
+            level,
+            origin: (0.0, 0.0),
+            degree: 0,
+            coefficients: vec![1.0],
+        }
+    }
+
+    /// `B` at `(x, y)`.
+    pub fn at(&self, x: f64, y: f64, mons: &[(u32, u32)]) -> f32 {
+        let (u, v) = ((x - self.origin.0) / 100.0, (y - self.origin.1) / 100.0);
+        let mut s = 0.0;
+        for (&(p, q), &c) in mons.iter().zip(&self.coefficients) {
+            s += c * u.powi(p as i32) * v.powi(q as i32);
+        }
+        (f64::from(self.level) * s) as f32
+    }
+
+    /// Check the degree and the coefficient count.
+    ///
+    /// # Errors
+    /// A degree above 4, a coefficient count other than the degree's, non-finite values.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |detail: String| {
+            Err(DropletError::InvalidParameter {
+                name: "backlight",
+                detail,
+            })
+        };
+        if self.degree > 4 {
+            return bad(format!("degree {} (at most 4)", self.degree));
+        }
+        let n = monomials(self.degree).len();
+        if self.coefficients.len() != n {
+            return bad(format!(
+                "{} coefficients for degree {} (needs {n})",
+                self.coefficients.len(),
+                self.degree
+            ));
+        }
+        if !(self.level.is_finite() && self.level > 0.0 && self.level <= 1.0)
+            || self.coefficients.iter().any(|c| !c.is_finite())
+            || !(self.origin.0.is_finite() && self.origin.1.is_finite())
+        {
+            return bad(format!(
+                "level {} must be in (0, 1] and every value finite",
+                self.level
+            ));
+        }
+        Ok(())
+    }
+
+    /// The polynomial of the same field about another origin (a change of variables, exact for
+    /// a polynomial): fitted by least squares to the field on a grid around the new origin.
+    pub fn moved_to(&self, origin: (f64, f64)) -> BacklightSpec {
+        if self.degree == 0 {
+            return BacklightSpec {
+                origin,
+                ..self.clone()
+            };
+        }
+        let mons = monomials(self.degree);
+        let n = mons.len();
+        let mut ata = vec![vec![0.0; n]; n];
+        let mut atb = vec![0.0; n];
+        let level = f64::from(self.level);
+        for i in -4..=4 {
+            for j in -4..=4 {
+                let (x, y) = (
+                    origin.0 + 50.0 * f64::from(i),
+                    origin.1 + 50.0 * f64::from(j),
+                );
+                let b = f64::from(self.at(x, y, &mons)) / level;
+                let (u, v) = (f64::from(i) * 0.5, f64::from(j) * 0.5);
+                let phi: Vec<f64> = mons
+                    .iter()
+                    .map(|&(p, q)| u.powi(p as i32) * v.powi(q as i32))
+                    .collect();
+                for a in 0..n {
+                    atb[a] += phi[a] * b;
+                    for c in 0..n {
+                        ata[a][c] += phi[a] * phi[c];
+                    }
+                }
+            }
+        }
+        let coefficients =
+            crate::backlight::solve_spd(ata, atb).unwrap_or_else(|| self.coefficients.clone());
+        BacklightSpec {
+            level: self.level,
+            origin,
+            degree: self.degree,
+            coefficients,
+        }
+    }
+}
+
+/// A body of a sharp scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Body {
+    /// A drop or satellite.
+    Ellipse {
+        /// Its outline.
+        ellipse: Ellipse,
+        /// Whether the camera's spot is painted in it.
+        spot: bool,
+    },
+    /// A ligament or neck: round cones between consecutive points `(x, y, radius)`.
+    Chain {
+        /// The points, px.
+        points: Vec<(f64, f64, f64)>,
+    },
+}
+
+/// A sharp scene (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SharpScene {
+    /// Rows.
+    pub height: usize,
+    /// Columns.
+    pub width: usize,
+    /// The backlight.
+    pub backlight: BacklightSpec,
+    /// The drops' transmission `τ_d`.
+    pub transmission: f32,
+    /// The bodies.
+    pub bodies: Vec<Body>,
+    /// The bright spot of the drop bodies, if the camera shows one.
+    pub spot: Option<SpotModel>,
+    /// The rim ring: `(distance outside the outline px, excess over the backlight)`, 0 beyond.
+    pub rim: Vec<(f32, f32)>,
+}
+
+/// An ellipse's conservative distance bound and first-order distance at a point.
+#[inline]
+fn ellipse_distance(e: &Ellipse, x: f64, y: f64) -> (f64, f64) {
+    let (u, v) = e.local(x, y);
+    let (a, b) = (e.a.max(1e-6), e.b.max(1e-6));
+    let rho = ((u / a).powi(2) + (v / b).powi(2)).sqrt();
+    let bound = b.min(a) * (rho - 1.0);
+    if rho < 1e-9 {
+        return (bound, -b.min(a));
+    }
+    let g = ((u / (a * a)).powi(2) + (v / (b * b)).powi(2)).sqrt() / rho;
+    (bound, (rho - 1.0) / g.max(1e-12))
+}
+
+fn rim_at(rim: &[(f32, f32)], d: f32) -> f32 {
+    if rim.is_empty() || d < rim[0].0 || d > rim[rim.len() - 1].0 {
+        return 0.0;
+    }
+    let i = rim
+        .partition_point(|&(x, _)| x <= d)
+        .clamp(1, rim.len() - 1);
+    let ((x0, y0), (x1, y1)) = (rim[i - 1], rim[i]);
+    if x1 <= x0 {
+        y0
+    } else {
+        y0 + (y1 - y0) * (d - x0) / (x1 - x0)
+    }
+}
+
+impl SharpScene {
+    /// Check every part.
+    ///
+    /// # Errors
+    /// An empty or too large size, an invalid backlight or spot, a transmission outside
+    /// `[0, 1]`, bodies with non-finite or non-positive sizes.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &'static str, detail: String| {
+            Err(DropletError::InvalidParameter { name, detail })
+        };
+        if self.height == 0
+            || self.width == 0
+            || self.height > crate::spec::MAX_SIDE
+            || self.width > crate::spec::MAX_SIDE
+        {
+            return bad(
+                "scene size",
+                format!(
+                    "{}×{} (1 to {} per side)",
+                    self.height,
+                    self.width,
+                    crate::spec::MAX_SIDE
+                ),
+            );
+        }
+        self.backlight.validate()?;
+        if let Some(s) = &self.spot {
+            s.validate()?;
+        }
+        if !(self.transmission.is_finite() && (0.0..=1.0).contains(&self.transmission)) {
+            return bad(
+                "transmission",
+                format!("{} (must be in [0, 1])", self.transmission),
+            );
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            let ok = match b {
+                Body::Ellipse { ellipse: e, .. } => {
+                    [e.cx, e.cy, e.a, e.b, e.angle_deg]
+                        .iter()
+                        .all(|v| v.is_finite())
+                        && e.a > 0.0
+                        && e.b > 0.0
+                }
+                Body::Chain { points } => {
+                    !points.is_empty()
+                        && points.iter().all(|p| {
+                            p.0.is_finite() && p.1.is_finite() && p.2.is_finite() && p.2 > 0.0
+                        })
+                }
+            };
+            if !ok {
+                return bad(
+                    "body",
+                    format!("body {i} has a non-finite or non-positive size"),
+                );
+            }
+        }
+        if self
+            .rim
+            .iter()
+            .any(|p| !(p.0.is_finite() && p.1.is_finite()))
+        {
+            return bad("rim", "a non-finite value".into());
+        }
+        Ok(())
+    }
+
+    /// Render into `out` (`height × width`), values clamped to `[0, 1]`.
+    ///
+    /// # Errors
+    /// As [`SharpScene::validate`]; a buffer of another shape.
+    pub fn render_into(&self, out: &mut Array2<f32>) -> Result<()> {
+        self.render_impl(out, true)
+    }
+
+    fn render_impl(&self, out: &mut Array2<f32>, tiles: bool) -> Result<()> {
+        self.validate()?;
+        if out.dim() != (self.height, self.width) {
+            return Err(DropletError::ShapeMismatch {
+                got: out.dim(),
+                expected: (self.height, self.width),
+            });
+        }
+        let mons = monomials(self.backlight.degree);
+        let ellipses: Vec<(Ellipse, Option<Ellipse>)> = self
+            .bodies
+            .iter()
+            .filter_map(|b| match b {
+                Body::Ellipse { ellipse, spot } => Some((
+                    *ellipse,
+                    match (&self.spot, spot) {
+                        (Some(m), true) => Some(m.ellipse_in(ellipse)),
+                        _ => None,
+                    },
+                )),
+                Body::Chain { .. } => None,
+            })
+            .collect();
+        let cones: Vec<Prim> = self
+            .bodies
+            .iter()
+            .flat_map(|b| match b {
+                Body::Chain { points } if points.len() == 1 => {
+                    let p = points[0];
+                    vec![Prim::Disc {
+                        x: p.0,
+                        y: p.1,
+                        r: p.2,
+                    }]
+                }
+                Body::Chain { points } => points
+                    .windows(2)
+                    .map(|w| Prim::cone(w[0].0, w[0].1, w[0].2, w[1].0, w[1].1, w[1].2))
+                    .collect(),
+                Body::Ellipse { .. } => Vec::new(),
+            })
+            .collect();
+        let reach = self.rim.last().map_or(0.0, |p| f64::from(p.0)) + 1.0;
+        let tau_d = self.transmission;
+        let (h, w) = (self.height, self.width);
+        const T: usize = 8;
+        let tile_r = (T as f64) * std::f64::consts::FRAC_1_SQRT_2;
+        for ty in (0..h).step_by(T) {
+            for tx in (0..w).step_by(T) {
+                let (cy, cx) = (
+                    (ty as f64 + (T.min(h - ty) as f64 - 1.0) / 2.0),
+                    (tx as f64 + (T.min(w - tx) as f64 - 1.0) / 2.0),
+                );
+                // Lower bound of the distance to every body from the tile's centre.
+                let mut lower = f64::INFINITY;
+                for (e, _) in &ellipses {
+                    lower = lower.min(ellipse_distance(e, cx, cy).0);
+                }
+                for c in &cones {
+                    lower = lower.min(c.sdf(cx, cy));
+                }
+                let outside = tiles && lower > tile_r + reach + 0.5;
+                for y in ty..(ty + T).min(h) {
+                    for x in tx..(tx + T).min(w) {
+                        let (fx, fy) = (x as f64, y as f64);
+                        let b = self.backlight.at(fx, fy, &mons);
+                        if outside {
+                            out[[y, x]] = b.clamp(0.0, 1.0);
+                            continue;
+                        }
+                        let mut d = f64::INFINITY;
+                        let mut inside_tau = tau_d;
+                        for (e, spot) in &ellipses {
+                            let (_, de) = ellipse_distance(e, fx, fy);
+                            d = d.min(de);
+                            if de < 0.5
+                                && let (Some(m), Some(se)) = (&self.spot, spot)
+                                && se.rho(fx, fy) < 3.0
+                            {
+                                inside_tau = inside_tau.max(m.transmission(se, tau_d, fx, fy));
+                            }
+                        }
+                        for c in &cones {
+                            d = d.min(c.sdf(fx, fy));
+                        }
+                        let cov = (0.5 - d).clamp(0.0, 1.0) as f32;
+                        let outside_tau = 1.0 + rim_at(&self.rim, d as f32);
+                        let tau = outside_tau * (1.0 - cov) + inside_tau * cov;
+                        out[[y, x]] = (b * tau).clamp(0.0, 1.0);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Render a new image.
+    ///
+    /// # Errors
+    /// As [`SharpScene::render_into`].
+    pub fn render(&self) -> Result<Array2<f32>> {
+        let mut out = Array2::zeros((self.height, self.width));
+        self.render_into(&mut out)?;
+        Ok(out)
+    }
+
+    /// The drop mask (coverage ≥ ½) of the scene.
+    pub fn mask(&self) -> Array2<bool> {
+        let ellipses: Vec<&Ellipse> = self
+            .bodies
+            .iter()
+            .filter_map(|b| match b {
+                Body::Ellipse { ellipse, .. } => Some(ellipse),
+                Body::Chain { .. } => None,
+            })
+            .collect();
+        let cones: Vec<Prim> =
+            self.bodies
+                .iter()
+                .flat_map(|b| match b {
+                    Body::Chain { points } => {
+                        points
+                            .windows(2)
+                            .map(|w| Prim::cone(w[0].0, w[0].1, w[0].2, w[1].0, w[1].1, w[1].2))
+                            .chain(points.first().filter(|_| points.len() == 1).map(|p| {
+                                Prim::Disc {
+                                    x: p.0,
+                                    y: p.1,
+                                    r: p.2,
+                                }
+                            }))
+                            .collect()
+                    }
+                    Body::Ellipse { .. } => Vec::new(),
+                })
+                .collect();
+        Array2::from_shape_fn((self.height, self.width), |(y, x)| {
+            let (fx, fy) = (x as f64, y as f64);
+            ellipses
+                .iter()
+                .any(|e| ellipse_distance(e, fx, fy).1 <= 0.0)
+                || cones.iter().any(|c| c.sdf(fx, fy) <= 0.0)
+        })
+    }
+}
+
+/// A body found in a mask, and whether it touches the mask's border (cut by the frame).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoundBody {
+    /// The body.
+    pub body: Body,
+    /// Pixels of the mask it stands for.
+    pub area: usize,
+    /// Whether those pixels touch the border.
+    pub touches_border: bool,
+}
+
+/// Describe a drop mask by bodies: the drop bodies of [`crate::drop_bodies`] as ellipses
+/// (largest first), then what is left of the mask (ligaments, necks) as chains of round cones
+/// along each leftover piece's principal axis, one point every 2 px with the piece's half
+/// width there. Pieces under `min_area` pixels are dropped. `spot` marks the ellipses whose
+/// pieces hold at least two pixels of `spot_pixels`, if given.
+pub fn describe_mask(
+    mask: &Array2<bool>,
+    min_area: usize,
+    spot_pixels: Option<&Array2<bool>>,
+) -> Vec<FoundBody> {
+    let (h, w) = mask.dim();
+    let touches = |m: &Array2<bool>| -> bool {
+        (0..w).any(|c| m[[0, c]] || m[[h - 1, c]]) || (0..h).any(|r| m[[r, 0]] || m[[r, w - 1]])
+    };
+    let mut out = Vec::new();
+    let mut covered = Array2::from_elem((h, w), false);
+    for (e, piece) in crate::spot::drop_bodies(mask, min_area) {
+        let area = piece.iter().filter(|v| **v).count();
+        let spot = spot_pixels.is_some_and(|sp| {
+            ndarray::Zip::from(&piece)
+                .and(sp)
+                .fold(0usize, |n, &a, &b| n + usize::from(a && b))
+                >= 2
+        });
+        ndarray::Zip::from(&mut covered)
+            .and(&piece)
+            .for_each(|c, &p| *c |= p);
+        out.push(FoundBody {
+            body: Body::Ellipse { ellipse: e, spot },
+            area,
+            touches_border: touches(&piece),
+        });
+    }
+    let grown = crate::morph::dilate(&covered, 1);
+    let rest = ndarray::Zip::from(mask)
+        .and(&grown)
+        .map_collect(|&m, &g| m && !g);
+    let (labels, comps) = crate::morph::components(&rest);
+    for (k, comp) in comps.iter().enumerate() {
+        if comp.area < min_area.max(10) / 2 {
+            continue;
+        }
+        let lab = k as u32 + 1;
+        let piece = labels.mapv(|l| l == lab);
+        let Some(e) = Ellipse::of_mask(&piece) else {
+            continue;
+        };
+        let t = e.angle_deg.to_radians();
+        let (ux, uy) = (t.cos(), t.sin());
+        // Cross-sections in 1-px bins of the coordinate along the axis.
+        let mut sec: std::collections::BTreeMap<i64, (f64, f64)> =
+            std::collections::BTreeMap::new();
+        for ((r, c), &m) in piece.indexed_iter() {
+            if !m {
+                continue;
+            }
+            let (dx, dy) = (c as f64 - e.cx, r as f64 - e.cy);
+            let along = dx * ux + dy * uy;
+            let across = -dx * uy + dy * ux;
+            let bin = along.round() as i64;
+            let ent = sec.entry(bin).or_insert((f64::INFINITY, f64::NEG_INFINITY));
+            ent.0 = ent.0.min(across);
+            ent.1 = ent.1.max(across);
+        }
+        let bins: Vec<(i64, (f64, f64))> = sec.into_iter().collect();
+        let mut points = Vec::new();
+        let n = bins.len();
+        for (i, &(bin, (lo, hi))) in bins.iter().enumerate() {
+            if i % 2 != 0 && i + 1 != n {
+                continue;
+            }
+            // Reach one pixel beyond the ends, into the bodies the piece joins.
+            let along = bin as f64
+                + if i == 0 {
+                    -1.0
+                } else if i + 1 == n {
+                    1.0
+                } else {
+                    0.0
+                };
+            let mid = 0.5 * (lo + hi);
+            let radius = (0.5 * (hi - lo + 1.0)).max(0.5);
+            points.push((
+                e.cx + along * ux - mid * uy,
+                e.cy + along * uy + mid * ux,
+                radius,
+            ));
+        }
+        if points.is_empty() {
+            continue;
+        }
+        out.push(FoundBody {
+            body: Body::Chain { points },
+            area: comp.area,
+            touches_border: comp.touches_border,
+        });
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(super) fn scene() -> SharpScene {
+        SharpScene {
+            height: 120,
+            width: 160,
+            backlight: BacklightSpec {
+                level: 0.6,
+                origin: (80.0, 60.0),
+                degree: 1,
+                coefficients: vec![1.0, 0.1, -0.05],
+            },
+            transmission: 0.05,
+            bodies: vec![
+                Body::Ellipse {
+                    ellipse: Ellipse {
+                        cx: 90.0,
+                        cy: 60.0,
+                        a: 30.0,
+                        b: 24.0,
+                        angle_deg: 90.0,
+                    },
+                    spot: true,
+                },
+                Body::Chain {
+                    points: vec![(20.0, 60.0, 3.0), (55.0, 60.0, 2.0), (62.0, 60.0, 4.0)],
+                },
+            ],
+            spot: Some(SpotModel {
+                ratio_major: 0.3,
+                ratio_minor: 0.25,
+                offset_x: 0.0,
+                offset_y: 0.05,
+                level: 1.5,
+                shape: 2.5,
+            }),
+            rim: vec![(1.0, 0.0), (3.0, 0.03), (5.0, 0.0)],
+        }
+    }
+
+    #[test]
+    fn a_scene_has_its_levels_area_spot_and_rim() {
+        let s = scene();
+        let img = s.render().unwrap();
+        // Backlight far from the bodies.
+        let mons = monomials(1);
+        assert!((img[[5, 150]] - s.backlight.at(150.0, 5.0, &mons)).abs() < 1e-6);
+        // The drop's dark annulus and its spot (saturated: B·1.5 > 1 is clipped).
+        // (The spot's tail, 2^(−ρ^β), is negligible beyond ρ ≈ 2.8: 26 px below its centre.)
+        let b = s.backlight.at(90.0, 87.0, &mons);
+        assert!(
+            (img[[87, 90]] - b * 0.05).abs() < 0.002,
+            "{}",
+            img[[87, 90]]
+        );
+        assert!(img[[61, 90]] > 0.8, "spot {}", img[[61, 90]]);
+        // The rim: brighter than the backlight 3 px outside the outline (a = 30 along y).
+        let (yr, br) = (60 + 30 + 3, s.backlight.at(90.0, 93.0, &mons));
+        assert!(img[[yr, 90]] > br * 1.02, "rim {} vs {br}", img[[yr, 90]]);
+        // The chain is dark.
+        assert!(img[[60, 40]] < 0.1 && img[[64, 40]] > 0.5);
+        // The drop's area: π a b within a pixel of perimeter.
+        let mut alone = s.clone();
+        alone.bodies.truncate(1);
+        let area = alone.mask().iter().filter(|m| **m).count() as f64;
+        let want = std::f64::consts::PI * 30.0 * 24.0;
+        assert!((area - want).abs() < 0.01 * want, "{area} vs {want}");
+    }
+
+    /// The tile shortcut changes no pixel: the scene, moved about and rotated so that bodies
+    /// meet tile corners and the frame's edges, against the per-pixel loop.
+    #[test]
+    fn tiles_do_not_change_the_image() {
+        for k in 0..12 {
+            let mut s = scene();
+            let t = f64::from(k);
+            if let Body::Ellipse { ellipse, .. } = &mut s.bodies[0] {
+                ellipse.cx = 30.0 + 11.3 * t;
+                ellipse.cy = 10.0 + 9.7 * t;
+                ellipse.angle_deg = 17.0 * t;
+            }
+            let mut a = Array2::zeros((120, 160));
+            let mut b = Array2::zeros((120, 160));
+            s.render_impl(&mut a, true).unwrap();
+            s.render_impl(&mut b, false).unwrap();
+            assert_eq!(a, b, "case {k}");
+        }
+    }
+
+    /// The bodies that describe a mask render back to nearly that mask: procedural drops with
+    /// tails and satellites, rotated.
+    #[test]
+    fn described_masks_render_back() {
+        use crate::{DropletSpec, RandomDropletConfig, Shape, render_ideal};
+        let cfg = RandomDropletConfig {
+            shapes: Shape::ALL.to_vec(),
+            ..RandomDropletConfig::default()
+        };
+        for i in 0..24 {
+            let spec = DropletSpec::random(
+                7,
+                i,
+                &RandomDropletConfig {
+                    angle_deg: (0.0, 180.0),
+                    ..cfg.clone()
+                },
+            )
+            .unwrap();
+            let ideal = render_ideal(&spec).unwrap();
+            let mask = ideal.mapv(|v| v < 0.5 * (spec.background + spec.droplet));
+            let found = describe_mask(&mask, 20, None);
+            let scene = SharpScene {
+                height: spec.height,
+                width: spec.width,
+                backlight: BacklightSpec::flat(0.9),
+                transmission: 0.1,
+                bodies: found.iter().map(|f| f.body.clone()).collect(),
+                spot: None,
+                rim: Vec::new(),
+            };
+            let back = scene.mask();
+            let (mut inter, mut uni) = (0usize, 0usize);
+            for (&a, &b) in mask.iter().zip(back.iter()) {
+                inter += usize::from(a && b);
+                uni += usize::from(a || b);
+            }
+            let iou = inter as f64 / uni as f64;
+            assert!(iou > 0.93, "droplet {i} ({:?}): IoU {iou:.3}", spec.shape);
+        }
+    }
+
+    #[test]
+    fn moving_the_backlight_origin_keeps_the_field() {
+        let b = scene().backlight;
+        let m = b.moved_to((10.0, 30.0));
+        let mons = monomials(1);
+        for (x, y) in [(0.0, 0.0), (100.0, 50.0), (150.0, 110.0)] {
+            assert!((b.at(x, y, &mons) - m.at(x, y, &mons)).abs() < 1e-5);
+        }
+        let bad = BacklightSpec {
+            coefficients: vec![1.0],
+            ..scene().backlight
+        };
+        assert!(bad.validate().is_err());
+    }
+}

@@ -249,8 +249,27 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
     Ok(s)
 }
 
+/// Write a fit's files into `dir` (each atomically), removing the files of an earlier fit there
+/// that this one does not write.
+pub(crate) fn write_outputs(dir: &Path, outputs: &dgmn_fit::FitOutputs) -> Result<()> {
+    let written: Vec<&str> = outputs.files.iter().map(|(n, _)| n.as_str()).collect();
+    for name in OUTPUT_FILES {
+        if !written.contains(&name) {
+            let p = dir.join(name);
+            if p.exists() {
+                std::fs::remove_file(&p)
+                    .with_context(|| format!("cannot remove the stale {}", p.display()))?;
+            }
+        }
+    }
+    for (name, bytes) in &outputs.files {
+        dgmn_io::write_atomic(dir.join(name), bytes)?;
+    }
+    Ok(())
+}
+
 /// Create `dir` and check that a file can be written there, before any work.
-fn check_out_dir(dir: &Path) -> Result<()> {
+pub(crate) fn check_out_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create the output directory {}", dir.display()))?;
     let probe = dir.join(".dgmn-write-test");
@@ -329,20 +348,8 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     let interrupted = stop.load(Ordering::SeqCst);
     let outputs = dgmn_fit::build_outputs(&prep, &result)?;
-    let written: Vec<&str> = outputs.files.iter().map(|(n, _)| n.as_str()).collect();
-    for name in OUTPUT_FILES {
-        if !written.contains(&name) {
-            let p = args.out.join(name);
-            if p.exists() {
-                std::fs::remove_file(&p)
-                    .with_context(|| format!("cannot remove the stale {}", p.display()))?;
-            }
-        }
-    }
     let lines = dgmn_fit::summary_lines(&prep, &outputs);
-    for (name, bytes) in &outputs.files {
-        dgmn_io::write_atomic(args.out.join(name), bytes)?;
-    }
+    write_outputs(&args.out, &outputs)?;
     let mut out = std::io::stdout().lock();
     use std::io::Write;
     for l in &lines {

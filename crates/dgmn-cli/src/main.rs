@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 #[macro_use]
 pub mod exit;
 
+mod camera;
 mod compare;
 mod degrade;
 mod fit;
@@ -47,6 +48,8 @@ enum Command {
     Compare(compare::Args),
     /// Generate a paired (sharp, degraded) dataset for restoration training.
     Synth(synth::Args),
+    /// Build a camera model from a folder of the camera's photographs (frames or crops).
+    Camera(camera::Args),
 }
 
 fn main() -> ExitCode {
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Fit(a) => fit::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Camera(a) => camera::run(a),
     }
     .and_then(|()| Ok(exit::flush_stdout()?));
     match result {

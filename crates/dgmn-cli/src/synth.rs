@@ -49,7 +49,7 @@ mod scale;
 
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
-#[command(group(clap::ArgGroup::new("source").args(["fits", "params", "merge"]).required(true)))]
+#[command(group(clap::ArgGroup::new("source").args(["fits", "params", "camera", "merge"]).required(true)))]
 pub struct Args {
     /// Fit output directories (each holding the `params.toml` written by
     /// `dgmn fit`); samples are drawn around one of them, chosen per sample.
@@ -58,6 +58,16 @@ pub struct Args {
     /// A single parameter file (physical units, as `dgmn degrade --params`).
     #[arg(long, value_name = "FILE", conflicts_with = "fits")]
     params: Option<PathBuf>,
+    /// A camera model made by `dgmn camera` (its directory, holding `camera.toml`): the
+    /// samples show the camera's scenes (its backlight, drop levels, bright spot, rim, drop
+    /// shapes, satellites and ligaments) degraded by its photographs' blur, noise and texture.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["fits", "params"])]
+    camera: Option<PathBuf>,
+    /// The sharp scenes: `camera` (default with --camera and --fits: drawn from the camera
+    /// model of the photographs) or `procedural` (the paper's droplets of --shapes; the default
+    /// with --params).
+    #[arg(long, value_name = "camera|procedural")]
+    scene: Option<String>,
     /// Number of samples in the dataset (indices 0..N).
     #[arg(long, default_value_t = 1000)]
     count: u64,
@@ -68,9 +78,10 @@ pub struct Args {
     #[arg(long, default_value = "dgmn")]
     model: String,
     /// Jitter of every parameter around the fit, as a fraction of its range
-    /// in the normalised box (uniform in ±jitter·range, clamped to the box).
-    #[arg(long, default_value_t = 0.1)]
-    jitter: f64,
+    /// in the normalised box (uniform in ±jitter·range, clamped to the box); default 0.1, and
+    /// 0.05 with camera scenes (the photographs already spread the blur).
+    #[arg(long, allow_negative_numbers = true)]
+    jitter: Option<f64>,
     /// Droplet shapes to draw from (uniformly), comma separated.
     #[arg(long, value_delimiter = ',', default_value = "round,tail,satellites")]
     shapes: Vec<String>,
@@ -406,8 +417,112 @@ fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
     bar
 }
 
-/// Load the fits (or the single parameter file) and the ranges into a config.
+/// The camera model of `--camera DIR` (its `camera.toml`).
+pub(crate) fn load_camera(dir: &Path) -> Result<dgmn_camera::CameraModel> {
+    let path = dir.join("camera.toml");
+    let text = fs::read_to_string(&path).with_context(|| {
+        format!(
+            "cannot read {} (is {} the --out of `dgmn camera`?)",
+            path.display(),
+            dir.display()
+        )
+    })?;
+    Ok(dgmn_camera::CameraModel::from_toml(
+        &text,
+        &dir.display().to_string(),
+    )?)
+}
+
+/// The camera model of fit directories (`--fits` with camera scenes): one record per fit.
+pub(crate) fn camera_of_fits(dirs: &[PathBuf]) -> Result<dgmn_camera::CameraModel> {
+    let mut records = Vec::new();
+    for dir in dirs {
+        let files = dgmn_io::read_fit_dir(dir)
+            .with_context(|| format!("fit directory {}", dir.display()))?;
+        let report: serde_json::Value = serde_json::from_str(&files.report)
+            .with_context(|| format!("fit {}: report.json is malformed", dir.display()))?;
+        let photo = report["real"].as_str().unwrap_or_default();
+        let group = Path::new(photo)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| dir.display().to_string());
+        records.push(
+            dgmn_camera::PhotoRecord::from_fit(
+                &dir.display().to_string(),
+                &group,
+                &files.ideal,
+                &files.params,
+                &files.report,
+            )
+            .with_context(|| {
+                format!(
+                    "fit {}: its outputs do not describe a camera scene (use --scene procedural \
+                     to draw the paper's droplets around its parameters instead)",
+                    dir.display()
+                )
+            })?,
+        );
+    }
+    Ok(dgmn_camera::CameraModel::from_records(records)?)
+}
+
+/// Load the fits (or the single parameter file, or the camera) and the ranges into a config.
 fn build_config(args: &Args) -> Result<SynthConfig> {
+    let scene = match args.scene.as_deref().map(str::trim) {
+        None => {
+            if args.params.is_some() {
+                "procedural"
+            } else {
+                "camera"
+            }
+        }
+        Some(s @ ("camera" | "procedural")) => s,
+        Some(other) => {
+            return Err(usage(format!("--scene {other:?}: camera or procedural")));
+        }
+    };
+    if scene == "camera" && args.params.is_some() {
+        return Err(usage(
+            "--scene camera needs --camera DIR or --fits DIR...: a parameter file has no scene"
+                .to_string(),
+        ));
+    }
+    if scene == "procedural" && args.camera.is_some() {
+        return Err(usage(
+            "--scene procedural cannot be used with --camera (give the fits with --fits)"
+                .to_string(),
+        ));
+    }
+    if scene == "camera" {
+        let camera = match &args.camera {
+            Some(dir) => load_camera(dir)?,
+            None => camera_of_fits(&args.fits)?,
+        };
+        let mut config = SynthConfig::for_camera(camera);
+        if let Some(p) = &args.ranges {
+            let text = fs::read_to_string(p)
+                .with_context(|| format!("cannot read the ranges file {}", p.display()))?;
+            config.ranges = dgmn_synth::parse_ranges(&text)
+                .with_context(|| format!("ranges file {} is malformed", p.display()))?;
+        }
+        config.seed = args.seed;
+        config.count = args.count;
+        config.size = args.size;
+        let model: dgmn_degrade::Model = args
+            .model
+            .parse()
+            .map_err(|e| usage(format!("--model: {e}")))?;
+        if model != config.model {
+            return Err(usage(format!(
+                "--model {model}: the camera's photographs were fitted with {}",
+                config.model
+            )));
+        }
+        if let Some(j) = args.jitter {
+            config.jitter = j;
+        }
+        return Ok(config);
+    }
     let mut centres = Vec::new();
     let mut recorded: Vec<Option<dgmn_degrade::ParamRanges>> = Vec::new();
     if let Some(p) = &args.params {
@@ -470,7 +585,7 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
         .model
         .parse()
         .map_err(|e| usage(format!("--model: {e}")))?;
-    config.jitter = args.jitter;
+    config.jitter = args.jitter.unwrap_or(0.1);
     config.shapes = dgmn_synth::parse_shapes(&args.shapes).map_err(usage)?;
     config.ranges = ranges;
     if let Some(px) = args.px_per_um {

@@ -69,6 +69,26 @@ impl NoiseTexture {
         matches!(self, NoiseTexture::White)
     }
 
+    /// Whether two textures code the same way, whatever their JPEG block grid's offset (the
+    /// offset depends on where a window lies in its frame, not on the camera).
+    pub fn same_coding(&self, other: &NoiseTexture) -> bool {
+        self.at_grid_origin() == other.at_grid_origin()
+    }
+
+    /// The same texture with a JPEG block grid starting at the image's first pixel.
+    pub fn at_grid_origin(&self) -> NoiseTexture {
+        match self {
+            NoiseTexture::Jpeg {
+                table, pre_kernel, ..
+            } => NoiseTexture::Jpeg {
+                table: table.clone(),
+                grid_offset: [0, 0],
+                pre_kernel: pre_kernel.clone(),
+            },
+            other => other.clone(),
+        }
+    }
+
     /// A short description for summaries.
     pub fn describe(&self) -> String {
         match self {

@@ -94,6 +94,64 @@ impl BacklightSpec {
         Ok(())
     }
 
+    /// The polynomial of total degree `degree` (0–4) about `origin` closest, in least squares
+    /// over every 4th pixel, to `field` (a fitted backlight on its own grid), normalised to its
+    /// value at the origin (`level`), evaluated as the field's own polynomial would be.
+    ///
+    /// # Errors
+    /// An empty field, a degree above 4, a field that is not positive at the origin.
+    pub fn from_field(field: &Array2<f32>, origin: (f64, f64), degree: u8) -> Result<Self> {
+        let (h, w) = field.dim();
+        if h == 0 || w == 0 {
+            return Err(DropletError::EmptyImage { rows: h, cols: w });
+        }
+        if degree > 4 {
+            return Err(DropletError::InvalidParameter {
+                name: "backlight",
+                detail: format!("degree {degree} (at most 4)"),
+            });
+        }
+        let mons = monomials(degree);
+        let n = mons.len();
+        let mut ata = vec![vec![0.0; n]; n];
+        let mut atb = vec![0.0; n];
+        let mut phi = vec![0.0; n];
+        for r in (0..h).step_by(4) {
+            for c in (0..w).step_by(4) {
+                let (u, v) = ((c as f64 - origin.0) / 100.0, (r as f64 - origin.1) / 100.0);
+                for (k, &(p, q)) in mons.iter().enumerate() {
+                    phi[k] = u.powi(p as i32) * v.powi(q as i32);
+                }
+                let y = f64::from(field[[r, c]]);
+                for a in 0..n {
+                    atb[a] += phi[a] * y;
+                    for b in 0..n {
+                        ata[a][b] += phi[a] * phi[b];
+                    }
+                }
+            }
+        }
+        let coef = crate::backlight::solve_spd(ata, atb).ok_or_else(|| {
+            DropletError::InvalidParameter {
+                name: "backlight",
+                detail: "the field is too small for its degree".into(),
+            }
+        })?;
+        let level = coef[0];
+        if !(level.is_finite() && level > 0.0) {
+            return Err(DropletError::InvalidParameter {
+                name: "backlight",
+                detail: format!("the field is {level} at its origin"),
+            });
+        }
+        Ok(BacklightSpec {
+            level: (level as f32).min(1.0),
+            origin,
+            degree,
+            coefficients: coef.iter().map(|c| c / level).collect(),
+        })
+    }
+
     /// The polynomial of the same field about another origin (a change of variables, exact for
     /// a polynomial): fitted by least squares to the field on a grid around the new origin.
     pub fn moved_to(&self, origin: (f64, f64)) -> BacklightSpec {
@@ -427,6 +485,10 @@ impl SharpScene {
     }
 }
 
+/// A leftover piece of a mask is a ligament when it reaches this far (px) from the drop
+/// bodies; closer pieces are the crescents between a drop's outline and its fitted ellipse.
+pub const LIGAMENT_REACH_PX: f32 = 6.0;
+
 /// A body found in a mask, and whether it touches the mask's border (cut by the frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FoundBody {
@@ -441,7 +503,9 @@ pub struct FoundBody {
 /// Describe a drop mask by bodies: the drop bodies of [`crate::drop_bodies`] as ellipses
 /// (largest first), then what is left of the mask (ligaments, necks) as chains of round cones
 /// along each leftover piece's principal axis, one point every 2 px with the piece's half
-/// width there. Pieces under `min_area` pixels are dropped. `spot` marks the ellipses whose
+/// width there; leftover pieces that stay within [`LIGAMENT_REACH_PX`] of the bodies are part
+/// of a drop's outline, not ligaments, and are dropped. Pieces under `min_area` pixels are
+/// dropped. `spot` marks the ellipses whose
 /// pieces hold at least two pixels of `spot_pixels`, if given.
 pub fn describe_mask(
     mask: &Array2<bool>,
@@ -476,12 +540,26 @@ pub fn describe_mask(
         .and(&grown)
         .map_collect(|&m, &g| m && !g);
     let (labels, comps) = crate::morph::components(&rest);
+    // How far each leftover pixel is from the bodies: a ligament reaches away from them, the
+    // crescent between a drop's outline and its fitted ellipse does not.
+    let from_bodies = crate::morph::distance_to(&covered);
     for (k, comp) in comps.iter().enumerate() {
         if comp.area < min_area.max(10) / 2 {
             continue;
         }
         let lab = k as u32 + 1;
         let piece = labels.mapv(|l| l == lab);
+        let reach = piece
+            .iter()
+            .zip(from_bodies.iter())
+            .filter(|(p, _)| **p)
+            .map(|(_, d)| *d)
+            .fold(0f32, f32::max);
+        if !covered.iter().any(|c| *c) || reach >= LIGAMENT_REACH_PX {
+            // a ligament (or a mask with no drop body at all)
+        } else {
+            continue;
+        }
         let Some(e) = Ellipse::of_mask(&piece) else {
             continue;
         };

@@ -45,8 +45,8 @@ mod write;
 
 pub use jpeg::{ZIGZAG, jpeg_luma_table};
 pub use read::{
-    Photo, PngHeader, check_png, decode_gray, image_size, list_images, read_gray, read_npy_f64,
-    read_photo, read_planes,
+    FitDirFiles, Photo, PngHeader, check_png, decode_gray, image_size, list_images, read_fit_dir,
+    read_gray, read_npy_f64, read_photo, read_planes,
 };
 pub use write::{
     AtomicFile, encode_png, encode_png_into, encode_png_with, encode_rgb_png, encode_tiff,

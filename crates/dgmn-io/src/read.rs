@@ -749,3 +749,46 @@ fn npy_header_shape(bytes: &[u8]) -> Option<(u64, Vec<u64>, usize)> {
     }
     Some((item.max(1), dims, data.len()))
 }
+
+/// The files of a `dgmn fit` output directory that describe its camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitDirFiles {
+    /// `ideal.png`.
+    pub ideal: Array2<f32>,
+    /// The text of `params.toml`.
+    pub params: String,
+    /// The text of `report.json`.
+    pub report: String,
+}
+
+/// Read `ideal.png`, `params.toml` and `report.json` of a fit's output directory.
+///
+/// # Errors
+/// A directory that does not exist, a missing or unreadable file (named, with a hint that
+/// the directory should be a `dgmn fit --out`).
+pub fn read_fit_dir(dir: impl AsRef<Path>) -> Result<FitDirFiles, IoError> {
+    let dir = dir.as_ref();
+    if !dir.is_dir() {
+        return Err(IoError::NotFound {
+            path: dir.to_path_buf(),
+        });
+    }
+    let text = |name: &str| -> Result<String, IoError> {
+        let p = dir.join(name);
+        fs::read_to_string(&p).map_err(|e| match io_err(&p, e) {
+            IoError::NotFound { path } => IoError::Corrupt {
+                path,
+                detail: "missing: is this directory the --out of `dgmn fit`?".into(),
+            },
+            other => other,
+        })
+    };
+    let params = text("params.toml")?;
+    let report = text("report.json")?;
+    let ideal = read_gray(dir.join("ideal.png"))?;
+    Ok(FitDirFiles {
+        ideal,
+        params,
+        report,
+    })
+}

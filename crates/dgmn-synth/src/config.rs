@@ -69,6 +69,12 @@ pub struct SynthConfig {
     pub droplet: RandomDropletConfig,
     /// Fixed settings of the degradation pipeline.
     pub render: RenderOptions,
+    /// A camera model whose scenes the samples show (`dgmn synth --camera`, `--fits`): the
+    /// centres are then its photographs' records ([`SynthConfig::for_camera`]), `droplet` and
+    /// `shapes` are not used. `None`: the procedural droplets of `droplet` (`--scene
+    /// procedural`, and `--params`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<dgmn_camera::CameraModel>,
 }
 
 impl SynthConfig {
@@ -85,7 +91,30 @@ impl SynthConfig {
             centres,
             droplet: RandomDropletConfig::default(),
             render: RenderOptions::default(),
+            camera: None,
         }
+    }
+
+    /// A configuration with the defaults of `dgmn synth --camera`: the centres are the
+    /// camera's records (each with its sensor noise), the ranges its hull, the texture its own,
+    /// the jitter 0.05 (the records already spread the blur as the camera does).
+    pub fn for_camera(camera: dgmn_camera::CameraModel) -> Self {
+        let centres = camera
+            .records
+            .iter()
+            .map(|r| Centre {
+                name: r.name.clone(),
+                params: r.params,
+                noise: Some(r.noise),
+            })
+            .collect();
+        let mut c = SynthConfig::new(centres);
+        c.model = camera.model;
+        c.ranges = camera.ranges;
+        c.jitter = 0.05;
+        c.render.texture = camera.texture.clone();
+        c.camera = Some(camera);
+        c
     }
 
     /// Check the settings (not the centres against the ranges: see
@@ -123,6 +152,15 @@ impl SynthConfig {
         }
         if self.centres.is_empty() {
             return bad("no fits given (use --fits DIR... or --params FILE)".into());
+        }
+        if let Some(cam) = &self.camera
+            && cam.records.len() != self.centres.len()
+        {
+            return bad(format!(
+                "the camera model has {} photographs but the settings {} centres (a camera's                  centres are its photographs: build the settings with SynthConfig::for_camera)",
+                cam.records.len(),
+                self.centres.len()
+            ));
         }
         self.ranges
             .validate()

@@ -4,7 +4,7 @@ use dgmn_droplet::render_ideal_into;
 use ndarray::Array2;
 
 use crate::SynthError;
-use crate::plan::{Planner, SamplePlan};
+use crate::plan::{PlanScene, Planner, SamplePlan};
 use crate::render::SampleRenderer;
 
 /// One worker's renderer and image buffers: make one per thread (e.g. with
@@ -59,8 +59,11 @@ impl Generator {
     /// # Errors
     /// As [`Generator::generate`].
     pub fn render_sharp(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
-        render_ideal_into(&plan.droplet, &mut self.sharp)
-            .map_err(|e| SynthError::Generate(format!("sample {}: ideal: {e}", plan.index)))?;
+        match &plan.scene {
+            PlanScene::Droplet(d) => render_ideal_into(d, &mut self.sharp),
+            PlanScene::Camera { scene, .. } => scene.render_into(&mut self.sharp),
+        }
+        .map_err(|e| SynthError::Generate(format!("sample {}: ideal: {e}", plan.index)))?;
         Ok(&self.sharp)
     }
 

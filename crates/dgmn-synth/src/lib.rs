@@ -35,7 +35,7 @@ pub use config::{
 };
 pub use folder::{CropMode, FolderGenerator, FolderPlan, FolderPlanner, SourceImage};
 pub use generate::Generator;
-pub use plan::{Planner, SamplePlan, file_name};
+pub use plan::{PlanScene, Planner, SamplePlan, file_name};
 pub use render::SampleRenderer;
 pub use run::{RunFailure, RunReport, run_samples};
 pub use shard::Shard;

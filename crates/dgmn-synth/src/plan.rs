@@ -13,13 +13,19 @@
 //!    flight angle is drawn from the droplet configuration's range;
 //! 4. **noise**: seed `stream_seed(s, Noise)` for the degradation's noise.
 //!
+//! With a camera model ([`SynthConfig::camera`]) the centres are the camera's photographs:
+//! step 1 picks the camera state (a photograph's record: its blur, noise, backlight, levels,
+//! spot and rim), and step 3 draws the sharp scene from the model instead
+//! ([`dgmn_camera::CameraModel::scene`], with the same `Droplet` stream seed).
+//!
 //! Planning renders nothing; it costs microseconds, so the manifest of a
 //! whole dataset is rebuilt from the plan rather than stored during a run.
 
 use std::fmt::Write as _;
 
+use dgmn_camera::SceneInfo;
 use dgmn_degrade::{BOX_HI, BOX_LO, DgmnParams, ParamSpace};
-use dgmn_droplet::{DropletSpec, RandomDropletConfig, Shape};
+use dgmn_droplet::{DropletSpec, RandomDropletConfig, Shape, SharpScene};
 use rand::Rng;
 
 use crate::SynthError;
@@ -41,16 +47,46 @@ pub struct SamplePlan {
     pub x: Vec<f64>,
     /// Its parameters, physical units.
     pub params: DgmnParams,
-    /// The ideal droplet.
-    pub droplet: DropletSpec,
+    /// The sharp scene.
+    pub scene: PlanScene,
     /// The seed of the degradation's noise.
     pub noise_seed: u64,
 }
 
+/// The sharp scene of a sample.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PlanScene {
+    /// A procedural droplet (the paper's scenes).
+    Droplet(DropletSpec),
+    /// A scene drawn from a camera model.
+    Camera {
+        /// The scene.
+        scene: SharpScene,
+        /// Where its main drop is.
+        info: SceneInfo,
+    },
+}
+
 impl SamplePlan {
-    /// The droplet's shape.
-    pub fn shape(&self) -> Shape {
-        self.droplet.shape
+    /// The procedural droplet, when the scene is one.
+    pub fn droplet(&self) -> Option<&DropletSpec> {
+        match &self.scene {
+            PlanScene::Droplet(d) => Some(d),
+            PlanScene::Camera { .. } => None,
+        }
+    }
+
+    /// The shape's name: `round`, `tail`, `satellites`, or `camera` for a camera's scene.
+    pub fn shape_name(&self) -> &'static str {
+        match &self.scene {
+            PlanScene::Droplet(d) => d.shape.name(),
+            PlanScene::Camera { .. } => "camera",
+        }
+    }
+
+    /// The procedural droplet's shape (`None` for a camera's scene).
+    pub fn shape(&self) -> Option<Shape> {
+        self.droplet().map(|d| d.shape)
     }
 }
 
@@ -178,21 +214,30 @@ impl Planner {
             .space
             .decode(&x)
             .map_err(|e| SynthError::Generate(format!("sample {index}: {e}")))?;
-        let droplet = if self.config.model.has_motion() {
-            let mut cfg = self.droplet.clone();
-            cfg.angle_deg = (params.theta, params.theta);
-            DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &cfg)
+        let scene = if let Some(cam) = &self.config.camera {
+            let (scene, info) = cam
+                .scene(fit, stream_seed(s, Stream::Droplet), self.config.size)
+                .map_err(|e| SynthError::Generate(format!("sample {index}: scene: {e}")))?;
+            PlanScene::Camera { scene, info }
         } else {
-            DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &self.droplet)
-        }
-        .map_err(|e| SynthError::Generate(format!("sample {index}: droplet: {e}")))?;
+            PlanScene::Droplet(
+                if self.config.model.has_motion() {
+                    let mut cfg = self.droplet.clone();
+                    cfg.angle_deg = (params.theta, params.theta);
+                    DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &cfg)
+                } else {
+                    DropletSpec::random(stream_seed(s, Stream::Droplet), 0, &self.droplet)
+                }
+                .map_err(|e| SynthError::Generate(format!("sample {index}: droplet: {e}")))?,
+            )
+        };
         Ok(SamplePlan {
             index,
             sample_seed: s,
             fit,
             x,
             params,
-            droplet,
+            scene,
             noise_seed: stream_seed(s, Stream::Noise),
         })
     }
@@ -238,17 +283,39 @@ impl Planner {
     /// The manifest row of a sample (no newline), matching [`Planner::manifest_header`].
     pub fn manifest_row(&self, p: &SamplePlan) -> String {
         let q = &p.params;
-        let d = &p.droplet;
         let motion = self.config.model.has_motion();
         let opt = |v: f64, on: bool| if on { v.to_string() } else { String::new() };
         let name = file_name(p.index);
+        // The scene's columns: procedural droplet or camera scene.
+        let (diameter, cx, cy, angle, sats, tail, bg, dk) = match &p.scene {
+            PlanScene::Droplet(d) => (
+                d.diameter,
+                d.cx,
+                d.cy,
+                d.angle_deg,
+                d.satellites.len(),
+                opt(d.tail_length, d.shape == Shape::Tail),
+                d.background,
+                d.droplet,
+            ),
+            PlanScene::Camera { scene, info } => (
+                info.diameter,
+                info.cx,
+                info.cy,
+                info.angle_deg,
+                info.satellites,
+                String::new(),
+                info.background,
+                info.background * scene.transmission,
+            ),
+        };
         let mut row = String::with_capacity(256);
         let _ = write!(
             row,
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.index,
             p.sample_seed,
-            csv_field(d.shape.name()),
+            csv_field(p.shape_name()),
             p.fit,
             q.na,
             q.kd,
@@ -258,14 +325,14 @@ impl Planner {
             opt(q.kv, motion),
             opt(q.theta, motion),
             p.noise_seed,
-            d.diameter,
-            d.cx,
-            d.cy,
-            d.angle_deg,
-            d.satellites.len(),
-            opt(d.tail_length, d.shape == Shape::Tail),
-            d.background,
-            d.droplet,
+            diameter,
+            cx,
+            cy,
+            angle,
+            sats,
+            tail,
+            bg,
+            dk,
             format_args!("sharp/{name}"),
             format_args!("degraded/{name}"),
         );

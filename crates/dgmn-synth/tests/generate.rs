@@ -48,7 +48,7 @@ fn sample_renderer_matches_the_degrade_renderer_bit_for_bit() {
         for i in [0u64, 7, 3] {
             let plan = planner.plan(i).unwrap();
             assert!((theta[0]..=theta[1]).contains(&plan.params.theta));
-            let ideal = dgmn_droplet::render_ideal(&plan.droplet).unwrap();
+            let ideal = dgmn_droplet::render_ideal(plan.droplet().unwrap()).unwrap();
             let reference = Renderer::new(ideal.view(), &ranges, RenderOptions::default()).unwrap();
             assert_eq!(reference.fft_dim(), ours.fft_dim());
             let mut scratch = reference.scratch();
@@ -137,7 +137,7 @@ fn jitter_zero_reproduces_the_fit_and_jitter_stays_within_its_band() {
         let (kd, gk, kv) = p.max_kernels();
         assert!(q.kd <= kd && q.gk <= gk && q.kv <= kv);
         // The droplet flies along the motion blur.
-        assert_eq!(p.plan(i).unwrap().droplet.angle_deg, q.theta);
+        assert_eq!(p.plan(i).unwrap().droplet().unwrap().angle_deg, q.theta);
     }
     assert!(na_hi - na_lo > 0.01, "jitter too narrow: {na_lo}..{na_hi}");
 }
@@ -173,7 +173,7 @@ fn bad_settings_are_clear_errors() {
     assert!(Planner::new(cfg.clone()).is_ok());
     cfg.shapes = vec![Shape::Round];
     let p = Planner::new(cfg.clone()).unwrap();
-    assert!((0..20).all(|i| p.plan(i).unwrap().shape() == Shape::Round));
+    assert!((0..20).all(|i| p.plan(i).unwrap().shape() == Some(Shape::Round)));
     cfg.centres.clear();
     assert!(
         Planner::new(cfg)

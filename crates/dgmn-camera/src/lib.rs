@@ -1,0 +1,43 @@
+//! # dgmn-camera
+//!
+//! A model of a droplet camera made from its own photographs, and sharp scenes drawn from it.
+//!
+//! `dgmn camera --photos DIR` fits every photograph (a crop or a whole frame, `dgmn fit`'s job)
+//! and turns each fit into a [`PhotoRecord`] ([`record`]): the fitted blur, the sensor noise
+//! and its texture (the camera's JPEG coding), the backlight about the main drop, the drops'
+//! transmission, the bright spot's model, the rim ring, the main drop's shape and the other
+//! bodies around it (satellites, ligaments). A [`CameraModel`] ([`model`], `camera.toml`)
+//! holds the records and draws scenes from them by a smoothed bootstrap
+//! ([`CameraModel::scene`]); `dgmn synth --camera` and the Python `Pairs(camera=…)` degrade
+//! them with the records' own blur and noise.
+//!
+//! Pure: records are made from arrays and texts, the model is TOML text; the command line
+//! reads and writes the files.
+
+pub mod model;
+pub mod record;
+
+pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
+pub use record::PhotoRecord;
+
+/// Errors of camera models.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CameraError {
+    /// A fit's outputs that do not make a record.
+    #[error("{name}: {reason}")]
+    Record {
+        /// The photograph.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// A model without records.
+    #[error("a camera model needs at least one photograph")]
+    Empty,
+    /// Photographs of more than one camera.
+    #[error("{0}")]
+    Mixed(String),
+    /// A malformed or foreign `camera.toml`, or a bad request.
+    #[error("{0}")]
+    Format(String),
+}

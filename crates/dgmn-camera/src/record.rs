@@ -1,0 +1,265 @@
+//! What one fitted photograph tells of its camera: a [`PhotoRecord`].
+//!
+//! A record is made from a fit's outputs ([`PhotoRecord::from_fit`]): its ideal image (the
+//! sharp scene `B · τ`, painted from models only), its `params.toml` (the fitted blur, the
+//! sensor noise, the noise texture, the ranges) and its `report.json` (the window in the
+//! photograph, the frame's flight direction, the drop transmission, the spot model, the rim
+//! profile). The ideal is segmented again (a clean image: Otsu separates it exactly) and the
+//! mask described by bodies (`dgmn_droplet::describe_mask`): the largest drop body away from
+//! the window's border is the main drop, and every other body is kept relative to it. The
+//! backlight is the ideal's own polynomial field, re-expressed about the main drop's centre.
+
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, NoiseTexture, ParamRanges, ParamsFile};
+use dgmn_droplet::spot::Ellipse;
+use dgmn_droplet::{
+    Backlight, BacklightSpec, Body, RimMode, SegmentOptions, SpotMode, SpotModel, describe_mask,
+    ideal_from_real,
+};
+use ndarray::Array2;
+use serde::{Deserialize, Serialize};
+
+use crate::CameraError;
+
+/// One photograph's camera state and scene (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhotoRecord {
+    /// The photograph (as named to the fit).
+    pub name: String,
+    /// Its source, for splits that keep one source's crops together (the file's stem for a
+    /// whole frame).
+    pub group: String,
+    /// The photograph's size `[width, height]`.
+    pub photo_size: [usize; 2],
+    /// The fitted window `[x0, y0, width, height]`.
+    pub roi: [usize; 4],
+    /// The fitted blur.
+    pub params: DgmnParams,
+    /// The model the blur was fitted for.
+    pub model: Model,
+    /// The ranges of the fit.
+    pub ranges: ParamRanges,
+    /// The sensor noise (before a JPEG coding, when the texture is one).
+    pub noise: NoiseModel,
+    /// The noise texture.
+    #[serde(default, skip_serializing_if = "NoiseTexture::is_white")]
+    pub texture: NoiseTexture,
+    /// The backlight about the main drop's centre (origin `(0, 0)`).
+    pub backlight: BacklightSpec,
+    /// The drops' transmission `τ_d`.
+    pub transmission: f32,
+    /// The bright spot, if the photograph shows one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spot: Option<SpotModel>,
+    /// The rim ring's profile (empty when it shows none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rim: Vec<(f32, f32)>,
+    /// The flight direction, degrees, when the frame told it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flight_deg: Option<f64>,
+    /// The main drop, centred at `(0, 0)`.
+    pub main: Ellipse,
+    /// Whether the main drop shows the spot.
+    pub main_spot: bool,
+    /// The other bodies (satellites, second drops, ligaments), in pixels relative to the main
+    /// drop's centre.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub others: Vec<Body>,
+}
+
+impl PhotoRecord {
+    /// The main drop's equivalent diameter `2 √(a b)`, px.
+    pub fn drop_diameter(&self) -> f64 {
+        2.0 * self.main.mean_radius()
+    }
+
+    /// The main drop's axis ratio `a / b`.
+    pub fn aspect(&self) -> f64 {
+        self.main.a / self.main.b.max(1e-9)
+    }
+
+    /// Satellites and second drops (ellipses other than the main drop).
+    pub fn satellites(&self) -> usize {
+        self.others
+            .iter()
+            .filter(|b| matches!(b, Body::Ellipse { .. }))
+            .count()
+    }
+
+    /// Ligaments and necks.
+    pub fn ligaments(&self) -> usize {
+        self.others
+            .iter()
+            .filter(|b| matches!(b, Body::Chain { .. }))
+            .count()
+    }
+
+    /// Check what a record must hold.
+    ///
+    /// # Errors
+    /// Invalid parameters, noise, texture, backlight, spot; a transmission outside `[0, 1]`.
+    pub fn validate(&self) -> Result<(), CameraError> {
+        let bad = |what: &str, e: String| CameraError::Record {
+            name: self.name.clone(),
+            reason: format!("{what}: {e}"),
+        };
+        self.params
+            .validate()
+            .map_err(|e| bad("parameters", e.to_string()))?;
+        self.ranges
+            .validate()
+            .map_err(|e| bad("ranges", e.to_string()))?;
+        self.noise
+            .validate()
+            .map_err(|e| bad("noise", e.to_string()))?;
+        self.texture
+            .validate()
+            .map_err(|e| bad("texture", e.to_string()))?;
+        self.backlight
+            .validate()
+            .map_err(|e| bad("backlight", e.to_string()))?;
+        if let Some(s) = &self.spot {
+            s.validate().map_err(|e| bad("spot", e.to_string()))?;
+        }
+        if !(self.transmission.is_finite() && (0.0..=1.0).contains(&self.transmission)) {
+            return Err(bad("transmission", format!("{}", self.transmission)));
+        }
+        if !(self.main.a > 0.0 && self.main.b > 0.0 && self.main.a.is_finite()) {
+            return Err(bad("main drop", format!("{:?}", self.main)));
+        }
+        Ok(())
+    }
+
+    /// The record of a fit from its outputs: `ideal` (the fit's `ideal.png`), the text of its
+    /// `params.toml` and of its `report.json`; `name` and `group` name the photograph and its
+    /// source.
+    ///
+    /// # Errors
+    /// Unreadable parameter or report text, an ideal in which no drop away from the window's
+    /// border can be found, a parameter file without a noise model (a fit of the camera always
+    /// records one; a hand-written file needs `[noise]`).
+    pub fn from_fit(
+        name: &str,
+        group: &str,
+        ideal: &Array2<f32>,
+        params_toml: &str,
+        report_json: &str,
+    ) -> Result<PhotoRecord, CameraError> {
+        let err = |reason: String| CameraError::Record {
+            name: name.to_string(),
+            reason,
+        };
+        let pf =
+            ParamsFile::from_toml_str(params_toml).map_err(|e| err(format!("params.toml: {e}")))?;
+        let report: serde_json::Value =
+            serde_json::from_str(report_json).map_err(|e| err(format!("report.json: {e}")))?;
+        let (h, w) = ideal.dim();
+        let get_usizes = |v: &serde_json::Value| -> Option<Vec<usize>> {
+            v.as_array()?
+                .iter()
+                .map(|x| x.as_u64().map(|u| u as usize))
+                .collect()
+        };
+        let roi = get_usizes(&report["roi"])
+            .and_then(|v| <[usize; 4]>::try_from(v).ok())
+            .unwrap_or([0, 0, w, h]);
+        let photo_size = get_usizes(&report["photo_size"])
+            .and_then(|v| <[usize; 2]>::try_from(v).ok())
+            .unwrap_or([w, h]);
+        let flight_deg = report["frame"]["flight_deg"].as_f64();
+        let spot: Option<SpotModel> =
+            serde_json::from_value(report["scene"]["spot"]["model"]["model"].clone()).ok();
+        let rim: Vec<(f32, f32)> =
+            serde_json::from_value(report["scene"]["rim"]["profile"].clone()).unwrap_or_default();
+        let noise = pf.noise.ok_or_else(|| {
+            err(
+                "params.toml records no noise model (a fit of the camera records its measured \
+                 noise; add a [noise] table to a hand-written file)"
+                    .into(),
+            )
+        })?;
+        // Segment the clean ideal: its backlight, its mask.
+        let opts = SegmentOptions {
+            smooth_sigma: 0.0,
+            backlight: Backlight::Polynomial { degree: 2 },
+            spot: SpotMode::None,
+            rim: RimMode::None,
+            droplet_quantile: 0.5,
+            ..SegmentOptions::default()
+        };
+        let seg = ideal_from_real(ideal, &opts).map_err(|e| err(format!("ideal.png: {e}")))?;
+        let transmission = report["scene"]["transmission"]
+            .as_f64()
+            .map_or(seg.transmission, |t| t as f32);
+        // Spot pixels: above a quarter of the way from τ_d to the spot's level.
+        let spot_px = spot.map(|m| {
+            let t = transmission + 0.25 * (m.level - transmission);
+            ndarray::Zip::from(ideal)
+                .and(&seg.backlight.field)
+                .and(&seg.mask)
+                .map_collect(|&v, &b, &m| m && v / b.max(1e-6) > t.min(0.999 / b.max(1e-6)))
+        });
+        let found = describe_mask(&seg.mask, 30, spot_px.as_ref());
+        let main_i = found
+            .iter()
+            .position(|f| !f.touches_border && matches!(f.body, Body::Ellipse { .. }))
+            .ok_or_else(|| err("no drop body away from the window's border in ideal.png".into()))?;
+        let Body::Ellipse {
+            ellipse: main_abs,
+            spot: main_spot,
+        } = found[main_i].body.clone()
+        else {
+            unreachable!("an ellipse was found")
+        };
+        let (ox, oy) = (main_abs.cx, main_abs.cy);
+        let others: Vec<Body> = found
+            .iter()
+            .enumerate()
+            .filter(|(i, f)| *i != main_i && !f.touches_border)
+            .map(|(_, f)| match &f.body {
+                Body::Ellipse { ellipse, spot } => Body::Ellipse {
+                    ellipse: Ellipse {
+                        cx: ellipse.cx - ox,
+                        cy: ellipse.cy - oy,
+                        ..*ellipse
+                    },
+                    spot: *spot,
+                },
+                Body::Chain { points } => Body::Chain {
+                    points: points.iter().map(|p| (p.0 - ox, p.1 - oy, p.2)).collect(),
+                },
+            })
+            .collect();
+        let backlight =
+            BacklightSpec::from_field(&seg.backlight.field, (ox, oy), seg.backlight.degree)
+                .map_err(|e| err(format!("backlight: {e}")))?;
+        let backlight = BacklightSpec {
+            origin: (0.0, 0.0),
+            ..backlight
+        };
+        let record = PhotoRecord {
+            name: name.to_string(),
+            group: group.to_string(),
+            photo_size,
+            roi,
+            params: pf.params,
+            model: pf.model.unwrap_or(Model::Dgmn),
+            ranges: pf.ranges.unwrap_or_else(ParamRanges::table3),
+            noise,
+            texture: pf.texture.unwrap_or_default(),
+            backlight,
+            transmission,
+            spot,
+            rim,
+            flight_deg,
+            main: Ellipse {
+                cx: 0.0,
+                cy: 0.0,
+                ..main_abs
+            },
+            main_spot,
+            others,
+        };
+        record.validate()?;
+        Ok(record)
+    }
+}

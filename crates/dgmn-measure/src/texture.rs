@@ -178,6 +178,14 @@ pub fn estimate_correlation(
             u.0, u.1
         ),
     };
+    let flat_noise = |u: (isize, isize)| MeasureError::TooFewSamples {
+        what: "the noise correlation",
+        reason: format!(
+            "the residuals along ({}, {}) at lag {reference} px have no variance: the image has no \
+             measurable noise",
+            u.0, u.1
+        ),
+    };
     let r = CORRELATION_RADIUS as isize;
     let side = (2 * r + 1) as usize;
     let mut map = vec![0.0; side * side];
@@ -192,6 +200,9 @@ pub fn estimate_correlation(
         let (v_ref, n_ref) = variance(u, reference).ok_or_else(|| too_few(u, reference))?;
         let (v1, n1) = variance(u, 1).ok_or_else(|| too_few(u, 1))?;
         let (v2, _) = variance(u, 2).ok_or_else(|| too_few(u, 2))?;
+        if v_ref.is_nan() || v_ref <= 0.0 {
+            return Err(flat_noise(u));
+        }
         let (r1, r2) = (v1 / v_ref, v2 / v_ref);
         let rho2 = 0.75 * (1.0 - r2);
         let rho1 = 0.75 * (1.0 - r1 + rho2 / 3.0);
@@ -206,7 +217,13 @@ pub fn estimate_correlation(
     for u in KNIGHTS {
         let (v_ref, _) = variance(u, reference).ok_or_else(|| too_few(u, reference))?;
         let (v1, _) = variance(u, 1).ok_or_else(|| too_few(u, 1))?;
+        if v_ref.is_nan() || v_ref <= 0.0 {
+            return Err(flat_noise(u));
+        }
         set(u.0, u.1, (0.75 * (1.0 - v1 / v_ref)).clamp(-1.0, 1.0));
+    }
+    if map.iter().any(|v| !v.is_finite()) {
+        return Err(flat_noise((0, 1)));
     }
     let at = |dy: isize, dx: isize| map[((dy + r) as usize) * side + (dx + r) as usize];
     let (horizontal, vertical) = (at(0, 1), at(1, 0));

@@ -1,0 +1,257 @@
+//! Camera records from fit outputs with known scenes, the model's file, and the statistics of
+//! the scenes it draws.
+
+use dgmn_camera::{CameraModel, PhotoRecord};
+use dgmn_degrade::{DgmnParams, Model, NoiseModel, NoiseTexture, ParamRanges, ParamsFile};
+use dgmn_droplet::spot::Ellipse;
+use dgmn_droplet::{BacklightSpec, Body, SharpScene, SpotModel};
+
+const SPOT: SpotModel = SpotModel {
+    ratio_major: 0.3,
+    ratio_minor: 0.25,
+    offset_x: 0.0,
+    offset_y: 0.05,
+    level: 1.5,
+    shape: 2.5,
+};
+
+/// A fit's outputs for a scene with a main drop of semi-axes `(a, b)` at `(130, 120)`, an
+/// optional satellite 90 px to its left, a backlight of `level` with a gradient.
+fn fit_outputs(
+    a: f64,
+    b: f64,
+    level: f32,
+    satellite: bool,
+    kv: f64,
+) -> (ndarray::Array2<f32>, String, String) {
+    let mut bodies = vec![Body::Ellipse {
+        ellipse: Ellipse {
+            cx: 130.0,
+            cy: 120.0,
+            a,
+            b,
+            angle_deg: 90.0,
+        },
+        spot: true,
+    }];
+    if satellite {
+        bodies.push(Body::Ellipse {
+            ellipse: Ellipse {
+                cx: 40.0,
+                cy: 122.0,
+                a: 13.0,
+                b: 12.0,
+                angle_deg: 0.0,
+            },
+            spot: true,
+        });
+    }
+    let scene = SharpScene {
+        height: 256,
+        width: 256,
+        backlight: BacklightSpec {
+            level,
+            origin: (130.0, 120.0),
+            degree: 1,
+            coefficients: vec![1.0, 0.06, -0.02],
+        },
+        transmission: 0.05,
+        bodies,
+        spot: Some(SPOT),
+        rim: vec![(4.0, 0.0), (6.0, 0.02), (8.0, 0.0)],
+    };
+    let ideal = scene.render().unwrap();
+    let pf = ParamsFile {
+        params: DgmnParams {
+            kv,
+            theta: 0.0,
+            ..DgmnParams::default()
+        },
+        model: Some(Model::Dgmn),
+        noise: Some(NoiseModel::PoissonGaussian { a: 2e-4, b: 1e-6 }),
+        noise_seed: Some(0),
+        ranges: Some(ParamRanges::table3().including(&DgmnParams {
+            kv,
+            theta: 0.0,
+            ..DgmnParams::default()
+        })),
+        texture: Some(NoiseTexture::Jpeg {
+            table: dgmn_degrade::texture::ijg_luma_table(75).to_vec(),
+            grid_offset: [3, 4],
+            pre_kernel: vec![],
+        }),
+    };
+    let report = serde_json::json!({
+        "roi": [100, 200, 256, 256],
+        "photo_size": [2048, 1536],
+        "frame": {"flight_deg": 2.0},
+        "scene": {
+            "transmission": 0.05,
+            "spot": {"model": {"model": SPOT}},
+            "rim": {"profile": [[4.0, 0.0], [6.0, 0.02], [8.0, 0.0]]}
+        }
+    });
+    (ideal, pf.to_toml_string(), report.to_string())
+}
+
+fn record(a: f64, b: f64, level: f32, satellite: bool, kv: f64, name: &str) -> PhotoRecord {
+    let (ideal, params, report) = fit_outputs(a, b, level, satellite, kv);
+    PhotoRecord::from_fit(name, name, &ideal, &params, &report).unwrap()
+}
+
+#[test]
+fn a_record_recovers_the_scene() {
+    let r = record(55.0, 45.0, 0.58, true, 1.5, "p1");
+    assert!(
+        (r.drop_diameter() / (2.0 * (55.0f64 * 45.0).sqrt()) - 1.0).abs() < 0.02,
+        "{:?}",
+        r.main
+    );
+    assert!((r.aspect() - 55.0 / 45.0).abs() < 0.03, "{:?}", r.main);
+    assert!(
+        (r.main.angle_deg.rem_euclid(180.0) - 90.0).abs() < 2.0,
+        "{:?}",
+        r.main
+    );
+    assert_eq!(r.satellites(), 1, "{:?}", r.others);
+    let Body::Ellipse { ellipse: sat, spot } = &r.others[0] else {
+        panic!("an ellipse")
+    };
+    assert!(
+        (sat.cx + 90.0).abs() < 1.0 && (sat.cy - 2.0).abs() < 1.0,
+        "{sat:?}"
+    );
+    assert!(*spot && r.main_spot);
+    // The backlight about the main drop: the level there and the gradient per 100 px.
+    assert!(
+        (r.backlight.level - 0.58).abs() < 0.005,
+        "{:?}",
+        r.backlight
+    );
+    assert!(
+        (r.backlight.coefficients[1] - 0.06).abs() < 0.005,
+        "{:?}",
+        r.backlight
+    );
+    assert!((r.transmission - 0.05).abs() < 1e-6);
+    assert_eq!(r.spot, Some(SPOT));
+    assert_eq!(r.roi, [100, 200, 256, 256]);
+    assert_eq!(r.flight_deg, Some(2.0));
+    assert!(matches!(r.texture, NoiseTexture::Jpeg { .. }));
+    // Without a noise model, or with an ideal without a drop: errors naming the photograph.
+    let (ideal, params, report) = fit_outputs(55.0, 45.0, 0.58, false, 1.5);
+    let bare = DgmnParams::default().to_toml_string();
+    let e = PhotoRecord::from_fit("p2", "p2", &ideal, &bare, &report)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("p2") && e.contains("noise"), "{e}");
+    let flat = ndarray::Array2::from_elem((64, 64), 0.5f32);
+    assert!(PhotoRecord::from_fit("p3", "p3", &flat, &params, &report).is_err());
+}
+
+fn model() -> CameraModel {
+    CameraModel::from_records(vec![
+        record(55.0, 45.0, 0.58, true, 1.5, "p1"),
+        record(48.0, 44.0, 0.55, false, 1.0, "p2"),
+        record(62.0, 50.0, 0.61, false, 2.0, "p3"),
+        record(50.0, 50.0, 0.57, true, 1.2, "p4"),
+    ])
+    .unwrap()
+}
+
+#[test]
+fn the_model_round_trips_and_names_other_formats() {
+    let m = model();
+    assert_eq!(m.records.len(), 4);
+    assert_eq!(m.summary.with_spot, 4);
+    // The camera's texture is its coding, whatever the windows' grid offsets.
+    assert!(matches!(
+        &m.texture,
+        NoiseTexture::Jpeg {
+            grid_offset: [0, 0],
+            ..
+        }
+    ));
+    let text = m.to_toml().unwrap();
+    let back = CameraModel::from_toml(&text, "cam").unwrap();
+    assert_eq!(back, m);
+    let old = text.replace("format = 1", "format = 0");
+    let e = CameraModel::from_toml(&old, "cam").unwrap_err().to_string();
+    assert!(
+        e.contains("format 0") && e.contains("dgmn camera --photos"),
+        "{e}"
+    );
+    let e = CameraModel::from_toml("a = 1", "cam")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not written by `dgmn camera`"), "{e}");
+    assert!(CameraModel::from_records(vec![]).is_err());
+    // Records coded differently are not one camera's.
+    let mut other = record(50.0, 45.0, 0.58, false, 1.0, "white");
+    other.texture = NoiseTexture::White;
+    let e = CameraModel::from_records(vec![record(55.0, 45.0, 0.58, true, 1.5, "p1"), other])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("white"), "{e}");
+}
+
+/// The scenes' statistics follow the records: sizes, the share with a satellite, backlight
+/// levels, and every scene is a function of its seed.
+#[test]
+fn drawn_scenes_follow_the_camera() {
+    let m = model();
+    let n = 400;
+    let (mut d, mut lv, mut sats) = (Vec::new(), Vec::new(), 0usize);
+    for i in 0..n {
+        let (scene, info) = m.scene(i % 4, 1000 + i as u64, 230).unwrap();
+        d.push(info.diameter);
+        lv.push(f64::from(info.background));
+        sats += usize::from(info.satellites > 0);
+        assert_eq!(scene.height, 230);
+        assert!(scene.bodies.len() == 1 + info.satellites + info.ligaments);
+        // The main drop sits within ±1/8 of the side of the centre.
+        assert!((info.cx - 114.5).abs() <= 230.0 / 8.0 + 1e-9);
+        assert!((info.cy - 114.5).abs() <= 230.0 / 8.0 + 1e-9);
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let rec_d: Vec<f64> = m.records.iter().map(|r| r.drop_diameter()).collect();
+    let want = {
+        let mut v = rec_d.clone();
+        v.sort_by(f64::total_cmp);
+        0.5 * (v[1] + v[2])
+    };
+    let got = med(&mut d);
+    assert!(
+        (got / want - 1.0).abs() < 0.05,
+        "median diameter {got} vs {want}"
+    );
+    let (lo, hi) = (
+        rec_d.iter().copied().fold(f64::INFINITY, f64::min),
+        rec_d.iter().copied().fold(0.0, f64::max),
+    );
+    let inside = d
+        .iter()
+        .filter(|&&x| x > 0.85 * lo && x < 1.15 * hi)
+        .count();
+    assert!(
+        inside as f64 > 0.97 * n as f64,
+        "{inside} of {n} within the records' range"
+    );
+    let share = sats as f64 / n as f64;
+    assert!(
+        (share - 0.5).abs() < 0.08,
+        "{share} of scenes with a satellite (2 of 4 records)"
+    );
+    let lvl = med(&mut lv);
+    assert!((lvl - 0.575).abs() < 0.02, "median level {lvl}");
+    let a = m.scene(2, 77, 230).unwrap();
+    assert_eq!(a, m.scene(2, 77, 230).unwrap());
+    assert_ne!(a.0, m.scene(2, 78, 230).unwrap().0);
+    assert!(m.scene(9, 1, 230).is_err());
+    // The drawn scenes render.
+    let img = a.0.render().unwrap();
+    assert!(img.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
+}

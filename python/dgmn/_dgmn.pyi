@@ -167,10 +167,12 @@ class _SynthCore:
         seed: int,
         size: int,
         model: str,
-        jitter: float,
+        jitter: Optional[float],
         shapes: Sequence[str],
         ranges: _Ranges = None,
         px_per_um: Optional[float] = None,
+        camera: Optional[_Path] = None,
+        fit_dirs: Optional[Sequence[_Path]] = None,
     ) -> None: ...
     @staticmethod
     def from_dataset_toml(text: str) -> "_SynthCore": ...

@@ -118,8 +118,10 @@ class Pairs(_PerProcess):
     dataset ``dgmn synth --params P.toml --count N --seed K --size S --shapes ...
     --jitter J`` writes: item ``i`` is ``(degraded, sharp)`` of its sample ``i``
     (``dgmn synth --index i``) as float32 arrays ``1 x S x S``, equal to its two
-    PNGs up to their 16-bit quantisation. ``fits=[dir, ...]`` draws around fits
-    made by ``dgmn fit`` (``--fits``). Defaults are the CLI's.
+    PNGs up to their 16-bit quantisation. ``camera="CAM"`` draws the scenes of a
+    camera model made by ``dgmn camera`` (``--camera``); ``fits=[dir, ...]`` those of
+    fits made by ``dgmn fit`` (``--fits``), or with ``scene="procedural"`` the paper's
+    droplets around their parameters. Defaults are the CLI's.
 
     Parameters
     ----------
@@ -127,6 +129,11 @@ class Pairs(_PerProcess):
         The one parameter set samples are drawn around (``--params``).
     fits : list of paths, optional
         ``dgmn fit`` output directories (``--fits``); each sample picks one.
+    camera : path, optional
+        A camera model directory made by ``dgmn camera`` (``--camera``).
+    scene : str, optional
+        ``"camera"`` (default with ``camera=`` or ``fits=``) or ``"procedural"``
+        (default with ``params=``), as ``--scene``.
     count : int
         Number of items (``--count``), indices ``0 .. count-1``.
     seed : int
@@ -135,8 +142,9 @@ class Pairs(_PerProcess):
         Image side in pixels (``--size``).
     shapes : sequence of str
         Droplet shapes drawn uniformly (``--shapes``): round, tail, satellites.
-    jitter : float
-        Parameter jitter as a fraction of each range (``--jitter``).
+    jitter : float, optional
+        Parameter jitter as a fraction of each range (``--jitter``; default 0.1,
+        0.05 with camera scenes).
     model : str
         ``m1``, ``m2``, ``m3`` or ``dgmn`` (``--model``).
     ranges : path or dict, optional
@@ -151,27 +159,49 @@ class Pairs(_PerProcess):
         params: Optional[ParamsLike] = None,
         *,
         fits: Optional[Sequence[PathLike]] = None,
+        camera: Optional[PathLike] = None,
+        scene: Optional[str] = None,
         count: int = 1000,
         seed: int = 0,
         size: int = 230,
         shapes: Sequence[str] = SHAPES,
-        jitter: float = 0.1,
+        jitter: Optional[float] = None,
         model: str = "dgmn",
         ranges: RangesLike = None,
         px_per_um: Optional[float] = None,
     ) -> None:
         if isinstance(shapes, str):
             shapes = shapes.split(",")
+        if scene is None:
+            scene = "procedural" if params is not None else "camera"
+        if scene not in ("camera", "procedural"):
+            raise DgmnError(f"scene={scene!r}: expected 'camera' or 'procedural'")
+        if camera is not None and (params is not None or fits is not None):
+            raise DgmnError("give camera= alone (as dgmn synth --camera), not with params= or fits=")
+        if scene == "camera" and params is not None:
+            raise DgmnError("scene='camera' needs camera= or fits=: a parameter set has no scene")
+        if scene == "procedural" and camera is not None:
+            raise DgmnError("scene='procedural' cannot be used with camera= (give fits=)")
+        use_camera = scene == "camera"
+        if use_camera and camera is None and not fits:
+            raise DgmnError(
+                "no fits given: pass params=Params(...), fits=[fit directories] or camera='CAM' "
+                "(a dgmn camera --out)"
+            )
+        # The fit directories are checked the same way for both scenes.
+        centres = [] if camera is not None else _centres(params, fits)
         self._settings = dict(
-            centres=_centres(params, fits),
+            centres=[] if use_camera else centres,
             count=int(count),
             seed=int(seed),
             size=int(size),
             model=str(model),
-            jitter=float(jitter),
+            jitter=None if jitter is None else float(jitter),
             shapes=[str(s) for s in shapes],
             ranges=_ranges(ranges),
             px_per_um=None if px_per_um is None else float(px_per_um),
+            camera=None if camera is None else os.fspath(camera),
+            fit_dirs=[os.fspath(f) for f in fits] if (use_camera and fits is not None) else None,
         )
         self._core()  # validate now: bad settings raise here, not in a worker
 

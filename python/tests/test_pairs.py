@@ -80,8 +80,10 @@ def test_fits_directories(cli, tmp_path, params_file):
         Params.load(params_file).replace(theta=theta).save(d / "params.toml")
         fits.append(d)
     out = tmp_path / "ds"
-    cli("synth", "--fits", *fits, "--count", 6, "--size", 48, "--quiet", "--out", out)
-    ds = Pairs(fits=fits, count=6, size=48)
+    # Hand-written fit directories (only params.toml) hold no scene: the paper's droplets.
+    cli("synth", "--fits", *fits, "--scene", "procedural", "--count", 6, "--size", 48,
+        "--quiet", "--out", out)
+    ds = Pairs(fits=fits, scene="procedural", count=6, size=48)
     assert {ds.info(i)["fit"] for i in range(6)} <= {0, 1}
     for i in range(6):
         assert np.array_equal(quantise16(ds[i][0][0]), png16(out / "degraded" / f"{i:06d}.png"))
@@ -189,3 +191,34 @@ def test_bad_sources(tmp_path, params_file):
     # kv = 0 lies outside Table 3's motion range: the message says to pass ranges.
     with pytest.raises(DgmnError, match="ranges"):
         Pairs(p.replace(kv=0.0))
+
+
+def test_camera_pairs_are_the_cli_samples(cli, tmp_path, repo):
+    """Pairs(camera=CAM) is `dgmn synth --camera CAM`, and Pairs(fits=...) with camera scenes
+    is `dgmn synth --fits ...`: item i equals sample i."""
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    for name in ("X1", "X3"):
+        (photos / f"{name}.png").write_bytes((repo / "fixtures" / "droplets" / f"{name}.png").read_bytes())
+    cfg = tmp_path / "fit.toml"
+    cfg.write_text("[fit]\nagents = 6\niters = 2\nrefine_ideal = false\n")
+    cam = tmp_path / "cam"
+    cli("camera", "--photos", photos, "--out", cam, "--config", cfg, "--quiet", "--samples", "2")
+    assert (cam / "camera.toml").is_file() and (cam / "samples.png").is_file()
+    out = tmp_path / "ds"
+    cli("synth", "--camera", cam, "--count", 4, "--size", 96, "--quiet", "--out", out)
+    ds = Pairs(camera=cam, count=4, size=96)
+    assert all(ds.info(i)["shape"] == "camera" for i in range(4))
+    for i in range(4):
+        assert np.array_equal(quantise16(ds[i][0][0]), png16(out / "degraded" / f"{i:06d}.png"))
+        assert np.array_equal(quantise16(ds[i][1][0]), png16(out / "sharp" / f"{i:06d}.png"))
+    fits = [cam / "fits" / "X1", cam / "fits" / "X3"]
+    out2 = tmp_path / "ds2"
+    cli("synth", "--fits", *fits, "--count", 3, "--size", 96, "--quiet", "--out", out2)
+    ds2 = Pairs(fits=fits, count=3, size=96)
+    for i in range(3):
+        assert np.array_equal(quantise16(ds2[i][0][0]), png16(out2 / "degraded" / f"{i:06d}.png"))
+    with pytest.raises(DgmnError, match="camera.toml"):
+        Pairs(camera=tmp_path / "photos", count=2)
+    with pytest.raises(DgmnError, match="scene="):
+        Pairs(camera=cam, scene="painted")

@@ -417,55 +417,6 @@ fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
     bar
 }
 
-/// The camera model of `--camera DIR` (its `camera.toml`).
-pub(crate) fn load_camera(dir: &Path) -> Result<dgmn_camera::CameraModel> {
-    let path = dir.join("camera.toml");
-    let text = fs::read_to_string(&path).with_context(|| {
-        format!(
-            "cannot read {} (is {} the --out of `dgmn camera`?)",
-            path.display(),
-            dir.display()
-        )
-    })?;
-    Ok(dgmn_camera::CameraModel::from_toml(
-        &text,
-        &dir.display().to_string(),
-    )?)
-}
-
-/// The camera model of fit directories (`--fits` with camera scenes): one record per fit.
-pub(crate) fn camera_of_fits(dirs: &[PathBuf]) -> Result<dgmn_camera::CameraModel> {
-    let mut records = Vec::new();
-    for dir in dirs {
-        let files = dgmn_io::read_fit_dir(dir)
-            .with_context(|| format!("fit directory {}", dir.display()))?;
-        let report: serde_json::Value = serde_json::from_str(&files.report)
-            .with_context(|| format!("fit {}: report.json is malformed", dir.display()))?;
-        let photo = report["real"].as_str().unwrap_or_default();
-        let group = Path::new(photo)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| dir.display().to_string());
-        records.push(
-            dgmn_camera::PhotoRecord::from_fit(
-                &dir.display().to_string(),
-                &group,
-                &files.ideal,
-                &files.params,
-                &files.report,
-            )
-            .with_context(|| {
-                format!(
-                    "fit {}: its outputs do not describe a camera scene (use --scene procedural \
-                     to draw the paper's droplets around its parameters instead)",
-                    dir.display()
-                )
-            })?,
-        );
-    }
-    Ok(dgmn_camera::CameraModel::from_records(records)?)
-}
-
 /// Load the fits (or the single parameter file, or the camera) and the ranges into a config.
 fn build_config(args: &Args) -> Result<SynthConfig> {
     let scene = match args.scene.as_deref().map(str::trim) {
@@ -495,8 +446,8 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
     }
     if scene == "camera" {
         let camera = match &args.camera {
-            Some(dir) => load_camera(dir)?,
-            None => camera_of_fits(&args.fits)?,
+            Some(dir) => dgmn_synth::load_camera(dir)?,
+            None => dgmn_synth::camera_of_fits(&args.fits)?,
         };
         let mut config = SynthConfig::for_camera(camera);
         if let Some(p) = &args.ranges {

@@ -165,7 +165,7 @@ impl SynthCore {
 #[pymethods]
 impl SynthCore {
     #[new]
-    #[pyo3(signature = (centres, count, seed, size, model, jitter, shapes, ranges=None, px_per_um=None))]
+    #[pyo3(signature = (centres, count, seed, size, model, jitter, shapes, ranges=None, px_per_um=None, camera=None, fit_dirs=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -174,14 +174,59 @@ impl SynthCore {
         seed: u64,
         size: usize,
         model: &str,
-        jitter: f64,
+        jitter: Option<f64>,
         shapes: Vec<String>,
         ranges: Option<&Bound<'_, PyAny>>,
         px_per_um: Option<f64>,
+        camera: Option<String>,
+        fit_dirs: Option<Vec<String>>,
     ) -> PyResult<Self> {
-        let config = build_config(
-            centres, count, seed, size, model, jitter, shapes, ranges, px_per_um,
-        )?;
+        // Camera scenes: the same assembly as `dgmn synth --camera` / `--fits` (scene camera).
+        let cam = match (camera, fit_dirs) {
+            (Some(dir), _) => Some(detached(py, || {
+                dgmn_synth::load_camera(std::path::Path::new(&dir)).map_err(synth_err)
+            })?),
+            (None, Some(dirs)) => {
+                let dirs: Vec<std::path::PathBuf> = dirs.into_iter().map(Into::into).collect();
+                Some(detached(py, || {
+                    dgmn_synth::camera_of_fits(&dirs).map_err(synth_err)
+                })?)
+            }
+            (None, None) => None,
+        };
+        let config = match cam {
+            Some(cam) => {
+                let mut config = SynthConfig::for_camera(cam);
+                if let Some(r) = ranges.filter(|r| !r.is_none()) {
+                    config.ranges = ranges_arg(Some(r))?;
+                }
+                config.seed = seed;
+                config.count = count;
+                config.size = size;
+                let m: dgmn_degrade::Model = model.parse().map_err(err)?;
+                if m != config.model {
+                    return Err(crate::errors::DgmnError::new_err(format!(
+                        "model={model}: the camera's photographs were fitted with {}",
+                        config.model
+                    )));
+                }
+                if let Some(j) = jitter {
+                    config.jitter = j;
+                }
+                config
+            }
+            None => build_config(
+                centres,
+                count,
+                seed,
+                size,
+                model,
+                jitter.unwrap_or(0.1),
+                shapes,
+                ranges,
+                px_per_um,
+            )?,
+        };
         Self::from_config(py, config)
     }
 

@@ -19,6 +19,7 @@
 
 pub mod cluster;
 pub mod config;
+pub mod files;
 pub mod folder;
 pub mod generate;
 pub mod jitter;
@@ -33,6 +34,7 @@ pub mod verify;
 pub use config::{
     Centre, DatasetInfo, Identity, MAX_COUNT, SynthConfig, parse_params, parse_ranges, parse_shapes,
 };
+pub use files::{camera_of_fits, load_camera};
 pub use folder::{CropMode, FolderGenerator, FolderPlan, FolderPlanner, SourceImage};
 pub use generate::Generator;
 pub use plan::{PlanScene, Planner, SamplePlan, file_name};

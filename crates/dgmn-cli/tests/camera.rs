@@ -23,7 +23,11 @@ fn setup(dir: &Path) -> (PathBuf, PathBuf) {
     let photos = dir.join("photos");
     fs::create_dir_all(&photos).unwrap();
     for n in ["X1", "X3"] {
-        fs::copy(fixture(&format!("{n}.png")), photos.join(format!("{n}.png"))).unwrap();
+        fs::copy(
+            fixture(&format!("{n}.png")),
+            photos.join(format!("{n}.png")),
+        )
+        .unwrap();
     }
     let cfg = dir.join("fit.toml");
     fs::write(&cfg, "[fit]\nagents = 6\niters = 2\nrefine_ideal = false\n").unwrap();
@@ -65,7 +69,13 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
     let cam = tmp.path().join("cam");
     let t = code(&camera(&photos, &cam, &cfg, &[]), 0);
     assert!(t.contains("2 fitted now, 0 reused"), "{t}");
-    for f in ["camera.toml", "report.md", "samples.png", "fits/X1/record.json", "fits/X3/params.toml"] {
+    for f in [
+        "camera.toml",
+        "report.md",
+        "samples.png",
+        "fits/X1/record.json",
+        "fits/X3/params.toml",
+    ] {
         assert!(cam.join(f).is_file(), "{f} missing");
     }
     // A rerun reuses both fits; a changed photograph is fitted again.
@@ -78,7 +88,9 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
     let ds = tmp.path().join("ds");
     let synth = |out: &Path, cam: &Path, extra: &[&str]| {
         dgmn()
-            .args(["synth", "--quiet", "--seed", "3", "--count", "6", "--size", "96", "--camera"])
+            .args([
+                "synth", "--quiet", "--seed", "3", "--count", "6", "--size", "96", "--camera",
+            ])
             .arg(cam)
             .arg("--out")
             .arg(out)
@@ -88,7 +100,10 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
     };
     code(&synth(&ds, &cam, &[]), 0);
     let toml = fs::read_to_string(ds.join("dataset.toml")).unwrap();
-    assert!(toml.contains("[config.camera]") && toml.contains("X1.png"), "{toml}");
+    assert!(
+        toml.contains("[config.camera]") && toml.contains("X1.png"),
+        "{toml}"
+    );
     let one = tmp.path().join("one");
     code(&synth(&one, &cam, &["--index", "4"]), 0);
     for sub in ["sharp", "degraded"] {
@@ -99,7 +114,13 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
         );
     }
     let manifest = fs::read_to_string(ds.join("manifest.csv")).unwrap();
-    assert!(manifest.lines().skip(1).all(|l| l.split(',').nth(2) == Some("camera")), "{manifest}");
+    assert!(
+        manifest
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(2) == Some("camera")),
+        "{manifest}"
+    );
     // Another camera on the same --out is refused, naming the camera.
     let photos2 = tmp.path().join("photos2");
     fs::create_dir_all(&photos2).unwrap();
@@ -107,7 +128,10 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
     let cam2 = tmp.path().join("cam2");
     code(&camera(&photos2, &cam2, &cfg, &[]), 0);
     let t = code(&synth(&ds, &cam2, &[]), 1);
-    assert!(t.contains("config.camera") || t.contains("config.centres"), "{t}");
+    assert!(
+        t.contains("config.camera") || t.contains("config.centres"),
+        "{t}"
+    );
     // An old camera directory says how to rebuild it.
     let old = tmp.path().join("old");
     fs::create_dir_all(&old).unwrap();
@@ -116,9 +140,15 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
         .replace("format = 1", "format = 0");
     fs::write(old.join("camera.toml"), text_old).unwrap();
     let t = code(&synth(&tmp.path().join("ds3"), &old, &[]), 1);
-    assert!(t.contains("format 0") && t.contains("dgmn camera --photos"), "{t}");
+    assert!(
+        t.contains("format 0") && t.contains("dgmn camera --photos"),
+        "{t}"
+    );
     let t = code(&synth(&tmp.path().join("ds4"), &photos, &[]), 1);
-    assert!(t.contains("camera.toml") && t.contains("dgmn camera"), "{t}");
+    assert!(
+        t.contains("camera.toml") && t.contains("dgmn camera"),
+        "{t}"
+    );
 }
 
 fn write_png(path: &Path, img: &Array2<f32>) {
@@ -139,18 +169,31 @@ fn bad_camera_folders_are_named() {
     // from the others); --keep-going exits 0.
     fs::write(photos.join("broken.png"), b"\x89PNG\r\n\x1a\nnot a png").unwrap();
     let t = code(&camera(&photos, &cam, &cfg, &[]), 1);
-    assert!(t.contains("broken.png") && t.contains("1 of 3 photographs"), "{t}");
+    assert!(
+        t.contains("broken.png") && t.contains("1 of 3 photographs"),
+        "{t}"
+    );
     assert!(cam.join("camera.toml").is_file());
     code(&camera(&photos, &cam, &cfg, &["--keep-going"]), 0);
     fs::remove_file(photos.join("broken.png")).unwrap();
     // A folder mixing sizes: refused, each kind named with its photographs.
-    write_png(&photos.join("small.png"), &Array2::from_elem((80, 100), 0.6));
+    write_png(
+        &photos.join("small.png"),
+        &Array2::from_elem((80, 100), 0.6),
+    );
     let t = code(&camera(&photos, &cam, &cfg, &[]), 1);
-    assert!(t.contains("mixes 2 kinds") && t.contains("small.png") && t.contains("100×80"), "{t}");
+    assert!(
+        t.contains("mixes 2 kinds") && t.contains("small.png") && t.contains("100×80"),
+        "{t}"
+    );
     fs::remove_file(photos.join("small.png")).unwrap();
     // A frame with only a nozzle: the fit says no drop was found, the camera has no model.
     let frame = Array2::from_shape_fn((768, 1024), |(r, c)| {
-        if c < 120 && (200..568).contains(&r) { 0.02 } else { 0.6 }
+        if c < 120 && (200..568).contains(&r) {
+            0.02
+        } else {
+            0.6
+        }
     });
     let frames = tmp.path().join("frames");
     fs::create_dir_all(&frames).unwrap();
@@ -163,10 +206,20 @@ fn bad_camera_folders_are_named() {
         .output()
         .unwrap();
     let t = code(&o, 1);
-    assert!(t.contains("no drop found") && t.contains("touch the frame's edge"), "{t}");
+    assert!(
+        t.contains("no drop found") && t.contains("touch the frame's edge"),
+        "{t}"
+    );
     let t = code(&camera(&frames, &tmp.path().join("cam3"), &cfg, &[]), 1);
-    assert!(t.contains("nozzle.png") && t.contains("none of the 1 photographs"), "{t}");
+    assert!(
+        t.contains("nozzle.png") && t.contains("none of the 1 photographs"),
+        "{t}"
+    );
     // Usage errors are 2.
-    let o = dgmn().args(["camera", "--photos"]).arg(&photos).output().unwrap();
+    let o = dgmn()
+        .args(["camera", "--photos"])
+        .arg(&photos)
+        .output()
+        .unwrap();
     code(&o, 2);
 }

@@ -10,7 +10,8 @@
 //! depend on the number of threads, on sharding ([`shard`]) or on the order
 //! of generation, and any one can be regenerated bit-identically.
 //!
-//! This crate does no file I/O; it decides, and the command line (`dgmn
+//! This crate does no file I/O but in [`files`] (reading the camera and fit directories a
+//! dataset is drawn from, for the CLI and Python alike); it decides, and the command line (`dgmn
 //! synth`) reads and writes: the directories, atomic writes, resume and
 //! merging of manifests ([`manifest`]) are the CLI's, while the rules are
 //! here: which samples a rerun may keep ([`verify`]), whether a directory

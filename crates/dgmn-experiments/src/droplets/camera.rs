@@ -71,6 +71,14 @@ pub fn variants() -> Vec<Variant> {
         v("spot-level", "ideal: spot at its median level", &|s| {
             s.ideal.spot = SpotMode::Level
         }),
+        v(
+            "spot-copy",
+            "ideal: the photograph's smoothed spot copied (the earlier default)",
+            &|s| s.ideal.spot = SpotMode::Copy,
+        ),
+        v("texture-white", "noise: white (no texture)", &|s| {
+            s.texture = dgmn_fit::TextureSetting::Named(dgmn_fit::TextureChoice::White)
+        }),
         v("rim-none", "ideal: no rim ring", &|s| {
             s.ideal.rim = RimMode::None
         }),

@@ -94,7 +94,8 @@ pub struct TextureDecision {
     pub choice: TextureChoice,
     /// Why, in words.
     pub reason: String,
-    /// Lag-1 correlation that white sensor noise would show after the coding (JPEG only).
+    /// Lag-1 correlation that white sensor noise of the calibrated σ shows after the coding,
+    /// on a flat field at the background's level (JPEG only).
     pub coded_white_lag1: Option<f64>,
     /// σ of the Gaussian kernel before coding, px (JPEG with a pre-kernel only).
     pub pre_kernel_sigma: Option<f64>,
@@ -298,31 +299,37 @@ pub fn choose_texture(
             noise,
         ));
     };
-    let level = nlf
-        .intensity_range()
-        .map_or(0.5, |(lo, hi)| (0.5 * (lo + hi)) as f32)
-        .clamp(0.05, 0.95);
-    let white_lag1 = coded_lag1(&j.table, &[], level, nlf.sigma, CALIBRATION_SEED);
+    // The background: the noise level function's most populated bin.
+    let (level, _) = nlf
+        .bins
+        .iter()
+        .max_by_key(|b| b.count)
+        .map_or((0.5f32, nlf.sigma), |b| (b.intensity as f32, b.sigma));
+    let level = level.clamp(0.05, 0.95);
+    let sigma_at = |(a, b): (f64, f64)| (a * f64::from(level) + b).max(0.0).sqrt();
+    // White sensor noise of the σ that codes to the photograph's, coded: its correlation.
+    let (mut a, mut b) = sensor_nlf(&j.table, &[], nlf)?;
+    let white_lag1 = coded_lag1(&j.table, &[], level, sigma_at((a, b)), CALIBRATION_SEED);
     let mut pre: Vec<f32> = Vec::new();
     let mut pre_sigma = None;
     if corr.lag1 - white_lag1 > PRE_KERNEL_THRESHOLD {
-        let mut best = (corr.lag1 - white_lag1, 0.0);
+        let mut best = (corr.lag1 - white_lag1, 0.0, (a, b));
         for s in [0.4, 0.55, 0.7, 0.85, 1.0, 1.2] {
             let k = gaussian_pre_kernel(s);
-            // The pre-kernel keeps the sensor σ, so code at the same σ.
-            let l = coded_lag1(&j.table, &k, level, nlf.sigma, CALIBRATION_SEED);
+            let ab = sensor_nlf(&j.table, &k, nlf)?;
+            let l = coded_lag1(&j.table, &k, level, sigma_at(ab), CALIBRATION_SEED);
             if (corr.lag1 - l).abs() < best.0.abs() {
-                best = (corr.lag1 - l, s);
+                best = (corr.lag1 - l, s, ab);
             }
         }
         if best.1 > 0.0 {
             pre = gaussian_pre_kernel(best.1);
             pre_sigma = Some(best.1);
+            (a, b) = best.2;
         }
     }
-    let (a, b) = sensor_nlf(&j.table, &pre, nlf)?;
     let i = f64::from(level);
-    let (measured, sensor) = (nlf.sigma_at(i), (a * i + b).max(0.0).sqrt());
+    let (measured, sensor) = (nlf.sigma_at(i), sigma_at((a, b)));
     let gain = if measured > 0.0 && sensor > 0.0 {
         sensor / measured
     } else {

@@ -17,12 +17,16 @@
 //! * [`twosample`]: generic **two-sample tests** on feature vectors (Kolmogorov–Smirnov, ROC
 //!   AUC, logistic regression, random forest, grouped cross-validation and the classifier
 //!   two-sample test with a group-level permutation p-value), to judge whether synthetic
-//!   images can be told apart from photographs.
+//!   images can be told apart from photographs;
+//! * [`dataset`]: the **dataset realism test**: a folder of synthetic images against a camera's
+//!   photographs (crops or whole frames), per scene statistic and by classifiers with
+//!   cross-validation grouped by source frame and a real-vs-real floor.
 //!
 //! Images are `Array2<f32>` in `[0, 1]`, `[row, col]`; angles in degrees, 0° along +x
 //! (columns), 90° along +y (rows, downward), as everywhere in the toolkit. The crate is pure:
 //! no file I/O, no printing.
 
+pub mod dataset;
 pub mod edges;
 pub mod noise;
 pub mod realism;
@@ -30,6 +34,10 @@ mod stats;
 pub mod texture;
 pub mod twosample;
 
+pub use dataset::{
+    DatasetComparison, DatasetOptions, FeatureSet, LabelledImage, SceneStats, compare_datasets,
+    scene_stats,
+};
 pub use edges::{
     BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame,
     edge_stats,
@@ -96,6 +104,9 @@ pub enum MeasureError {
     /// A two-sample test refused its input.
     #[error(transparent)]
     TwoSample(#[from] twosample::TwoSampleError),
+    /// A dataset comparison refused its input.
+    #[error(transparent)]
+    Dataset(#[from] dataset::DatasetError),
 }
 
 /// Result alias of this crate.

@@ -2,6 +2,12 @@
 //! (the same report `dgmn fit` writes): background noise σ and noise level functions, edge
 //! width and profiles at the photograph's outline, low-pass structure error. Prints the report
 //! as JSON; with `--out DIR` also writes `realism.json` and `realism.png` there.
+//!
+//! `dgmn compare --dataset PHOTOS DATASET`: the dataset realism test
+//! (`dgmn_measure::dataset`, see [`dataset`]): a folder of photographs (crops, or whole frames
+//! cut into crops) against a folder of synthetic images.
+
+mod dataset;
 
 use anyhow::{Context, Result};
 use dgmn_droplet::SegmentOptions;
@@ -10,22 +16,63 @@ use std::path::PathBuf;
 
 /// Arguments of `dgmn compare`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "With --dataset: `dgmn compare --dataset PHOTOS DATASET [--out DIR] [--size S] \
+                  [--crops-per-frame K] [--samples N] [--groups FILE] [--seed S]` compares a \
+                  folder of photographs (crops of the samples' size, or whole frames cut into \
+                  crops around their main drop) with a folder of synthetic images (a `dgmn \
+                  synth` directory: its degraded/ images), by scene statistics and by \
+                  classifiers with cross-validation grouped by source frame."
+)]
 pub struct Args {
-    /// The photograph (PNG/TIFF/.npy): its droplet's outline and background are where the
-    /// statistics are measured.
+    /// The photograph (PNG/TIFF/JPEG/.npy): its droplet's outline and background are where
+    /// the statistics are measured. With --dataset: the folder of photographs (PHOTOS).
+    #[arg(value_name = "REAL|PHOTOS")]
     pub real: PathBuf,
-    /// The synthetic image of the same size.
+    /// The synthetic image of the same size. With --dataset: the folder of synthetic images, or
+    /// a `dgmn synth` output directory (its degraded/ folder is used) (DATASET).
+    #[arg(value_name = "SYNTH|DATASET")]
     pub synthetic: PathBuf,
-    /// Write `realism.json` and `realism.png` into this directory (created).
+    /// Compare a folder of photographs with a dataset (see below) instead of one pair.
+    #[arg(long)]
+    pub dataset: bool,
+    /// Write `realism.json` and `realism.png` into this directory (created); with --dataset
+    /// `dataset_realism.json`, `dataset_realism.md` and `montage.png`.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// σ (px) of the smoothing before the low-pass structure error.
-    #[arg(long, default_value_t = 2.0)]
+    /// σ (px) of the smoothing before the low-pass structure error (pairs only).
+    #[arg(long, default_value_t = 2.0, conflicts_with = "dataset")]
     pub lowpass_sigma: f64,
+    /// --dataset: the crop side S in px (default: the dataset's image size, which it must equal).
+    #[arg(long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub size: Option<u32>,
+    /// --dataset: crops cut from each whole frame around its main drop.
+    #[arg(long, requires = "dataset", default_value_t = 6,
+          value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub crops_per_frame: u32,
+    /// --dataset: samples taken from the dataset (default: as many as usable photo crops).
+    #[arg(long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..))]
+    pub samples: Option<u32>,
+    /// --dataset: the images' groups (source frames), a TSV of `file<TAB>group` lines, or a
+    /// file with a header naming the columns `file` and `group` (or `source_frame`, as the
+    /// InkJetDroplet MANIFEST.tsv); groups match by their last path component, and a dataset
+    /// image listed there shares its group with the photos of that frame. Default: a frame's
+    /// crops share one group, every other image is its own.
+    #[arg(long, requires = "dataset")]
+    pub groups: Option<PathBuf>,
+    /// --dataset: the seed of the crops, the choice of samples and the tests.
+    #[arg(long, requires = "dataset", default_value_t = 0)]
+    pub seed: u64,
+    /// --dataset: group-label permutations of each test's p-value.
+    #[arg(long, requires = "dataset", default_value_t = 100)]
+    pub permutations: usize,
 }
 
 /// Run `dgmn compare`.
 pub fn run(args: Args) -> Result<()> {
+    if args.dataset {
+        return dataset::run(&args);
+    }
     let real = dgmn_io::read_gray(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
     let synth = dgmn_io::read_gray(&args.synthetic).with_context(|| {

@@ -10,6 +10,7 @@
 
 mod common;
 mod compare;
+mod compare_dataset;
 mod degrade;
 mod fit;
 mod ideal;

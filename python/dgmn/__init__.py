@@ -12,6 +12,11 @@ values in [0, 1] (1 = bright backlit background).
 * :func:`fit` -- fit DGMN's parameters to a photograph (the fit job of ``dgmn fit``).
 * :func:`estimate_noise`, :func:`realism` -- the camera measurements: a photograph's noise
   level function, and the realism report of a synthetic image against a photograph.
+* :func:`compare_dataset` -- the dataset realism test of ``dgmn compare --dataset``: could a
+  dataset's images be told apart from a camera's photographs (statistics, classifiers with
+  cross-validation grouped by source frame, the real-vs-real floor)?
+  :mod:`dgmn.dataset_realism` cross-checks its classifiers with scikit-learn (optional;
+  the module is not ``dgmn.realism``, which is the realism report function above).
 * :mod:`dgmn.synth` -- map-style datasets for PyTorch: :class:`dgmn.synth.Pairs`
   (``dgmn synth`` on the fly) and :class:`dgmn.synth.DegradeFolder` (degraded
   crops of a folder of sharp photographs).
@@ -30,6 +35,7 @@ from ._dgmn import (
     Params,
     Renderer,
     __version__,
+    compare_dataset,
     degrade,
     estimate_noise,
     fit,
@@ -39,7 +45,7 @@ from ._dgmn import (
     realism,
     write_image,
 )
-from . import synth
+from . import dataset_realism, synth
 
 __all__ = [
     "DEFAULT_FIT_METRIC",
@@ -49,6 +55,8 @@ __all__ = [
     "Params",
     "Renderer",
     "__version__",
+    "compare_dataset",
+    "dataset_realism",
     "degrade",
     "estimate_noise",
     "fit",

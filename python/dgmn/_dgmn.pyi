@@ -150,6 +150,19 @@ def estimate_noise(
 def realism(real: _Image, synthetic: _Image, **options: Any) -> Dict[str, Any]:
     """The realism report of ``synthetic`` against the photograph ``real``."""
 
+def compare_dataset(
+    photos: Union[_Path, Sequence[_Image]],
+    dataset: Union[_Path, Sequence[_Image]],
+    *,
+    groups: Union[None, _Path, Mapping[str, str], Sequence[Optional[str]]] = None,
+    **options: Any,
+) -> Dict[str, Any]:
+    """The dataset realism test of ``dgmn compare --dataset`` (the dict of dataset_realism.json).
+
+    ``options``: crop_size, crops_per_frame, samples, seed, folds, repeats, permutations,
+    trees, floor_splits, logistic_c, feature_sets, classifiers, return_features.
+    """
+
 def read_image(path: _Path, channels: str = "gray") -> _F32:
     """Read an image as the CLI does: (H, W) gray, or (C, H, W) with ``channels="all"``."""
 

@@ -23,6 +23,7 @@
 //!   rebuilds its core after a fork).
 
 pub mod arrays;
+pub mod dataset;
 pub mod errors;
 pub mod fit;
 pub mod json;
@@ -53,6 +54,7 @@ fn _dgmn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add_function(wrap_pyfunction!(measure::estimate_noise, m)?)?;
     m.add_function(wrap_pyfunction!(measure::realism, m)?)?;
+    m.add_function(wrap_pyfunction!(dataset::compare_dataset, m)?)?;
     m.add("METRIC_NAMES", dgmn_iqa::METRIC_NAMES.to_vec())?;
     m.add("DEFAULT_FIT_METRIC", metric::DEFAULT_FIT_METRIC)?;
     Ok(())

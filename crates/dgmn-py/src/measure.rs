@@ -13,7 +13,7 @@ use crate::errors::{detached, err};
 use crate::json;
 
 /// Options: the defaults of `T` with the keyword arguments on top (unknown names are errors).
-fn options<T: Default + Serialize + DeserializeOwned>(
+pub(crate) fn options<T: Default + Serialize + DeserializeOwned>(
     what: &str,
     kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<T> {

@@ -86,9 +86,12 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
     }
     write(&photos, "nodrop.png", &noisy(240, 320, 0.0, 0.0, 0.0, 9));
     fs::write(photos.join("broken.png"), b"not a png").unwrap();
-    // A `dgmn synth`-like directory: its images are in degraded/.
+    // A `dgmn synth`-like directory: its images are in degraded/ (sharp/ is not the dataset).
     let ds = d.join("ds");
     crops(&ds.join("degraded"), "s", 12, 100);
+    for i in 0..12 {
+        write(&ds.join("sharp"), &format!("s{i:02}.png"), &droplet(64));
+    }
     fs::write(ds.join("manifest.csv"), "index\n").unwrap();
     let out = d.join("out");
     let r = run_dataset(
@@ -133,6 +136,9 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
     assert_eq!(json["photos"]["measured"], 10);
     assert_eq!(json["photos"]["groups"], 2);
     assert_eq!(json["samples"]["measured"], 10);
+    assert_eq!(json["samples"]["inputs"], 12);
+    let used = json["samples_used"].as_array().unwrap();
+    assert!(used.iter().all(|n| n.as_str().unwrap().starts_with('s')), "{used:?}");
     assert_eq!(json["statistics"].as_array().unwrap().len(), 11);
     assert_eq!(json["tests"].as_array().unwrap().len(), 10);
     let windows: Vec<&serde_json::Value> = json["photo_crops"]

@@ -667,6 +667,8 @@ fn real_frames_against_real_frames_stay_within_the_floor() {
         .collect();
     let opts = DatasetOptions {
         permutations: 0,
+        repeats: 2,
+        trees: 50,
         ..DatasetOptions::default()
     };
     let r = compare_datasets(&photos, &samples, &opts).unwrap();
@@ -697,4 +699,39 @@ fn real_frames_against_real_frames_stay_within_the_floor() {
             f.sd,
         );
     }
+}
+
+#[test]
+fn samples_in_the_photos_groups_are_kept_with_them_and_not_permuted() {
+    // Real crops of the photos' own frames (a real-vs-real check with a groups file): every
+    // group holds both labels, so the folds keep them together and no permutation is possible.
+    let photos = set("p", 12, 3, |i| {
+        random_scene(64, i as u64, (i / 3) as u64).render(i as u64)
+    });
+    let mut samples = set("s", 8, 2, |i| {
+        random_scene(64, 70 + i as u64, 70 + i as u64).render(70 + i as u64)
+    });
+    for s in &mut samples {
+        s.group = s.group.as_ref().map(|g| g.replace("s-", "p-"));
+    }
+    let opts = DatasetOptions {
+        feature_sets: vec![FeatureSet::Histogram],
+        ..quick()
+    };
+    let r = compare_datasets(&photos, &samples, &opts).unwrap();
+    assert_eq!(r.photos.groups, 4);
+    for t in &r.tests {
+        assert_eq!(t.mixed_groups, 4, "{t:?}");
+        assert!(t.auc.is_some() && t.p_value.is_none(), "{t:?}");
+        assert!(
+            t.notes.iter().any(|n| n.contains("no p-value")),
+            "{:?}",
+            t.notes
+        );
+    }
+    // Groups are compared by their last path component.
+    assert_eq!(
+        dgmn_measure::dataset::group_key("small_samples/a.jpg"),
+        "a.jpg"
+    );
 }

@@ -138,7 +138,10 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
     assert_eq!(json["samples"]["measured"], 10);
     assert_eq!(json["samples"]["inputs"], 12);
     let used = json["samples_used"].as_array().unwrap();
-    assert!(used.iter().all(|n| n.as_str().unwrap().starts_with('s')), "{used:?}");
+    assert!(
+        used.iter().all(|n| n.as_str().unwrap().starts_with('s')),
+        "{used:?}"
+    );
     assert_eq!(json["statistics"].as_array().unwrap().len(), 11);
     assert_eq!(json["tests"].as_array().unwrap().len(), 10);
     let windows: Vec<&serde_json::Value> = json["photo_crops"]

@@ -434,10 +434,32 @@ fn classifier_comparison(
             set.name()
         ));
     }
+    // A permutation moves labels only between pure groups (of photos only, of samples only),
+    // and only when there are both.
+    let mut pure: BTreeMap<u64, Option<bool>> = BTreeMap::new();
+    for (&g, &l) in groups.iter().zip(&labels) {
+        pure.entry(g)
+            .and_modify(|e| {
+                if *e != Some(l) {
+                    *e = None;
+                }
+            })
+            .or_insert(Some(l));
+    }
+    let pure_of = |l: bool| pure.values().filter(|v| **v == Some(l)).count();
+    let permutable = pure_of(true) > 0 && pure_of(false) > 0;
+    if opts.permutations > 0 && !permutable {
+        out.notes.push(format!(
+            "no p-value: {} group(s) hold only photos and {} only samples; a permutation \
+             moves labels between such groups only",
+            pure_of(false),
+            pure_of(true)
+        ));
+    }
     let test_opts = ClassifierTestOptions {
         k: opts.folds,
         repeats: opts.repeats,
-        permutations: opts.permutations,
+        permutations: if permutable { opts.permutations } else { 0 },
         seed: opts.seed,
     };
     match classifier_test_with(&x, &labels, &groups, &clf, &test_opts) {
@@ -452,26 +474,8 @@ fn classifier_comparison(
                     t.mixed_groups
                 ));
             }
-            // A permutation moves labels only between pure groups of both classes.
-            let mut pure: BTreeMap<u64, Option<bool>> = BTreeMap::new();
-            for (&g, &l) in groups.iter().zip(&labels) {
-                pure.entry(g)
-                    .and_modify(|e| {
-                        if *e != Some(l) {
-                            *e = None;
-                        }
-                    })
-                    .or_insert(Some(l));
-            }
-            let pure_of = |l: bool| pure.values().filter(|v| **v == Some(l)).count();
-            if opts.permutations > 0 && pure_of(true) > 0 && pure_of(false) > 0 {
+            if test_opts.permutations > 0 {
                 out.p_value = Some(t.p_value);
-            } else if opts.permutations > 0 {
-                out.notes.push(
-                    "no p-value: no permutation can move a label (no group holds only photos \
-                     or none only samples)"
-                        .into(),
-                );
             }
         }
         Err(e) => out.notes.push(format!("no classifier test: {e}")),

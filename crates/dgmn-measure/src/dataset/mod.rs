@@ -95,9 +95,16 @@
 //! # Cost
 //!
 //! A test costs `(1 + permutations) · repeats · folds` classifier fits and its floor `floor_splits
-//! · repeats · folds`. The defaults (5 folds, 3 repeats, 100 permutations, forests of 100 trees,
-//! 5 floor splits) were chosen so that ~50 photos against ~50 samples, all feature sets and both
-//! classifiers, take well under a minute on 2 cores (see the README for measured times).
+//! · repeats · folds`; a test with no group of photos only or of samples only has no permutation
+//! that could move a label and runs none. Defaults: 5 folds, 3 repeats, 100 permutations (p-values
+//! down to 1/101), forests of 100 trees, 5 floor splits. Measured with `dgmn compare --dataset`
+//! on the 8 InkJetDroplet frames (48 crops of 230 × 230) against 48 `dgmn synth` samples, all
+//! five feature sets and both classifiers, on a 2-core AMD EPYC (KVM guest) shared with another
+//! job (load 3–4): 54 s of CPU (56 s wall, 240 MB); without permutations 17 s of CPU (reading and
+//! cutting the frames and measuring the 96 crops ≈ 13 s of it). The work is parallel (images,
+//! permutations, repeats, folds), so two free cores take about half the CPU time, ≈ 30 s; the
+//! permutations are ~70 % of it (`permutations` scales them), the 256 block features the
+//! costliest set.
 //!
 //! # Seeds
 //!

@@ -162,6 +162,14 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
         .map(|s| s["name"].as_str().unwrap().to_string())
         .collect();
     assert!(skipped.contains(&"broken.png".to_string()), "{skipped:?}");
+    // 64-px crops leave too little background for the noise texture: named per image.
+    let unmeasured = json["unmeasured"].as_array().unwrap();
+    assert!(
+        unmeasured
+            .iter()
+            .any(|u| u["statistic"] == "noise_lag1" && u["reason"].as_str().is_some()),
+        "{unmeasured:?}"
+    );
     let md = fs::read_to_string(out.join("dataset_realism.md")).unwrap();
     assert!(
         md.contains("## Scene statistics") && md.contains("## Classifiers"),

@@ -90,7 +90,11 @@
 //! Caveats: the KS p-values treat the crops of one frame as independent (they are not: the
 //! grouped classifier tests are the ones to trust for significance); with few photo groups the
 //! floor's spread is large and a permutation p-value cannot fall below
-//! `1 / (1 + permutations)`.
+//! `1 / (1 + permutations)`. With few groups, out-of-fold scores pooled over folds whose
+//! training sets lean to one class pull AUCs *below* 0.5 even where nothing differs (on the 8
+//! InkJetDroplet frames the floor's mean is 0.26–0.51; scikit-learn's `StratifiedGroupKFold`
+//! gives the same, `python/dgmn/dataset_realism.py`): read `auc − floor` with the floor's
+//! spread, not `auc` against 0.5.
 //!
 //! # Cost
 //!
@@ -404,6 +408,18 @@ pub struct Skipped {
     pub reason: String,
 }
 
+/// A statistic that could not be measured on one image of the comparison.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct UnmeasuredIn {
+    /// `"photos"` or `"samples"`.
+    pub side: String,
+    /// The image.
+    pub name: String,
+    /// The statistic and why.
+    #[serde(flatten)]
+    pub what: Unmeasured,
+}
+
 /// The distribution of one statistic over one set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -545,8 +561,11 @@ pub struct DatasetComparison {
     pub statistics: Vec<StatisticComparison>,
     /// Per feature set × classifier.
     pub tests: Vec<ClassifierComparison>,
-    /// Images left out (unreadable ones are added by the caller), with reasons.
+    /// Images left out (unreadable, no drop, a frame without a main drop), with reasons.
     pub skipped: Vec<Skipped>,
+    /// The statistics that could not be measured on a used image: side, image, statistic and
+    /// reason ([`Unmeasured`]).
+    pub unmeasured: Vec<UnmeasuredIn>,
     /// The photo crops measured.
     pub photo_crops: Vec<CropInfo>,
     /// The samples measured, in the dataset's order.

@@ -199,6 +199,16 @@ impl DatasetComparison {
                 let _ = writeln!(md, "* {n}");
             }
         }
+        if !self.unmeasured.is_empty() {
+            let _ = writeln!(md, "\nNot measured on some images:\n");
+            for u in &self.unmeasured {
+                let _ = writeln!(
+                    md,
+                    "* {} `{}`: {}: {}",
+                    u.side, u.name, u.what.statistic, u.what.reason
+                );
+            }
+        }
         if !self.skipped.is_empty() {
             let _ = writeln!(md, "\n## Left out\n");
             for s in &self.skipped {
@@ -214,7 +224,9 @@ impl DatasetComparison {
              permutations of whole groups' labels; logistic regression (C = {}) on standardised \
              features, random forest of {} trees. Floor: the same cross-validation on the photos \
              alone, split by group into two halves ({} seeded splits): the AUC that differences \
-             between frames alone give; AUC − floor is what the samples add. KS p-values count a \
+             between frames alone give; AUC − floor is what the samples add. With few groups, scores \
+             pooled over folds whose training sets lean to one class pull AUCs below 0.5 (the \
+             floor shows how far): read AUC − floor with the floor's spread. KS p-values count a \
              frame's crops as independent; trust the grouped classifier p-values for \
              significance. Photo frames are cut into {} crops around the main drop (shift \
              ±S/8). Seed {}.",

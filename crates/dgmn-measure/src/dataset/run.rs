@@ -11,7 +11,7 @@ use super::scene::{self, Measurement, SceneStats};
 use super::{
     ClassifierComparison, ClassifierKind, DatasetComparison, DatasetError, DatasetOptions,
     FeatureSet, FeatureTable, Floor, ImageSource, LabelledImage, SideCounts, Skipped,
-    StatisticComparison, Summary, crops, features, prepare_photos,
+    StatisticComparison, Summary, UnmeasuredIn, crops, features, prepare_photos,
 };
 use crate::Result;
 use crate::twosample::{
@@ -267,6 +267,16 @@ where
     rows.extend(taken.into_iter().map(|(_, r)| r));
 
     let statistics = statistics(&rows);
+    let unmeasured: Vec<UnmeasuredIn> = rows
+        .iter()
+        .flat_map(|r| {
+            r.stats.unmeasured.iter().map(|u| UnmeasuredIn {
+                side: if r.label { "samples" } else { "photos" }.into(),
+                name: r.name.clone(),
+                what: u.clone(),
+            })
+        })
+        .collect();
     let mut tests = Vec::new();
     for (k, &set) in sets.iter().enumerate() {
         for &clf in &opts.classifiers {
@@ -315,6 +325,7 @@ where
         statistics,
         tests,
         skipped,
+        unmeasured,
         photo_crops: prepared.crops.into_iter().map(|c| c.info).collect(),
         samples_used,
         options: opts.clone(),

@@ -43,7 +43,8 @@ enum Command {
     Metric(metric::Args),
     /// Fit DGMN parameters so that a synthetic image matches a real one.
     Fit(fit::Args),
-    /// Realism report of a synthetic image against a photograph (noise, edges, structure).
+    /// Realism report of a synthetic image against a photograph (noise, edges, structure), or
+    /// with --dataset of a dataset against a camera's photographs (statistics, classifiers).
     Compare(compare::Args),
     /// Generate a paired (sharp, degraded) dataset for restoration training.
     Synth(synth::Args),

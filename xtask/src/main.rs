@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod bias;
 mod camera;
+mod camera_pairs;
 mod common;
 mod fig5;
 mod fig8;
@@ -51,6 +52,8 @@ enum Task {
     Recovery(recovery::Args),
     /// Realism of `dgmn fit`'s camera-adaptive defaults, with ablations (fixtures + photos).
     Camera(camera::Args),
+    /// Camera models' training pairs against photographs the model never saw (issue 23).
+    CameraPairs(camera_pairs::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
     /// Criterion benches with baselines, a run record and a noise-robust
@@ -72,5 +75,6 @@ fn main() -> anyhow::Result<()> {
         Task::DropletFixtures(a) => recovery::run_fixtures(a),
         Task::Bench(a) => bench::run(a),
         Task::Camera(a) => camera::run(a),
+        Task::CameraPairs(a) => camera_pairs::run(a),
     }
 }

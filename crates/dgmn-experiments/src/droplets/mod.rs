@@ -7,6 +7,8 @@
 //! * [`inputs`]: reading image pairs, ranges, preparing a paper-protocol problem;
 //! * [`camera`]: the realism of `dgmn fit`'s camera-adaptive defaults against the paper's
 //!   naive guess, and the ablations that chose them;
+//! * [`camera_pairs`]: whether a camera model's training pairs can be told from the camera's
+//!   photographs, leaving sources out;
 //! * [`plot`]: image panels and convergence charts (embedded font);
 //! * [`study`]: protocol, image sets, run records in a shared raw store;
 //! * [`tables`]: Table 4 (+ Figure 8), Table 5, Table 6, Figure 9;
@@ -14,6 +16,7 @@
 //! * [`fixtures`]: the generator of the synthetic fixtures X1–X9.
 
 pub mod camera;
+pub mod camera_pairs;
 pub mod fixtures;
 pub mod inputs;
 pub mod plot;

@@ -153,5 +153,89 @@ fn reference_end(c: &mut Criterion) {
     bench_suite::bench_reference(c, "synth.end");
 }
 
-criterion_group!(benches, reference, bench, reference_end);
+/// A camera scene's sharp image (`dgmn_droplet::SharpScene`, what `dgmn synth --camera`
+/// renders per sample): a 230×230 frame window with a cubic backlight, a drop with the spot
+/// model, a satellite and a ligament of 12 round cones, and a rim ring; beside it, in the same
+/// run, the procedural ideal of `params_example` (the `synth_params_example/ideal` path).
+fn camera_scene(c: &mut Criterion) {
+    use dgmn_droplet::{BacklightSpec, Body, Ellipse, SharpScene, SpotModel};
+    let mut coefficients = vec![1.0];
+    coefficients.extend([
+        0.05, -0.03, 0.01, 0.004, -0.002, 0.001, 0.0005, -0.0003, 0.0002,
+    ]);
+    let scene = SharpScene {
+        height: 230,
+        width: 230,
+        backlight: BacklightSpec {
+            level: 0.58,
+            origin: (115.0, 115.0),
+            degree: 3,
+            coefficients,
+        },
+        transmission: 0.055,
+        bodies: vec![
+            Body::Ellipse {
+                ellipse: Ellipse {
+                    cx: 120.0,
+                    cy: 112.0,
+                    a: 60.0,
+                    b: 52.0,
+                    angle_deg: 80.0,
+                },
+                spot: true,
+            },
+            Body::Ellipse {
+                ellipse: Ellipse {
+                    cx: 30.0,
+                    cy: 110.0,
+                    a: 9.0,
+                    b: 8.0,
+                    angle_deg: 0.0,
+                },
+                spot: true,
+            },
+            Body::Chain {
+                points: (0..13)
+                    .map(|k| {
+                        (
+                            f64::from(k) * 5.0,
+                            150.0 + f64::from(k % 3),
+                            3.0 + f64::from(k % 2),
+                        )
+                    })
+                    .collect(),
+            },
+        ],
+        spot: Some(SpotModel {
+            ratio_major: 0.25,
+            ratio_minor: 0.24,
+            offset_x: 0.02,
+            offset_y: -0.03,
+            level: 1.7,
+            shape: 3.0,
+        }),
+        rim: vec![(0.5, 0.0), (2.0, 0.06), (4.0, 0.02), (6.0, 0.0)],
+    };
+    let mut out = Array2::zeros((230, 230));
+    let p = planner(params_example(), 0.1);
+    let mut g = Generator::new(&p).expect("generator");
+    let plan = p.plan(3).unwrap();
+    let mut group = c.benchmark_group("sharp_scene_230");
+    group
+        .sample_size(30)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
+    group.bench_function("camera_scene", |b| {
+        b.iter(|| {
+            scene.render_into(&mut out).unwrap();
+            black_box(out[[115, 115]])
+        })
+    });
+    group.bench_function("procedural_ideal", |b| {
+        b.iter(|| black_box(g.render_sharp(&plan).unwrap()[[115, 115]]))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, reference, bench, camera_scene, reference_end);
 criterion_main!(benches);

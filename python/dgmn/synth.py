@@ -141,7 +141,8 @@ class Pairs(_PerProcess):
     size : int
         Image side in pixels (``--size``).
     shapes : sequence of str
-        Droplet shapes drawn uniformly (``--shapes``): round, tail, satellites.
+        Droplet shapes of procedural scenes, drawn uniformly (``--shapes``): round, tail,
+        satellites (default all three); camera scenes refuse it.
     jitter : float, optional
         Parameter jitter as a fraction of each range (``--jitter``; default 0.1,
         0.05 with camera scenes).
@@ -164,7 +165,7 @@ class Pairs(_PerProcess):
         count: int = 1000,
         seed: int = 0,
         size: int = 230,
-        shapes: Sequence[str] = SHAPES,
+        shapes: Optional[Sequence[str]] = None,
         jitter: Optional[float] = None,
         model: str = "dgmn",
         ranges: RangesLike = None,
@@ -174,6 +175,13 @@ class Pairs(_PerProcess):
             shapes = shapes.split(",")
         if scene is None:
             scene = "procedural" if params is not None else "camera"
+        if scene == "camera" and shapes is not None:
+            raise DgmnError(
+                "shapes= chooses procedural droplets: camera scenes draw the camera's own drop "
+                "shapes (add scene='procedural' to use shapes= with fits=)"
+            )
+        if shapes is None:
+            shapes = SHAPES
         if scene not in ("camera", "procedural"):
             raise DgmnError(f"scene={scene!r}: expected 'camera' or 'procedural'")
         if camera is not None and (params is not None or fits is not None):

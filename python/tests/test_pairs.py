@@ -222,3 +222,7 @@ def test_camera_pairs_are_the_cli_samples(cli, tmp_path, repo):
         Pairs(camera=tmp_path / "photos", count=2)
     with pytest.raises(DgmnError, match="scene="):
         Pairs(camera=cam, scene="painted")
+    # shapes= chooses procedural droplets: camera scenes refuse it instead of ignoring it.
+    with pytest.raises(DgmnError, match="shapes= chooses procedural"):
+        Pairs(fits=fits, count=3, size=96, shapes=["round"])
+    assert Pairs(fits=fits, count=3, size=96, scene="procedural", shapes=["round"]).info(0)["shape"] == "round"

@@ -555,7 +555,7 @@ fn samples_panel(m: &CameraModel, fits: &Path, n: usize) -> Result<Vec<u8>> {
         if let Some((name, img)) = photos.get(r) {
             row.push(dgmn_plot::Tile {
                 image: img,
-                title: format!("photograph {name}"),
+                title: format!("photo {}", short_name(name, 24)),
                 badge: None,
             });
         }
@@ -588,4 +588,15 @@ fn samples_panel(m: &CameraModel, fits: &Path, n: usize) -> Result<Vec<u8>> {
         1,
     )?;
     Ok(dgmn_io::encode_rgb_png(rgb.width, rgb.height, &rgb.data)?)
+}
+
+/// `name` cut to at most `max` characters (an ellipsis marks the cut), so that a tile's
+/// title stays within its tile.
+fn short_name(name: &str, max: usize) -> String {
+    if name.chars().count() <= max {
+        name.to_string()
+    } else {
+        let head: String = name.chars().take(max.saturating_sub(1)).collect();
+        format!("{head}…")
+    }
 }

@@ -82,9 +82,10 @@ pub struct Args {
     /// 0.05 with camera scenes (the photographs already spread the blur).
     #[arg(long, allow_negative_numbers = true)]
     jitter: Option<f64>,
-    /// Droplet shapes to draw from (uniformly), comma separated.
-    #[arg(long, value_delimiter = ',', default_value = "round,tail,satellites")]
-    shapes: Vec<String>,
+    /// Droplet shapes of procedural scenes to draw from (uniformly), comma separated; default
+    /// `round,tail,satellites`. Camera scenes draw the camera's own shapes and refuse it.
+    #[arg(long, value_delimiter = ',', value_name = "round,tail,satellites")]
+    shapes: Option<Vec<String>>,
     /// Parameter ranges (TOML, the `ParamRanges` of dgmn-degrade) defining the
     /// normalised box the jitter acts in; default: the paper's Table 3.
     #[arg(long, value_name = "FILE")]
@@ -444,6 +445,13 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
                 .to_string(),
         ));
     }
+    if scene == "camera" && args.shapes.is_some() {
+        return Err(usage(
+            "--shapes chooses procedural droplets: camera scenes draw the camera's own drop \
+             shapes (add --scene procedural to use --shapes with --fits)"
+                .to_string(),
+        ));
+    }
     if scene == "camera" {
         let camera = match &args.camera {
             Some(dir) => dgmn_synth::load_camera(dir)?,
@@ -537,7 +545,9 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
         .parse()
         .map_err(|e| usage(format!("--model: {e}")))?;
     config.jitter = args.jitter.unwrap_or(0.1);
-    config.shapes = dgmn_synth::parse_shapes(&args.shapes).map_err(usage)?;
+    if let Some(shapes) = &args.shapes {
+        config.shapes = dgmn_synth::parse_shapes(shapes).map_err(usage)?;
+    }
     config.ranges = ranges;
     if let Some(px) = args.px_per_um {
         config.droplet.px_per_um = px;

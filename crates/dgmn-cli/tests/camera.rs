@@ -149,6 +149,13 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
         t.contains("camera.toml") && t.contains("dgmn camera"),
         "{t}"
     );
+    // --shapes belongs to procedural scenes: with a camera it is a usage error, not ignored.
+    let t = code(
+        &synth(&tmp.path().join("ds5"), &cam, &["--shapes", "round"]),
+        2,
+    );
+    assert!(t.contains("--shapes chooses procedural"), "{t}");
+    assert!(!tmp.path().join("ds5").exists());
 }
 
 fn write_png(path: &Path, img: &Array2<f32>) {

@@ -234,18 +234,135 @@ pub struct SharpScene {
     pub rim: Vec<(f32, f32)>,
 }
 
-/// An ellipse's conservative distance bound and first-order distance at a point.
-#[inline]
-fn ellipse_distance(e: &Ellipse, x: f64, y: f64) -> (f64, f64) {
-    let (u, v) = e.local(x, y);
-    let (a, b) = (e.a.max(1e-6), e.b.max(1e-6));
-    let rho = ((u / a).powi(2) + (v / b).powi(2)).sqrt();
-    let bound = b.min(a) * (rho - 1.0);
-    if rho < 1e-9 {
-        return (bound, -b.min(a));
+/// An ellipse prepared for many evaluations: its rotation's cosine and sine computed once
+/// (the same values, so the same bits, as [`Ellipse::local`] computes per call).
+#[derive(Debug, Clone, Copy)]
+struct Prepared {
+    cx: f64,
+    cy: f64,
+    cos: f64,
+    sin: f64,
+    a: f64,
+    b: f64,
+}
+
+impl Prepared {
+    fn new(e: &Ellipse) -> Self {
+        let t = e.angle_deg.to_radians();
+        Self {
+            cx: e.cx,
+            cy: e.cy,
+            cos: t.cos(),
+            sin: t.sin(),
+            a: e.a,
+            b: e.b,
+        }
     }
-    let g = ((u / (a * a)).powi(2) + (v / (b * b)).powi(2)).sqrt() / rho;
-    (bound, (rho - 1.0) / g.max(1e-12))
+
+    /// [`Ellipse::local`].
+    #[inline]
+    fn local(&self, x: f64, y: f64) -> (f64, f64) {
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        (
+            dx * self.cos + dy * self.sin,
+            -dx * self.sin + dy * self.cos,
+        )
+    }
+
+    /// [`Ellipse::rho`].
+    #[inline]
+    fn rho(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = self.local(x, y);
+        ((u / self.a.max(1e-9)).powi(2) + (v / self.b.max(1e-9)).powi(2)).sqrt()
+    }
+
+    /// The conservative distance bound `min(a, b)·(ρ − 1)` (1-Lipschitz, and never above the
+    /// first-order distance where ρ > 1) and the first-order distance `(ρ − 1)/|∇ρ|`.
+    #[inline]
+    fn distance(&self, x: f64, y: f64) -> (f64, f64) {
+        let (u, v) = self.local(x, y);
+        let (a, b) = (self.a.max(1e-6), self.b.max(1e-6));
+        let rho = ((u / a).powi(2) + (v / b).powi(2)).sqrt();
+        let bound = b.min(a) * (rho - 1.0);
+        if rho < 1e-9 {
+            return (bound, -b.min(a));
+        }
+        let g = ((u / (a * a)).powi(2) + (v / (b * b)).powi(2)).sqrt() / rho;
+        (bound, (rho - 1.0) / g.max(1e-12))
+    }
+}
+
+/// [`SpotModel::transmission`] with the spot ellipse prepared (the same arithmetic).
+#[inline]
+fn spot_transmission(m: &SpotModel, spot: &Prepared, tau_d: f32, x: f64, y: f64) -> f32 {
+    let w = if spot.b >= 2.0 {
+        m.weight(spot.rho(x, y))
+    } else {
+        let mut s = 0.0;
+        for sy in 0..4 {
+            for sx in 0..4 {
+                let (xx, yy) = (x + (sx as f64 - 1.5) / 4.0, y + (sy as f64 - 1.5) / 4.0);
+                s += m.weight(spot.rho(xx, yy));
+            }
+        }
+        s / 16.0
+    };
+    tau_d + (m.level - tau_d) * w as f32
+}
+
+/// The backlight polynomial on the pixel grid: the powers of each column's and each row's
+/// offset computed once (with `powi`, as [`BacklightSpec::at`] does, so every value keeps its
+/// bits), the sum per pixel in the same order.
+struct BacklightGrid {
+    level: f64,
+    width: usize,
+    /// Per monomial k and column x: `c_k · u(x)^p_k`.
+    cols: Vec<f64>,
+    /// Per row y and monomial k: `v(y)^q_k`.
+    rows: Vec<f64>,
+    n: usize,
+}
+
+impl BacklightGrid {
+    fn new(spec: &BacklightSpec, mons: &[(u32, u32)], h: usize, w: usize) -> Self {
+        let n = mons.len().min(spec.coefficients.len());
+        let mut cols = vec![0.0; n * w];
+        let mut rows = vec![0.0; h * n];
+        for x in 0..w {
+            let u = (x as f64 - spec.origin.0) / 100.0;
+            for (k, (&(p, _), &c)) in mons.iter().zip(&spec.coefficients).enumerate() {
+                cols[x * n + k] = c * u.powi(p as i32);
+            }
+        }
+        for y in 0..h {
+            let v = (y as f64 - spec.origin.1) / 100.0;
+            for (k, &(_, q)) in mons.iter().take(n).enumerate() {
+                rows[y * n + k] = v.powi(q as i32);
+            }
+        }
+        Self {
+            level: f64::from(spec.level),
+            width: w,
+            cols,
+            rows,
+            n,
+        }
+    }
+
+    /// `B` at pixel `(y, x)`, equal to `spec.at(x, y, mons)`.
+    #[inline]
+    fn at(&self, y: usize, x: usize) -> f32 {
+        debug_assert!(x < self.width);
+        let (c, r) = (
+            &self.cols[x * self.n..(x + 1) * self.n],
+            &self.rows[y * self.n..(y + 1) * self.n],
+        );
+        let mut s = 0.0;
+        for (a, b) in c.iter().zip(r) {
+            s += a * b;
+        }
+        (self.level * s) as f32
+    }
 }
 
 fn rim_at(rim: &[(f32, f32)], d: f32) -> f32 {
@@ -348,14 +465,14 @@ impl SharpScene {
             });
         }
         let mons = monomials(self.backlight.degree);
-        let ellipses: Vec<(Ellipse, Option<Ellipse>)> = self
+        let ellipses: Vec<(Prepared, Option<Prepared>)> = self
             .bodies
             .iter()
             .filter_map(|b| match b {
                 Body::Ellipse { ellipse, spot } => Some((
-                    *ellipse,
+                    Prepared::new(ellipse),
                     match (&self.spot, spot) {
-                        (Some(m), true) => Some(m.ellipse_in(ellipse)),
+                        (Some(m), true) => Some(Prepared::new(&m.ellipse_in(ellipse))),
                         _ => None,
                     },
                 )),
@@ -384,45 +501,58 @@ impl SharpScene {
         let reach = self.rim.last().map_or(0.0, |p| f64::from(p.0)) + 1.0;
         let tau_d = self.transmission;
         let (h, w) = (self.height, self.width);
+        let backlight = BacklightGrid::new(&self.backlight, &mons, h, w);
         const T: usize = 8;
         let tile_r = (T as f64) * std::f64::consts::FRAC_1_SQRT_2;
+        // A body farther than this from a tile's centre (by its 1-Lipschitz lower bound) is
+        // farther than the rim's reach from every pixel of the tile, where it changes nothing:
+        // coverage 0, rim 0, no spot (so leaving it out keeps every bit).
+        let cut = tile_r + reach + 0.5;
+        let mut near_e: Vec<usize> = Vec::with_capacity(ellipses.len());
+        let mut near_c: Vec<usize> = Vec::with_capacity(cones.len());
         for ty in (0..h).step_by(T) {
             for tx in (0..w).step_by(T) {
                 let (cy, cx) = (
                     (ty as f64 + (T.min(h - ty) as f64 - 1.0) / 2.0),
                     (tx as f64 + (T.min(w - tx) as f64 - 1.0) / 2.0),
                 );
-                // Lower bound of the distance to every body from the tile's centre.
-                let mut lower = f64::INFINITY;
-                for (e, _) in &ellipses {
-                    lower = lower.min(ellipse_distance(e, cx, cy).0);
+                near_e.clear();
+                near_c.clear();
+                for (i, (e, _)) in ellipses.iter().enumerate() {
+                    if !tiles || e.distance(cx, cy).0 <= cut {
+                        near_e.push(i);
+                    }
                 }
-                for c in &cones {
-                    lower = lower.min(c.sdf(cx, cy));
+                for (i, c) in cones.iter().enumerate() {
+                    if !tiles || c.sdf(cx, cy) <= cut {
+                        near_c.push(i);
+                    }
                 }
-                let outside = tiles && lower > tile_r + reach + 0.5;
+                let outside = near_e.is_empty() && near_c.is_empty();
                 for y in ty..(ty + T).min(h) {
                     for x in tx..(tx + T).min(w) {
                         let (fx, fy) = (x as f64, y as f64);
-                        let b = self.backlight.at(fx, fy, &mons);
+                        let b = backlight.at(y, x);
                         if outside {
                             out[[y, x]] = b.clamp(0.0, 1.0);
                             continue;
                         }
                         let mut d = f64::INFINITY;
                         let mut inside_tau = tau_d;
-                        for (e, spot) in &ellipses {
-                            let (_, de) = ellipse_distance(e, fx, fy);
+                        for &i in &near_e {
+                            let (e, spot) = &ellipses[i];
+                            let (_, de) = e.distance(fx, fy);
                             d = d.min(de);
                             if de < 0.5
                                 && let (Some(m), Some(se)) = (&self.spot, spot)
                                 && se.rho(fx, fy) < 3.0
                             {
-                                inside_tau = inside_tau.max(m.transmission(se, tau_d, fx, fy));
+                                inside_tau =
+                                    inside_tau.max(spot_transmission(m, se, tau_d, fx, fy));
                             }
                         }
-                        for c in &cones {
-                            d = d.min(c.sdf(fx, fy));
+                        for &i in &near_c {
+                            d = d.min(cones[i].sdf(fx, fy));
                         }
                         let cov = (0.5 - d).clamp(0.0, 1.0) as f32;
                         let outside_tau = 1.0 + rim_at(&self.rim, d as f32);
@@ -447,11 +577,11 @@ impl SharpScene {
 
     /// The drop mask (coverage ≥ ½) of the scene.
     pub fn mask(&self) -> Array2<bool> {
-        let ellipses: Vec<&Ellipse> = self
+        let ellipses: Vec<Prepared> = self
             .bodies
             .iter()
             .filter_map(|b| match b {
-                Body::Ellipse { ellipse, .. } => Some(ellipse),
+                Body::Ellipse { ellipse, .. } => Some(Prepared::new(ellipse)),
                 Body::Chain { .. } => None,
             })
             .collect();
@@ -477,9 +607,7 @@ impl SharpScene {
                 .collect();
         Array2::from_shape_fn((self.height, self.width), |(y, x)| {
             let (fx, fy) = (x as f64, y as f64);
-            ellipses
-                .iter()
-                .any(|e| ellipse_distance(e, fx, fy).1 <= 0.0)
+            ellipses.iter().any(|e| e.distance(fx, fy).1 <= 0.0)
                 || cones.iter().any(|c| c.sdf(fx, fy) <= 0.0)
         })
     }

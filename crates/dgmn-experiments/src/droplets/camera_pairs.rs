@@ -34,8 +34,8 @@ use dgmn_measure::dataset::{
 };
 use dgmn_optim::NoObserver;
 use ndarray::Array2;
-use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -172,7 +172,10 @@ fn record_of(photo: &StudyPhoto, cache: &Path, settings: &FitSettings) -> Result
     let dir = cache.join(&stem);
     std::fs::create_dir_all(&dir).map_err(|e| ExpError::io(&dir, e))?;
     for (n, b) in &outputs.files {
-        if matches!(n.as_str(), "real.png" | "synthetic.png" | "ideal.png" | "panel.png") {
+        if matches!(
+            n.as_str(),
+            "real.png" | "synthetic.png" | "ideal.png" | "panel.png"
+        ) {
             dgmn_io::write_atomic(dir.join(n), b).map_err(inv)?;
         }
     }
@@ -195,7 +198,11 @@ fn eight_bit(img: &Array2<f32>) -> Array2<f32> {
 fn samples_of(config: dgmn_synth::SynthConfig, tag: &str) -> Result<Vec<LabelledImage>> {
     let planner = dgmn_synth::Planner::new(config).map_err(inv)?;
     let n = planner.config().count;
-    let chunks: Vec<Vec<u64>> = (0..n).collect::<Vec<_>>().chunks(8).map(<[u64]>::to_vec).collect();
+    let chunks: Vec<Vec<u64>> = (0..n)
+        .collect::<Vec<_>>()
+        .chunks(8)
+        .map(<[u64]>::to_vec)
+        .collect();
     let out: Result<Vec<Vec<LabelledImage>>> = chunks
         .par_iter()
         .map(|idx| {
@@ -244,7 +251,10 @@ pub fn run(
             Err(e) => failed.push((photos[i].path.display().to_string(), e)),
         }
     }
-    let mut groups: Vec<String> = records.iter().map(|(i, _)| photos[*i].group.clone()).collect();
+    let mut groups: Vec<String> = records
+        .iter()
+        .map(|(i, _)| photos[*i].group.clone())
+        .collect();
     groups.sort();
     groups.dedup();
     if groups.len() < 2 {
@@ -265,7 +275,12 @@ pub fn run(
         }
         train.sort();
         test.sort();
-        progress(&format!("split {}: train {:?}, test {:?}", s + 1, train, test));
+        progress(&format!(
+            "split {}: train {:?}, test {:?}",
+            s + 1,
+            train,
+            test
+        ));
         let in_set = |set: &[String]| -> Vec<usize> {
             records
                 .iter()
@@ -416,7 +431,9 @@ pub fn markdown(r: &StudyResult) -> String {
         let m = median(v.to_vec());
         let (lo, hi) = v
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
         if v.is_empty() {
             "–".into()
         } else {
@@ -425,7 +442,11 @@ pub fn markdown(r: &StudyResult) -> String {
     };
     for f in FeatureSet::ALL {
         for k in [ClassifierKind::Logistic, ClassifierKind::Forest] {
-            let cam: Vec<f64> = r.splits.iter().filter_map(|s| auc_of(&s.camera, f, k)).collect();
+            let cam: Vec<f64> = r
+                .splits
+                .iter()
+                .filter_map(|s| auc_of(&s.camera, f, k))
+                .collect();
             let pro: Vec<f64> = r
                 .splits
                 .iter()
@@ -476,29 +497,37 @@ pub fn markdown(r: &StudyResult) -> String {
     let names: Vec<String> = r
         .splits
         .first()
-        .map(|s| s.camera.statistics.iter().map(|x| x.statistic.clone()).collect())
+        .map(|s| {
+            s.camera
+                .statistics
+                .iter()
+                .map(|x| x.statistic.clone())
+                .collect()
+        })
         .unwrap_or_default();
     for name in names {
-        let get = |c: &DatasetComparison| c.statistics.iter().find(|x| x.statistic == name).cloned();
+        let get =
+            |c: &DatasetComparison| c.statistics.iter().find(|x| x.statistic == name).cloned();
         let pick = |f: &dyn Fn(&DatasetComparison) -> Option<f64>| -> Option<f64> {
             median(r.splits.iter().filter_map(|s| f(&s.camera)).collect())
         };
         let p5 = pick(&|c| get(c)?.photos.p5);
         let pm = pick(&|c| get(c)?.photos.median);
         let p95 = pick(&|c| get(c)?.photos.p95);
-        let side = |which: &dyn Fn(&SplitResult) -> &DatasetComparison| -> (Option<f64>, usize, usize) {
-            let meds: Vec<f64> = r
-                .splits
-                .iter()
-                .filter_map(|s| get(which(s))?.samples.median)
-                .collect();
-            let inr = r
-                .splits
-                .iter()
-                .filter(|s| get(which(s)).and_then(|x| x.median_in_range) == Some(true))
-                .count();
-            (median(meds), inr, r.splits.len())
-        };
+        let side =
+            |which: &dyn Fn(&SplitResult) -> &DatasetComparison| -> (Option<f64>, usize, usize) {
+                let meds: Vec<f64> = r
+                    .splits
+                    .iter()
+                    .filter_map(|s| get(which(s))?.samples.median)
+                    .collect();
+                let inr = r
+                    .splits
+                    .iter()
+                    .filter(|s| get(which(s)).and_then(|x| x.median_in_range) == Some(true))
+                    .count();
+                (median(meds), inr, r.splits.len())
+            };
         let (cm, ci, n) = side(&|s| &s.camera);
         let (pm2, pi, _) = side(&|s| &s.procedural);
         let (tm, _, _) = side(&|s| &s.train_photos);
@@ -553,7 +582,11 @@ pub fn run_sets(o: &SetsOptions, progress: &(dyn Fn(&str) + Sync)) -> Result<Str
             &o.frames,
             true,
         ),
-        ("Fixtures X1–X9 (the paper's camera, synthetic)", &o.crops, false),
+        (
+            "Fixtures X1–X9 (the paper's camera, synthetic)",
+            &o.crops,
+            false,
+        ),
     ] {
         if !dir.is_dir() {
             progress(&format!("skipping {}: not a folder", dir.display()));
@@ -594,11 +627,18 @@ pub fn run_sets(o: &SetsOptions, progress: &(dyn Fn(&str) + Sync)) -> Result<Str
             },
             fit: FitSettings::default(),
         };
-        let cache = out.join(if frames_mode { "fits-frames" } else { "fits-crops" });
+        let cache = out.join(if frames_mode {
+            "fits-frames"
+        } else {
+            "fits-crops"
+        });
         let t = std::time::Instant::now();
         let r = run(&photos, &opts, &cache, progress)?;
         md.push_str(&markdown(&r));
-        md.push_str(&format!("\n({:.0} s on this machine.)\n\n", t.elapsed().as_secs_f64()));
+        md.push_str(&format!(
+            "\n({:.0} s on this machine.)\n\n",
+            t.elapsed().as_secs_f64()
+        ));
         results.push(r);
     }
     let w = |name: &str, bytes: &[u8]| -> Result<()> {

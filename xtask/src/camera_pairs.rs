@@ -39,7 +39,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             frames: args
                 .frames
                 .unwrap_or_else(|| repo().join("../shared/droplets/frames")),
-            crops: args.crops.unwrap_or_else(|| repo().join("fixtures/droplets")),
+            crops: args
+                .crops
+                .unwrap_or_else(|| repo().join("fixtures/droplets")),
             splits: args.splits,
             samples: args.samples,
             permutations: args.permutations,

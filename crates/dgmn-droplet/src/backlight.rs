@@ -222,44 +222,67 @@ pub fn fit_backlight(
     let mons = monomials(degree);
     let (cy, cx) = (0.5 * (h as f64 - 1.0), 0.5 * (w as f64 - 1.0));
     let (sy, sx) = ((0.5 * h as f64).max(1.0), (0.5 * w as f64).max(1.0));
+    // The basis u^p·v^q of each monomial: the powers of each column's u and each row's v
+    // computed once, each basis value their product (the same bits as computing it per point).
+    let n = mons.len();
+    let upow: Vec<f64> = (0..w)
+        .flat_map(|c| {
+            let u = (c as f64 - cx) / sx;
+            mons.iter().map(move |&(p, _)| u.powi(p as i32))
+        })
+        .collect();
+    let vpow: Vec<f64> = (0..h)
+        .flat_map(|r| {
+            let v = (r as f64 - cy) / sy;
+            mons.iter().map(move |&(_, q)| v.powi(q as i32))
+        })
+        .collect();
     let basis = |r: usize, c: usize, out: &mut [f64]| {
-        let (u, v) = ((c as f64 - cx) / sx, (r as f64 - cy) / sy);
-        for (k, &(p, q)) in mons.iter().enumerate() {
-            out[k] = u.powi(p as i32) * v.powi(q as i32);
+        let (us, vs) = (&upow[c * n..(c + 1) * n], &vpow[r * n..(r + 1) * n]);
+        for ((o, &u), &v) in out.iter_mut().zip(us).zip(vs) {
+            *o = u * v;
         }
     };
-    let n = mons.len();
+    let mut phis = vec![0.0; pts.len() * n];
+    for (&(r, c), phi) in pts.iter().zip(phis.chunks_exact_mut(n)) {
+        basis(r, c, phi);
+    }
+    let ys: Vec<f64> = pts.iter().map(|&(r, c)| f64::from(img[[r, c]])).collect();
     let mut phi = vec![0.0; n];
     let mut keep = vec![true; pts.len()];
     let mut coef = vec![0.0; n];
     let mut sigma = 0.0;
     let mut used = pts.len();
     for _round in 0..6 {
+        // The normal equations over the kept points, in point order; the upper triangle only
+        // (a product is the same either way round, so the mirrored sums are the same bits).
         let mut ata = vec![vec![0.0; n]; n];
         let mut atb = vec![0.0; n];
-        for (&(r, c), &k) in pts.iter().zip(&keep) {
+        for ((ph, &y), &k) in phis.chunks_exact(n).zip(&ys).zip(&keep) {
             if !k {
                 continue;
             }
-            basis(r, c, &mut phi);
-            let y = f64::from(img[[r, c]]);
             for i in 0..n {
-                atb[i] += phi[i] * y;
-                for j in 0..n {
-                    ata[i][j] += phi[i] * phi[j];
+                atb[i] += ph[i] * y;
+                let row = &mut ata[i];
+                for j in i..n {
+                    row[j] += ph[i] * ph[j];
                 }
+            }
+        }
+        for i in 0..n {
+            for j in 0..i {
+                ata[i][j] = ata[j][i];
             }
         }
         let Some(x) = solve_spd(ata, atb) else {
             return Ok(flat(&pts));
         };
         coef = x;
-        let resid: Vec<f64> = pts
-            .iter()
-            .map(|&(r, c)| {
-                basis(r, c, &mut phi);
-                f64::from(img[[r, c]]) - phi.iter().zip(&coef).map(|(a, b)| a * b).sum::<f64>()
-            })
+        let resid: Vec<f64> = phis
+            .chunks_exact(n)
+            .zip(&ys)
+            .map(|(ph, &y)| y - ph.iter().zip(&coef).map(|(a, b)| a * b).sum::<f64>())
             .collect();
         let kept_resid: Vec<f64> = resid
             .iter()

@@ -336,8 +336,8 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
     }
     let (b, block) = frame_backlight(img, opts.closing_radius_px);
     let mut bvals: Vec<f32> = b.iter().copied().collect();
-    bvals.sort_by(f32::total_cmp);
-    let bmed = bvals[bvals.len() / 2];
+    let mid = bvals.len() / 2;
+    let bmed = *bvals.select_nth_unstable_by(mid, f32::total_cmp).1;
     if bmed.is_nan() || bmed <= 0.0 {
         return Err(DropletError::NoDroplet(
             "the frame is dark: no backlight to find drops against".into(),

@@ -219,37 +219,47 @@ pub fn gaussian_smooth(img: &Array2<f32>, sigma: f64) -> Array2<f32> {
     let total: f64 = k[0] + 2.0 * k[1..].iter().sum::<f64>();
     k.iter_mut().for_each(|v| *v /= total);
     let (h, w) = img.dim();
-    let mut line = Vec::new();
-    let mut smooth_line = |src: &mut dyn Iterator<Item = f32>, n: usize, out: &mut Vec<f32>| {
-        // Replicate-padded line, then the symmetric correlation (outer pairs first, as scipy).
-        line.clear();
-        let vals: Vec<f32> = src.collect();
-        line.extend(std::iter::repeat_n(vals[0], radius));
-        line.extend_from_slice(&vals);
-        line.extend(std::iter::repeat_n(vals[n - 1], radius));
-        out.clear();
-        for i in 0..n {
-            let c = i + radius;
-            let mut acc = line[c] as f64 * k[0];
-            for j in (1..=radius).rev() {
-                acc += (line[c - j] as f64 + line[c + j] as f64) * k[j];
-            }
-            out.push(acc as f32);
+    // Replicate padding and the symmetric correlation (outer pairs first, as scipy), summed
+    // in f64 per output value in the same order along both axes. The vertical pass runs over
+    // whole rows (one f64 accumulator per column), so it reads memory in order.
+    let row_of = |r: isize| -> usize { r.clamp(0, h as isize - 1) as usize };
+    let src = img.as_standard_layout();
+    let src = src.as_slice().expect("standard layout");
+    let mut tmp = vec![0.0f32; h * w];
+    let mut acc = vec![0.0f64; w];
+    for r in 0..h {
+        let centre = &src[r * w..(r + 1) * w];
+        for (a, &v) in acc.iter_mut().zip(centre) {
+            *a = v as f64 * k[0];
         }
-    };
-    let mut tmp = Array2::<f32>::zeros((h, w));
-    let mut buf = Vec::new();
-    for c in 0..w {
-        smooth_line(&mut img.column(c).iter().copied(), h, &mut buf);
-        for (r, &v) in buf.iter().enumerate() {
-            tmp[[r, c]] = v;
+        for j in (1..=radius).rev() {
+            let up = &src[row_of(r as isize - j as isize) * w..][..w];
+            let down = &src[row_of(r as isize + j as isize) * w..][..w];
+            let kj = k[j];
+            for ((a, &u), &d) in acc.iter_mut().zip(up).zip(down) {
+                *a += (u as f64 + d as f64) * kj;
+            }
+        }
+        for (t, &a) in tmp[r * w..(r + 1) * w].iter_mut().zip(&acc) {
+            *t = a as f32;
         }
     }
     let mut out = Array2::<f32>::zeros((h, w));
+    let mut line = Vec::with_capacity(w + 2 * radius);
     for r in 0..h {
-        smooth_line(&mut tmp.row(r).iter().copied(), w, &mut buf);
-        for (c, &v) in buf.iter().enumerate() {
-            out[[r, c]] = v;
+        let vals = &tmp[r * w..(r + 1) * w];
+        line.clear();
+        line.extend(std::iter::repeat_n(vals[0], radius));
+        line.extend_from_slice(vals);
+        line.extend(std::iter::repeat_n(vals[w - 1], radius));
+        let mut row = out.row_mut(r);
+        for (i, o) in row.iter_mut().enumerate() {
+            let c = i + radius;
+            let mut a = line[c] as f64 * k[0];
+            for j in (1..=radius).rev() {
+                a += (line[c - j] as f64 + line[c + j] as f64) * k[j];
+            }
+            *o = a as f32;
         }
     }
     out

@@ -46,6 +46,23 @@ def find_dists_weights(explicit):
     sys.exit(f"DISTS weights.pt not found (looked in {candidates}); pass --dists-weights-pt PATH")
 
 
+def load_legacy_pickle(torch, path):
+    """DISTS_pytorch's weights.pt is a legacy pickle. Since PyTorch 2.6 `torch.load` defaults to
+    `weights_only=True`, which refuses it; the file ships inside the installed package, so it is
+    loaded with `weights_only=False` where the argument exists (PyTorch >= 1.13) and plainly
+    before that."""
+    import inspect
+
+    kwargs = {"map_location": "cpu"}
+    if "weights_only" in inspect.signature(torch.load).parameters:
+        kwargs["weights_only"] = False
+    ab = torch.load(path, **kwargs)
+    for key in ("alpha", "beta"):
+        if key not in ab:
+            sys.exit(f"{path}: no {key!r} tensor (keys: {sorted(ab)}); is it DISTS_pytorch's weights.pt?")
+    return ab
+
+
 def write_safetensors(path, tensors):
     """Minimal safetensors writer (F32 only): 8-byte little-endian header length, JSON header,
     then the raw little-endian data in header order."""
@@ -90,7 +107,7 @@ def main():
     for i in VGG_CONV_INDICES:
         tensors[f"features.{i}.weight"] = feats[f"{i}.weight"].detach().float().numpy()
         tensors[f"features.{i}.bias"] = feats[f"{i}.bias"].detach().float().numpy()
-    ab = torch.load(find_dists_weights(args.dists_weights_pt), map_location="cpu")
+    ab = load_legacy_pickle(torch, find_dists_weights(args.dists_weights_pt))
     tensors["alpha"] = ab["alpha"].detach().float().reshape(-1).numpy()
     tensors["beta"] = ab["beta"].detach().float().reshape(-1).numpy()
     assert tensors["alpha"].shape == (1475,) and tensors["beta"].shape == (1475,)

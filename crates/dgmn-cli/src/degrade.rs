@@ -109,6 +109,40 @@ fn load_params_file(path: &Path) -> anyhow::Result<ParamsFile> {
     ParamsFile::from_toml_str(&text).with_context(|| format!("parameter file {}", path.display()))
 }
 
+/// A `params.toml` (and an `ideal.png` beside it) read from a fit directory must come from
+/// that directory's one fit (`dgmn_io::check_fit_set`): a mixed pair would not reproduce the
+/// fit's synthetic image. Files of other names, or directories without a set file, are not
+/// checked.
+fn check_fit_files(params: Option<&Path>, ideal: &Path) -> anyhow::Result<()> {
+    let Some(params) = params else {
+        return Ok(());
+    };
+    let dir_of = |p: &Path| -> std::path::PathBuf {
+        let d = p.parent().unwrap_or(Path::new(""));
+        let d = if d.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            d
+        };
+        d.canonicalize().unwrap_or_else(|_| d.to_path_buf())
+    };
+    let dir = dir_of(params);
+    if !dir.join(dgmn_io::FIT_SET_FILE).is_file() {
+        return Ok(());
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for p in [params, ideal] {
+        if let Some(n) = p.file_name().and_then(|n| n.to_str())
+            && dgmn_fit::OUTPUT_FILES.contains(&n)
+            && dir_of(p) == dir
+        {
+            names.push(n);
+        }
+    }
+    dgmn_io::check_fit_set(&dir, &names)?;
+    Ok(())
+}
+
 /// Run `dgmn degrade`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = degrade(&args)?;
@@ -151,6 +185,7 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
         options.validate().context("--fixed-sigma")?;
     }
     let ideal = dgmn_io::read_gray(&args.ideal).context("--ideal")?;
+    check_fit_files(args.params.params.as_deref(), &args.ideal)?;
     // A fit's params.toml records the ranges it was planned for: planning the same FFT grid
     // reproduces its synthetic image exactly (another padding changes the last bits).
     let out = match &file.ranges {

@@ -20,24 +20,6 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Every file a fit may write (stale ones from an earlier fit into the same directory are
-/// removed).
-const OUTPUT_FILES: [&str; 13] = [
-    "params.toml",
-    "fit.toml",
-    "synthetic.png",
-    "ideal.png",
-    "real.png",
-    "convergence.csv",
-    "convergence.svg",
-    "convergence.png",
-    "panel.png",
-    "report.json",
-    "realism.json",
-    "realism.png",
-    "summary.txt",
-];
-
 /// Arguments of `dgmn fit`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -252,20 +234,7 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
 /// Write a fit's files into `dir` (each atomically), removing the files of an earlier fit there
 /// that this one does not write.
 pub(crate) fn write_outputs(dir: &Path, outputs: &dgmn_fit::FitOutputs) -> Result<()> {
-    let written: Vec<&str> = outputs.files.iter().map(|(n, _)| n.as_str()).collect();
-    for name in OUTPUT_FILES {
-        if !written.contains(&name) {
-            let p = dir.join(name);
-            if p.exists() {
-                std::fs::remove_file(&p)
-                    .with_context(|| format!("cannot remove the stale {}", p.display()))?;
-            }
-        }
-    }
-    for (name, bytes) in &outputs.files {
-        dgmn_io::write_atomic(dir.join(name), bytes)?;
-    }
-    Ok(())
+    Ok(outputs.write_to(dir)?)
 }
 
 /// Create `dir` and check that a file can be written there, before any work.

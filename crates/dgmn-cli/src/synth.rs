@@ -513,6 +513,8 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
         })?;
         let file = dgmn_synth::parse_params(&text)
             .with_context(|| format!("fit {}: params.toml is malformed", dir.display()))?;
+        // A fit's params.toml must be the one its set lists (not left by another fit).
+        dgmn_io::check_fit_set(dir, &["params.toml"])?;
         recorded.push(file.ranges);
         centres.push(Centre {
             name: dir.display().to_string(),

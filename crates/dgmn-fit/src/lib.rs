@@ -49,7 +49,8 @@ pub use engine::{BOX_HI, BOX_LO, Distance, FitObjective, FitOutcome, Forward, Ti
 pub use error::FitError;
 pub use job::{CameraReport, FitInput, PreparedFit, prepare, run};
 pub use report::{
-    BoundHit, FitOutputs, FitReport, RealismSummary, bound_hits, build_outputs, summary_lines,
+    BoundHit, FitOutputs, FitReport, OUTPUT_FILES, RealismSummary, bound_hits, build_outputs,
+    summary_lines,
 };
 pub use settings::{
     DEFAULT_ALGO, DEFAULT_FIT_METRIC, FitSettings, NoiseSetting, RangesName, RangesSetting,

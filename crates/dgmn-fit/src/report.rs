@@ -278,6 +278,24 @@ impl From<&RealismReport> for RealismSummary {
     }
 }
 
+/// Every file a fit may write besides [`dgmn_io::FIT_SET_FILE`] (stale ones from an earlier
+/// fit into the same directory are removed by [`FitOutputs::write_to`]).
+pub const OUTPUT_FILES: [&str; 13] = [
+    "params.toml",
+    "fit.toml",
+    "synthetic.png",
+    "ideal.png",
+    "real.png",
+    "convergence.csv",
+    "convergence.svg",
+    "convergence.png",
+    "panel.png",
+    "report.json",
+    "realism.json",
+    "realism.png",
+    "summary.txt",
+];
+
 /// Everything a fit produces, before it is written.
 pub struct FitOutputs {
     /// `(file name, bytes)` in writing order (`report.json` last).
@@ -290,6 +308,38 @@ pub struct FitOutputs {
     pub realism: Option<RealismReport>,
     /// Why there is no realism report, if there is none.
     pub realism_error: Option<String>,
+}
+
+impl FitOutputs {
+    /// Write the files into `dir` (created if needed) as one set (`dgmn_io::check_fit_set`):
+    /// the set file is marked as being written, stale files of an earlier fit are removed, each
+    /// file is written atomically, and the set file then lists every file's CRC-32. A fit
+    /// stopped at any point leaves a directory that readers refuse as mixed, never one that
+    /// passes for a fit.
+    ///
+    /// # Errors
+    /// The directory cannot be created, or a file cannot be written or removed.
+    pub fn write_to(&self, dir: &std::path::Path) -> Result<(), dgmn_io::IoError> {
+        std::fs::create_dir_all(dir).map_err(|e| dgmn_io::IoError::Io {
+            path: dir.to_path_buf(),
+            source: e,
+        })?;
+        dgmn_io::begin_fit_set(dir)?;
+        for name in OUTPUT_FILES {
+            if !self.files.iter().any(|(n, _)| n == name) {
+                let p = dir.join(name);
+                match std::fs::remove_file(&p) {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => return Err(dgmn_io::IoError::Io { path: p, source: e }),
+                }
+            }
+        }
+        for (name, bytes) in &self.files {
+            dgmn_io::write_atomic(dir.join(name), bytes)?;
+        }
+        dgmn_io::finish_fit_set(dir, &self.files)
+    }
 }
 
 fn out_err(what: &str, e: impl std::fmt::Display) -> FitError {

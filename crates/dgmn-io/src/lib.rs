@@ -39,10 +39,12 @@ use std::path::{Path, PathBuf};
 
 use image::codecs::png::FilterType;
 
+mod fitset;
 mod jpeg;
 mod read;
 mod write;
 
+pub use fitset::{FIT_SET_FILE, FitSetStatus, begin_fit_set, check_fit_set, finish_fit_set};
 pub use jpeg::{ZIGZAG, jpeg_luma_table};
 pub use read::{
     FitDirFiles, Photo, PngHeader, check_png, decode_gray, image_size, list_images, read_fit_dir,
@@ -210,6 +212,14 @@ pub enum IoError {
         /// The file (`<memory>` for in-memory encoding).
         path: PathBuf,
         /// What went wrong.
+        detail: String,
+    },
+    /// A fit directory's files do not come from one fit (see [`check_fit_set`]).
+    #[error("fit directory {}: {detail}", path.display())]
+    MixedFitSet {
+        /// The directory.
+        path: PathBuf,
+        /// Which file and why.
         detail: String,
     },
 }

@@ -786,6 +786,9 @@ pub fn read_fit_dir(dir: impl AsRef<Path>) -> Result<FitDirFiles, IoError> {
     let params = text("params.toml")?;
     let report = text("report.json")?;
     let ideal = read_gray(dir.join("ideal.png"))?;
+    // The three must come from one fit (checked after reading, so that a missing file is
+    // named as missing first).
+    crate::check_fit_set(dir, &["params.toml", "report.json", "ideal.png"])?;
     Ok(FitDirFiles {
         ideal,
         params,

@@ -189,15 +189,7 @@ pub fn fit(
         }
         let outputs = dgmn_fit::build_outputs(&prep, &result).map_err(err)?;
         if let Some(dir) = &out {
-            std::fs::create_dir_all(dir).map_err(|e| {
-                io_err(dgmn_io::IoError::Io {
-                    path: dir.clone(),
-                    source: e,
-                })
-            })?;
-            for (name, bytes) in &outputs.files {
-                dgmn_io::write_atomic(dir.join(name), bytes).map_err(io_err)?;
-            }
+            outputs.write_to(dir).map_err(io_err)?;
         }
         Ok((prep, result, outputs))
     })?;

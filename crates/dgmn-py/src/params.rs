@@ -122,6 +122,17 @@ impl PyParams {
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
         let text = read_text(&path)?;
+        // A fit's params.toml must be the one its directory's set lists (not another fit's).
+        if path.file_name().is_some_and(|n| n == "params.toml")
+            && let Some(dir) = path.parent()
+        {
+            let dir = if dir.as_os_str().is_empty() {
+                std::path::Path::new(".")
+            } else {
+                dir
+            };
+            dgmn_io::check_fit_set(dir, &["params.toml"]).map_err(|e| err(e.to_string()))?;
+        }
         let file = ParamsFile::from_toml_str(&text)
             .map_err(|e| err(format!("parameter file {}: {e}", path.display())))?;
         Ok(PyParams { file })

@@ -68,14 +68,6 @@ def test_items_are_the_cli_samples(cli, tmp_path, params_file):
         for c in t["config"]["centres"]:
             c.pop("name")
     assert a == b
-    # Another fit's params.toml over this one's: the mixed directory is refused, naming it.
-    other = tmp_path / "other"
-    cli("fit", "--real", repo / "fixtures" / "droplets" / "X3.png", "--out", other, "--quiet",
-        "--agents", "6", "--iters", "2")
-    (fit / "params.toml").write_bytes((other / "params.toml").read_bytes())
-    for kwargs in (dict(), dict(scene="procedural")):
-        with pytest.raises(DgmnError, match="mixes two fits"):
-            Pairs(fits=[fit], count=4, size=64, **kwargs)
     again = Pairs.from_dataset(out)
     assert same(again[3][0], ds[3][0])
 
@@ -113,6 +105,14 @@ def test_pairs_around_a_cli_fit_use_its_noise_and_ranges(cli, tmp_path, repo):
         for c in t["config"]["centres"]:
             c.pop("name")
     assert a == b
+    # Another fit's params.toml over this one's: the mixed directory is refused, naming it.
+    other = tmp_path / "other"
+    cli("fit", "--real", repo / "fixtures" / "droplets" / "X3.png", "--out", other, "--quiet",
+        "--agents", "6", "--iters", "2")
+    (fit / "params.toml").write_bytes((other / "params.toml").read_bytes())
+    for kwargs in (dict(), dict(scene="procedural")):
+        with pytest.raises(DgmnError, match="mixes two fits"):
+            Pairs(fits=[fit], count=4, size=64, **kwargs)
 
 
 def test_dataset_semantics_and_determinism(params_file):

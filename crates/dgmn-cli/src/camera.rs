@@ -203,11 +203,7 @@ pub fn run(args: Args) -> Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()
         .context("starting the worker threads")?;
-    let stop = std::sync::Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = crate::signals::stop_flag();
     let bar = ProgressBar::with_draw_target(
         Some(photos.len() as u64),
         if args.quiet {

@@ -5,14 +5,17 @@
 //! | 0    | done; also when the reader of stdout went away (`dgmn … \| head -1`): a closed pipe ends the command quietly, its files are written |
 //! | 1    | error: bad input, a failed read or write (a full disk, a full stdout), … ; the message names the input |
 //! | 2    | usage: the command line itself is wrong (unknown option, missing or malformed value) |
+//! | 129  | interrupted by `SIGHUP` (the terminal closed); as 130 |
 //! | 130  | interrupted (Ctrl-C, `SIGINT`); work finished before is kept, rerun to resume |
+//! | 143  | interrupted by `SIGTERM` (a scheduler's time limit, `kill`); as 130 |
 //!
 //! Subcommands return `anyhow::Result<()>`; `main` maps the error to the
 //! code with [`report`]:
 //!
 //! * return `Err(Interrupted::new("…").into())` (or `bail!(Interrupted::new(…))`)
-//!   when a Ctrl-C handler stopped the work: it prints `dgmn: interrupted: …`
-//!   and exits 130. The text should say what was kept and how to resume.
+//!   when a stop signal ([`crate::signals`]: Ctrl-C, `SIGTERM`, `SIGHUP`) stopped the work:
+//!   it prints `dgmn: interrupted by SIGTERM: …` and exits 128 + the signal (130, 143, 129).
+//!   The text should say what was kept and how to resume.
 //! * return `Err(Usage(…).into())` (or [`usage`]) for an option value that
 //!   clap could not check (e.g. a name that is not one of the choices): 2.
 //! * write results with [`outln!`](crate::outln) (never `println!`, which
@@ -36,11 +39,12 @@ pub const SUCCESS: u8 = 0;
 pub const ERROR: u8 = 1;
 /// Exit code: a malformed command line.
 pub const USAGE: u8 = 2;
-/// Exit code: interrupted by `SIGINT` (128 + 2, as shells report it).
+/// Exit code: interrupted by `SIGINT` (128 + 2, as shells report it); `SIGTERM` gives 143
+/// and `SIGHUP` 129 ([`crate::signals::exit_code`]).
 pub const INTERRUPTED: u8 = 130;
 
-/// The work was interrupted (Ctrl-C): exit code 130. The message says what
-/// was kept and how to go on.
+/// The work was interrupted (Ctrl-C, `SIGTERM`, `SIGHUP`): exit code 128 + the signal. The
+/// message says what was kept and how to go on.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Interrupted(pub String);
 
@@ -53,7 +57,8 @@ impl Interrupted {
 
 impl fmt::Display for Interrupted {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "interrupted: {}", self.0)
+        let by = crate::signals::received().unwrap_or(2);
+        write!(f, "interrupted by {}: {}", crate::signals::name(by), self.0)
     }
 }
 
@@ -146,7 +151,7 @@ pub fn report(e: &anyhow::Error) -> u8 {
     }
     if e.chain().any(|c| c.is::<Interrupted>()) {
         err_line(format_args!("dgmn: {e:#}"));
-        return INTERRUPTED;
+        return crate::signals::exit_code();
     }
     if e.chain().any(|c| c.is::<Usage>()) {
         err_line(format_args!(

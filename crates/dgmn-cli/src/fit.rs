@@ -17,8 +17,7 @@ use dgmn_fit::{FitInput, FitSettings, NoiseSetting, RangesName, RangesSetting, s
 use dgmn_optim::{Control, IterationInfo};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 /// Every file a fit may write (stale ones from an earlier fit into the same directory are
 /// removed).
@@ -308,11 +307,7 @@ pub fn run(args: Args) -> Result<()> {
     let label = score_label(&settings.metric);
 
     // Ctrl-C → stop after the current iteration, keep the best.
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = crate::signals::stop_flag();
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

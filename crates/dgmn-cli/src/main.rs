@@ -1,7 +1,7 @@
 //! `dgmn`: the command line of the DGMN droplet-image toolkit.
 //!
 //! `main` only parses, dispatches and maps the outcome to the exit code
-//! (0 done, 1 error, 2 usage, 130 interrupted; see [`exit`], where a
+//! (0 done, 1 error, 2 usage, 128 + signal interrupted: 130, 143, 129; see [`exit`], where a
 //! subcommand finds [`exit::Interrupted`], [`exit::Usage`], `outln!` and
 //! `note!`); each subcommand lives in its own module.
 
@@ -20,6 +20,7 @@ mod ideal;
 mod kernel;
 mod metric;
 mod optimize;
+pub mod signals;
 mod synth;
 
 /// Realistic synthetic droplet images for inkjet printing (DGMN-MISABO).
@@ -84,7 +85,7 @@ fn main() -> ExitCode {
         // `fit` has its own interruption type; `exit::Interrupted` is the shared one.
         Err(e) if e.chain().any(|c| c.is::<fit::Interrupted>()) => {
             note!("dgmn: {e:#}");
-            ExitCode::from(exit::INTERRUPTED)
+            ExitCode::from(signals::exit_code())
         }
         Err(e) => ExitCode::from(exit::report(&e)),
     }

@@ -30,8 +30,6 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -45,7 +43,10 @@ use rayon::prelude::*;
 
 use crate::exit::{Interrupted, usage};
 
+mod lock;
 mod scale;
+
+use lock::{Role, WriterLock};
 
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
@@ -157,6 +158,8 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .clone()
         .expect("clap requires --out without --merge");
+    // Handlers first: a signal from here on stops the run with its count, never kills it.
+    let stop = crate::signals::stop_flag();
     let shard = match &args.shard {
         Some(s) if s.trim() == "auto" => {
             let (shard, engine) =
@@ -183,9 +186,8 @@ pub fn run(args: Args) -> Result<()> {
         compression: parse_png_compression(&args.png_compression)?,
     };
     if scale::wanted(&args) {
-        return scale::run(&args, &out, shard, png);
+        return scale::run(&args, &out, shard, png, &stop);
     }
-    scale::check_default_layout(&out)?;
     let config = build_config(&args)?;
     let planner = Planner::new(config)?;
     if let Some(i) = args.index
@@ -210,11 +212,18 @@ pub fn run(args: Args) -> Result<()> {
         size: planner.config().size,
         bits: args.bit_depth,
     };
-    prepare_dataset(&layout, &info)?;
+    let role = role_of(shard, args.index);
+    let lock = WriterLock::acquire(&out, role)?;
+    lock::setup(&out, role, || {
+        remove_stray_shared(&out, &lock)?;
+        scale::check_default_layout(&out)?;
+        prepare_dataset(&layout, &info, true)
+    })?;
+    let identity = dataset_identity(&out)?;
 
     let count = planner.config().count;
     let single = args.index;
-    layout.remove_stray_temporaries(shard, single)?;
+    layout.remove_stray_temporaries(role, &lock)?;
     let wanted = match single {
         Some(_) => 1,
         None => shard.len(count),
@@ -232,12 +241,6 @@ pub fn run(args: Args) -> Result<()> {
     };
     let skipped = wanted - todo.len() as u64;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be installed in one process; ignore that case.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
     let bar = progress_bar(todo.len() as u64, args.quiet || single.is_some());
     if skipped > 0 {
         crate::note!(
@@ -301,7 +304,8 @@ pub fn run(args: Args) -> Result<()> {
     };
     // Streamed: a large dataset's manifest is not built in memory.
     let mut file = dgmn_io::AtomicFile::create(&manifest_path)?;
-    let mut text = planner.manifest_header();
+    let mut text = part_preamble(shard, &identity);
+    text.push_str(&planner.manifest_header());
     text.push('\n');
     for i in shard.indices(count) {
         text.push_str(&planner.manifest_row(&planner.plan(i)?));
@@ -313,6 +317,16 @@ pub fn run(args: Args) -> Result<()> {
     }
     file.write_all(text.as_bytes())?;
     file.commit()?;
+    check_written(
+        &out,
+        [out.join("dataset.toml"), manifest_path.clone()]
+            .into_iter()
+            .chain(
+                shard
+                    .indices(count)
+                    .flat_map(|i| [layout.sharp(i), layout.degraded(i)]),
+            ),
+    )?;
     let rate = if elapsed > 0.0 {
         done as f64 / elapsed
     } else {
@@ -555,8 +569,83 @@ fn build_config(args: &Args) -> Result<SynthConfig> {
     Ok(config)
 }
 
-/// Create the directories and write or check `dataset.toml`.
-fn prepare_dataset(layout: &Layout, info: &DatasetInfo) -> Result<()> {
+/// The locks a run of `shard` (or of sample `index`) takes.
+fn role_of(shard: Shard, index: Option<u64>) -> Role {
+    if index.is_some() || shard.is_whole() {
+        Role::Whole
+    } else {
+        Role::Shard(shard)
+    }
+}
+
+/// Remove stray temporaries of the shared files (`dataset.toml`, `layout.toml`); called with
+/// the setup lock held, which every writer of them holds.
+fn remove_stray_shared(out: &Path, lock: &WriterLock) -> Result<()> {
+    lock::remove_stray(out, lock.held(), |t| {
+        t == "dataset.toml" || t == scale::LAYOUT_FILE
+    })?;
+    Ok(())
+}
+
+/// The first line of a manifest part: the identity of its dataset ([`dataset_identity`]),
+/// checked by `--merge`. Whole manifests have none.
+const IDENTITY_PREFIX: &str = "# dgmn-synth dataset ";
+
+/// The preamble of the manifest of `shard`: the identity line for a part, nothing for a
+/// whole manifest.
+fn part_preamble(shard: Shard, identity: &str) -> String {
+    if shard.is_whole() {
+        String::new()
+    } else {
+        format!("{IDENTITY_PREFIX}{identity}\n")
+    }
+}
+
+/// The identity of the dataset in `dir`: a 64-bit FNV-1a hash of its `dataset.toml` and
+/// `layout.toml` bytes (16 hex digits). Every shard of one dataset reads the same files, so
+/// their parts carry the same identity; a part of another seed or other settings does not.
+fn dataset_identity(dir: &Path) -> Result<String> {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for name in ["dataset.toml", scale::LAYOUT_FILE] {
+        let path = dir.join(name);
+        let bytes = match fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && name != "dataset.toml" => {
+                Vec::new()
+            }
+            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+        };
+        for b in bytes.iter().chain(b"\0") {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    Ok(format!("{h:016x}"))
+}
+
+/// Refuse to report success when a file this run reports is not there (the directory was
+/// removed or moved while the run wrote it).
+fn check_written(out: &Path, files: impl IntoIterator<Item = PathBuf>) -> Result<()> {
+    let mut missing = files.into_iter().filter(|p| !p.is_file());
+    if let Some(first) = missing.next() {
+        let more = missing.count();
+        bail!(
+            "{} lost files while this run wrote it: {} {}is missing (was the directory removed              or moved?); rerun the same command to write them again",
+            out.display(),
+            first.display(),
+            if more > 0 {
+                format!("and {more} more ")
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}
+
+/// Create the directories (the PNG folders when `png_dirs`) and write or check
+/// `dataset.toml`. Called with the setup lock held ([`lock::setup`]).
+fn prepare_dataset(layout: &Layout, info: &DatasetInfo, png_dirs: bool) -> Result<Identity> {
     let out = &layout.root;
     let path = out.join("dataset.toml");
     let existing = match fs::read_to_string(&path) {
@@ -570,13 +659,17 @@ fn prepare_dataset(layout: &Layout, info: &DatasetInfo) -> Result<()> {
         0
     };
     let identity = info.check_identity(&out.display().to_string(), existing.as_deref(), files)?;
-    for d in [out.to_path_buf(), out.join("sharp"), out.join("degraded")] {
+    let mut dirs = vec![out.to_path_buf()];
+    if png_dirs {
+        dirs.extend([out.join("sharp"), out.join("degraded")]);
+    }
+    for d in dirs {
         fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
     }
     if identity == Identity::New {
         dgmn_io::write_atomic(&path, info.to_toml()?.as_bytes())?;
     }
-    Ok(())
+    Ok(identity)
 }
 
 /// Where the files of a dataset live, and how complete ones are recognised.
@@ -626,35 +719,29 @@ impl Layout {
         Ok(n)
     }
 
-    /// Remove temporaries left by a killed run for the samples this run owns.
-    fn remove_stray_temporaries(&self, shard: Shard, single: Option<u64>) -> Result<()> {
+    /// Remove the temporaries left by a killed or stopped writer of what `role` owns: a whole
+    /// run (or `--index`) owns every file, shard `K/M` its samples and its manifest part.
+    /// Only files under the locks this run holds are owned, so no live writer's temporary is
+    /// touched ([`lock::remove_stray`]).
+    fn remove_stray_temporaries(&self, role: Role, lock: &WriterLock) -> Result<()> {
+        let owns_sample = |target: &str| match role {
+            Role::Shard(s) => target
+                .strip_suffix(".png")
+                .and_then(|stem| stem.parse::<u64>().ok())
+                .is_some_and(|i| s.contains(i)),
+            Role::Whole | Role::Merge => true,
+        };
         for sub in ["sharp", "degraded"] {
-            let dir = self.root.join(sub);
-            for entry in fs::read_dir(&dir).with_context(|| format!("listing {}", dir.display()))? {
-                let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
-                let name = entry.file_name();
-                let Some(name) = name.to_str() else { continue };
-                // dgmn-io's temporaries: `.<final name>.<pid>-<n>.tmp`.
-                if !dgmn_io::is_temporary_name(name) {
-                    continue;
-                }
-                let Some(idx) = name[1..]
-                    .split_once(".png.")
-                    .and_then(|(stem, _)| stem.parse::<u64>().ok())
-                else {
-                    continue;
-                };
-                let ours = match single {
-                    Some(i) => i == idx,
-                    None => shard.contains(idx),
-                };
-                if ours {
-                    let p = entry.path();
-                    fs::remove_file(&p)
-                        .with_context(|| format!("cannot remove stray {}", p.display()))?;
-                }
-            }
+            lock::remove_stray(&self.root.join(sub), lock.held(), owns_sample)?;
         }
+        let part = match role {
+            Role::Shard(s) => Some(manifest::part_file_name(s)),
+            Role::Whole | Role::Merge => None,
+        };
+        lock::remove_stray(&self.root, lock.held(), |target| match &part {
+            Some(p) => target == p,
+            None => target != "dataset.toml" && target != scale::LAYOUT_FILE,
+        })?;
         Ok(())
     }
 
@@ -691,12 +778,57 @@ fn merge(dir: &Path) -> Result<()> {
     })?;
     let info = DatasetInfo::from_toml(&text)
         .with_context(|| format!("{} is malformed", info_path.display()))?;
-    if scale::merge(dir, &info)? {
-        return Ok(());
+    let lock = WriterLock::acquire(dir, Role::Merge)?;
+    lock::remove_stray(dir, lock.held(), |t| t == MANIFEST_FILE)?;
+    let identity = dataset_identity(dir)?;
+    let texts = read_parts(dir, &identity)?;
+    let count = info.config.count;
+    let merged = manifest::merge_parts(&texts, count)?;
+    let incomplete = match scale::merge_incomplete(dir, &info, &merged)? {
+        Some(v) => v,
+        None => {
+            let layout = Layout {
+                root: dir.to_path_buf(),
+                size: info.config.size,
+                bits: info.bit_depth,
+            };
+            (0..count)
+                .into_par_iter()
+                .filter(|&i| !layout.is_complete(i))
+                .map(|i| format!("sample {i}"))
+                .collect()
+        }
+    };
+    if !incomplete.is_empty() {
+        bail!(
+            "{} listed in the manifests {} missing or incomplete (first: {}); rerun their shards",
+            if incomplete.len() == 1 {
+                "1 item".to_string()
+            } else {
+                format!("{} items", incomplete.len())
+            },
+            if incomplete.len() == 1 { "is" } else { "are" },
+            incomplete[0]
+        );
     }
+    let out = dir.join(MANIFEST_FILE);
+    dgmn_io::write_atomic(&out, merged.as_bytes())?;
+    check_written(dir, [out.clone()])?;
+    crate::note!(
+        "merged {} parts into {} ({count} samples)",
+        texts.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The manifest parts of `dir` (`(path, CSV text)`, their identity lines removed), every shard
+/// of one count present, each of the dataset `identity`; a part of another dataset is
+/// refused by name.
+fn read_parts(dir: &Path, identity: &str) -> Result<Vec<(String, String)>> {
     let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
     for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
-        let entry = entry?;
+        let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
         if let Some(s) = entry
             .file_name()
             .to_str()
@@ -734,33 +866,24 @@ fn merge(dir: &Path) -> Result<()> {
     let mut texts = Vec::new();
     for (_, p) in &parts {
         let t = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-        texts.push((p.display().to_string(), t));
+        let (first, rest) = t.split_once('\n').unwrap_or((t.as_str(), ""));
+        match first.strip_prefix(IDENTITY_PREFIX) {
+            Some(id) if id.trim() == identity => {}
+            Some(id) => bail!(
+                "{} belongs to another dataset (identity {}, while {}'s dataset.toml and \
+                 layout.toml give {identity}: another seed or other settings); it is not merged. \
+                 Remove it and rerun its shard with this dataset's settings",
+                p.display(),
+                id.trim(),
+                dir.display()
+            ),
+            None => bail!(
+                "{} records no dataset identity (a part of another dataset, or written by an \
+                 older dgmn); rerun its shard to write it again, then merge",
+                p.display()
+            ),
+        }
+        texts.push((p.display().to_string(), rest.to_string()));
     }
-    let count = info.config.count;
-    let merged = manifest::merge_parts(&texts, count)?;
-    let layout = Layout {
-        root: dir.to_path_buf(),
-        size: info.config.size,
-        bits: info.bit_depth,
-    };
-    let incomplete: Vec<u64> = (0..count)
-        .into_par_iter()
-        .filter(|&i| !layout.is_complete(i))
-        .collect();
-    if !incomplete.is_empty() {
-        bail!(
-            "{} samples listed in the manifests have missing or incomplete files (first: {}); \
-             rerun their shards",
-            incomplete.len(),
-            incomplete[0]
-        );
-    }
-    let out = dir.join(MANIFEST_FILE);
-    dgmn_io::write_atomic(&out, merged.as_bytes())?;
-    crate::note!(
-        "merged {} parts into {} ({count} samples)",
-        parts.len(),
-        out.display()
-    );
-    Ok(())
+    Ok(texts)
 }

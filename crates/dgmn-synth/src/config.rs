@@ -357,8 +357,7 @@ impl DatasetInfo {
                 "{dir} holds {sample_files} dataset files (sample images, manifests) but no \
                  dataset.toml, so nothing tells which settings made them (a rerun would keep \
                  them as if they were ours). \
-                 Restore {dir}/dataset.toml, or delete {dir}/sharp and {dir}/degraded (or use a \
-                 new --out) to start over"
+                 Restore {dir}/dataset.toml, or use a new --out directory"
             ))),
             None => Ok(Identity::New),
         }

@@ -27,8 +27,8 @@
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -41,6 +41,7 @@ use ndarray::{Array2, Axis};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::lock::{self, WriterLock};
 use super::{Args, Layout};
 use crate::exit::Interrupted;
 
@@ -199,7 +200,13 @@ pub(super) fn check_default_layout(out: &Path) -> Result<()> {
 }
 
 /// `dgmn synth` with `--sharp-dir` and/or `--format webdataset`.
-pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Result<()> {
+pub(super) fn run(
+    args: &Args,
+    out: &Path,
+    shard: Shard,
+    png: super::Png,
+    stop: &AtomicBool,
+) -> Result<()> {
     let webdataset = match args.format.as_str() {
         "png" => false,
         "webdataset" | "wds" => true,
@@ -261,36 +268,44 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
     // for the image or for memory are refused here).
     Gen::new(&source)?;
     let info = DatasetInfo::new(config, args.bit_depth);
-    let fresh = !out.join("dataset.toml").exists();
     let layout = Layout {
         root: out.to_path_buf(),
         size: info.config.size,
         bits: args.bit_depth,
     };
-    super::prepare_dataset(&layout, &info)?;
-    match read_layout(out)? {
-        Some(l) if l != layout_info => bail!(
-            "{} was generated with another layout ({} differs: format, shard size, crop or the \
-             source images); use a new --out directory or the same settings",
-            out.display(),
-            LAYOUT_FILE
-        ),
-        Some(_) => {}
-        None if !fresh => bail!(
-            "{} is a droplet PNG dataset (no {}); use a new --out directory",
-            out.display(),
-            LAYOUT_FILE
-        ),
-        None => dgmn_io::write_atomic(
-            out.join(LAYOUT_FILE),
-            toml::to_string(&layout_info)?.as_bytes(),
-        )?,
-    }
-    if webdataset {
-        for d in ["sharp", "degraded"] {
-            let _ = fs::remove_dir(out.join(d)); // created by prepare_dataset; only if empty
+    let role = super::role_of(shard, args.index);
+    let lock = WriterLock::acquire(out, role)?;
+    // Under the setup lock: whoever comes first writes dataset.toml and layout.toml, the
+    // others check them (never the half-made state of another shard's start).
+    lock::setup(out, role, || {
+        super::remove_stray_shared(out, &lock)?;
+        let existing = read_layout(out)?;
+        if existing.is_none() && out.join("dataset.toml").exists() {
+            bail!(
+                "{} is a droplet PNG dataset (no {}); use a new --out directory",
+                out.display(),
+                LAYOUT_FILE
+            );
         }
-    }
+        super::prepare_dataset(&layout, &info, !webdataset)?;
+        match existing {
+            Some(l) if l != layout_info => bail!(
+                "{} was generated with another layout ({} differs: format, shard size, crop or \
+                 the source images); use a new --out directory or the same settings",
+                out.display(),
+                LAYOUT_FILE
+            ),
+            Some(_) => {}
+            None => {
+                dgmn_io::write_atomic(
+                    out.join(LAYOUT_FILE),
+                    toml::to_string(&layout_info)?.as_bytes(),
+                )?;
+            }
+        }
+        Ok(())
+    })?;
+    let identity = super::dataset_identity(out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -299,12 +314,6 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
         src: &source,
         free: Mutex::new(Vec::new()),
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be installed in one process; ignore that case.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
     let t0 = Instant::now();
     let (owned, done, skipped): (Vec<u64>, u64, u64) = if webdataset {
         let n = args.shard_size;
@@ -314,13 +323,25 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
                 .filter(|t| t % u64::from(shard.m()) == u64::from(shard.k() - 1))
                 .collect(),
         };
-        remove_stray_tars(out, &tars)?;
+        layout.remove_stray_temporaries(role, &lock)?;
+        remove_stray_tars(out, &tars, &lock)?;
+        let header = source.header();
         let mut done = 0;
         let mut skipped = 0;
         let bar = super::progress_bar(tars.len() as u64, args.quiet || args.index.is_some());
         for &t in &tars {
             let range = t * n..((t + 1) * n).min(count);
-            if args.index.is_none() && tar_is_complete(&tar_path(out, t), range.clone(), &layout) {
+            let state = if args.index.is_none() {
+                check_tar(&tar_path(out, t), range.clone(), &layout, &|i| {
+                    Ok(row_json(&header, &source.row(i)?))
+                })
+            } else {
+                TarState::Missing
+            };
+            if let TarState::Damaged(why) = &state {
+                crate::note!("{}: {why}; writing it again", tar_path(out, t).display());
+            }
+            if state == TarState::Complete {
                 skipped += 1;
             } else {
                 if stop.load(Ordering::SeqCst) {
@@ -333,13 +354,28 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
                     ))
                     .into());
                 }
-                pool.install(|| write_tar(out, t, range.clone(), &source, &gens, png))
-                    .with_context(|| {
-                        format!(
+                let written =
+                    pool.install(|| write_tar(out, t, range.clone(), &source, &gens, png, stop));
+                match written {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        bar.finish_and_clear();
+                        return Err(Interrupted::new(format!(
+                            "{done} new tar shards written in this run ({} of {} complete; the \
+                             one being written was left out, its temporary removed); rerun the \
+                             same command to resume (complete shards are kept)",
+                            done + skipped,
+                            tars.len()
+                        ))
+                        .into());
+                    }
+                    Err(e) => {
+                        return Err(e.context(format!(
                             "{done} new tar shards were finished and are kept; rerun the same \
                              command to go on"
-                        )
-                    })?;
+                        )));
+                    }
+                }
                 done += 1;
             }
             bar.inc(1);
@@ -355,7 +391,7 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
             Some(i) => vec![i],
             None => shard.indices(count).collect(),
         };
-        layout.remove_stray_temporaries(shard, args.index)?;
+        layout.remove_stray_temporaries(role, &lock)?;
         let todo: Vec<u64> = if args.index.is_some() {
             wanted.clone()
         } else {
@@ -412,7 +448,8 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
         crate::outln!("{}", source.row(i)?)?;
         return Ok(());
     }
-    let mut text = source.header();
+    let mut text = super::part_preamble(shard, &identity);
+    text.push_str(&source.header());
     text.push('\n');
     for &i in &owned {
         text.push_str(&source.row(i)?);
@@ -424,6 +461,24 @@ pub(super) fn run(args: &Args, out: &Path, shard: Shard, png: super::Png) -> Res
         out.join(manifest::part_file_name(shard))
     };
     dgmn_io::write_atomic(&manifest_path, text.as_bytes())?;
+    let mut reported = vec![
+        out.join("dataset.toml"),
+        out.join(LAYOUT_FILE),
+        manifest_path.clone(),
+    ];
+    if webdataset {
+        let n = args.shard_size;
+        let mut tars: Vec<u64> = owned.iter().map(|i| i / n).collect();
+        tars.dedup();
+        reported.extend(tars.into_iter().map(|t| tar_path(out, t)));
+    } else {
+        reported.extend(
+            owned
+                .iter()
+                .flat_map(|&i| [layout.sharp(i), layout.degraded(i)]),
+        );
+    }
+    super::check_written(out, reported)?;
     let unit = if webdataset { "tar shards" } else { "samples" };
     crate::note!(
         "{} samples in {} ({done} {unit} written in {elapsed:.2} s, {skipped} already complete); \
@@ -464,52 +519,107 @@ fn member_names(range: std::ops::Range<u64>) -> Vec<String> {
         .collect()
 }
 
-/// Whether a tar shard exists, lists exactly the members of `range`, and
-/// every PNG in it passes the resume check (every chunk CRC, the dataset's
-/// size and bit depth).
-fn tar_is_complete(path: &Path, range: std::ops::Range<u64>, layout: &Layout) -> bool {
-    let check = || -> std::io::Result<bool> {
-        use std::io::Read;
-        let f = fs::File::open(path)?;
-        let mut ar = tar::Archive::new(std::io::BufReader::new(f));
-        let mut names = Vec::new();
-        let mut bytes = Vec::new();
-        for e in ar.entries()? {
-            let mut e = e?;
-            let name = e.path()?.to_string_lossy().into_owned();
-            if name.ends_with(".png") {
-                bytes.clear();
-                e.read_to_end(&mut bytes)?;
-                if dgmn_synth::verify::check_sample_png(&name, &bytes, layout.size, layout.bits)
-                    .is_err()
-                {
-                    return Ok(false);
-                }
-            }
-            names.push(name);
-        }
-        Ok(names == member_names(range.clone()))
-    };
-    check().unwrap_or(false)
+/// What a tar shard on disk is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum TarState {
+    /// No file.
+    Missing,
+    /// Every check passed: it is kept.
+    Complete,
+    /// The file is there but fails a check (which one): it is written again.
+    Damaged(String),
 }
 
-/// Remove temporaries of the tar shards this run owns (a killed run's).
-fn remove_stray_tars(out: &Path, tars: &[u64]) -> Result<()> {
-    for entry in fs::read_dir(out).with_context(|| format!("listing {}", out.display()))? {
-        let entry = entry?;
-        let name = entry.file_name();
-        let Some(name) = name.to_str() else { continue };
-        if !dgmn_io::is_temporary_name(name) {
-            continue;
+/// Check a tar shard: it lists exactly the members of `range` in order; every PNG passes the
+/// resume check (every chunk CRC, the dataset's size and bit depth); every JSON member is
+/// byte for byte the manifest row `json(i)` of its sample; every header's checksum is right
+/// (checked by `tar`); and the archive ends with its two zero blocks and nothing after them.
+fn check_tar(
+    path: &Path,
+    range: std::ops::Range<u64>,
+    layout: &Layout,
+    json: &dyn Fn(u64) -> Result<Vec<u8>>,
+) -> TarState {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = match fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return TarState::Missing,
+        Err(e) => return TarState::Damaged(format!("unreadable ({e})")),
+    };
+    let check = |f: &mut fs::File| -> Result<Option<String>> {
+        let len = f.metadata()?.len();
+        let expected = member_names(range.clone());
+        let mut ar = tar::Archive::new(std::io::BufReader::new(&mut *f));
+        let mut bytes = Vec::new();
+        let mut end = 0u64;
+        let mut n = 0usize;
+        for e in ar.entries()? {
+            let mut e = match e {
+                Ok(e) => e,
+                Err(e) => return Ok(Some(format!("a tar header is damaged ({e})"))),
+            };
+            let name = e.path()?.to_string_lossy().into_owned();
+            if expected.get(n) != Some(&name) {
+                return Ok(Some(format!(
+                    "member {} is {name:?}, {} expected",
+                    n + 1,
+                    expected
+                        .get(n)
+                        .map_or("none".to_string(), |x| format!("{x:?}"))
+                )));
+            }
+            n += 1;
+            end = e.raw_file_position() + e.size().div_ceil(512) * 512;
+            bytes.clear();
+            if let Err(err) = e.read_to_end(&mut bytes) {
+                return Ok(Some(format!("{name} is cut short ({err})")));
+            }
+            if name.ends_with(".png") {
+                if let Err(err) =
+                    dgmn_synth::verify::check_sample_png(&name, &bytes, layout.size, layout.bits)
+                {
+                    return Ok(Some(format!("{name} is damaged ({err})")));
+                }
+            } else {
+                let i: u64 = name.split('.').next().unwrap_or_default().parse()?;
+                if bytes != json(i)? {
+                    return Ok(Some(format!("{name} differs from its manifest row")));
+                }
+            }
         }
-        let ours = tars
-            .iter()
-            .any(|&t| name.starts_with(&format!(".{}.", tar_name(t))));
-        if ours {
-            fs::remove_file(entry.path())
-                .with_context(|| format!("cannot remove stray {}", entry.path().display()))?;
+        drop(ar);
+        if n != expected.len() {
+            return Ok(Some(format!(
+                "{n} of its {} members are there",
+                expected.len()
+            )));
         }
+        // The end-of-archive marker: two zero blocks, then the end of the file.
+        if len != end + 1024 {
+            return Ok(Some(format!(
+                "{} bytes after its last member where the end-of-archive blocks are 1024",
+                len.saturating_sub(end)
+            )));
+        }
+        let mut tail = [0u8; 1024];
+        f.seek(SeekFrom::Start(end))?;
+        f.read_exact(&mut tail)?;
+        if tail.iter().any(|&b| b != 0) {
+            return Ok(Some("its end-of-archive blocks are not zero".into()));
+        }
+        Ok(None)
+    };
+    match check(&mut f) {
+        Ok(None) => TarState::Complete,
+        Ok(Some(why)) => TarState::Damaged(why),
+        Err(e) => TarState::Damaged(format!("unreadable ({e:#})")),
     }
+}
+
+/// Remove temporaries of the tar shards this run owns (a killed or stopped run's).
+fn remove_stray_tars(out: &Path, tars: &[u64], lock: &WriterLock) -> Result<()> {
+    let names: std::collections::HashSet<String> = tars.iter().map(|&t| tar_name(t)).collect();
+    lock::remove_stray(out, lock.held(), |target| names.contains(target))?;
     Ok(())
 }
 
@@ -572,7 +682,8 @@ fn append(b: &mut tar::Builder<impl Write>, name: &str, data: &[u8]) -> std::io:
 /// One encoded sample: index, sharp PNG, degraded PNG, JSON row.
 type Encoded = (u64, Vec<u8>, Vec<u8>, Vec<u8>);
 
-/// Render the samples of `range` and write tar shard `t` atomically.
+/// Render the samples of `range` and write tar shard `t` atomically. Returns `false` when
+/// `stop` was set between two batches: the temporary is removed, the shard not written.
 fn write_tar(
     out: &Path,
     t: u64,
@@ -580,16 +691,20 @@ fn write_tar(
     source: &Source,
     gens: &Pool<'_>,
     png: super::Png,
-) -> Result<()> {
+    stop: &AtomicBool,
+) -> Result<bool> {
     let path = tar_path(out, t);
     let tmp = out.join(format!(".{}.{}-0.tmp", tar_name(t), std::process::id()));
     let header = source.header();
-    let result = (|| -> Result<()> {
+    let result = (|| -> Result<bool> {
         let f =
             fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
         let mut b = tar::Builder::new(BufWriter::new(f));
         let indices: Vec<u64> = range.collect();
         for chunk in indices.chunks(BATCH) {
+            if stop.load(Ordering::SeqCst) {
+                return Ok(false);
+            }
             let encoded: Vec<Encoded> = chunk
                 .par_iter()
                 .map(|&i| -> Result<_> {
@@ -613,94 +728,62 @@ fn write_tar(
         let f = w.into_inner().map_err(|e| e.into_error())?;
         f.sync_all()?;
         fs::rename(&tmp, &path).with_context(|| format!("cannot rename to {}", path.display()))?;
-        Ok(())
+        Ok(true)
     })();
-    if result.is_err() {
+    if !matches!(result, Ok(true)) {
         let _ = fs::remove_file(&tmp);
     }
     result.with_context(|| format!("writing {}", path.display()))
 }
 
-/// `dgmn synth --merge` of a dataset with a `layout.toml`.
-pub(super) fn merge(dir: &Path, info: &DatasetInfo) -> Result<bool> {
+/// The check of `dgmn synth --merge` for a dataset with a `layout.toml`: what is missing or
+/// incomplete (tar shards, or samples of a folder dataset), given the merged manifest; `None`
+/// for a droplet PNG dataset (no `layout.toml`: the parent module checks it).
+pub(super) fn merge_incomplete(
+    dir: &Path,
+    info: &DatasetInfo,
+    merged: &str,
+) -> Result<Option<Vec<String>>> {
     let Some(l) = read_layout(dir)? else {
-        return Ok(false);
+        return Ok(None);
     };
-    let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
-    for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
-        let entry = entry?;
-        if let Some(s) = entry
-            .file_name()
-            .to_str()
-            .and_then(manifest::parse_part_file_name)
-        {
-            parts.push((s, entry.path()));
-        }
-    }
-    if parts.is_empty() {
-        bail!(
-            "no manifest parts (manifest.part-K-of-M.csv) in {}",
-            dir.display()
-        );
-    }
-    parts.sort_by_key(|(s, _)| (s.m(), s.k()));
-    let m = parts[0].0.m();
-    if parts.iter().any(|(s, _)| s.m() != m) {
-        bail!(
-            "manifest parts of different shard counts in {}; remove the stale ones",
-            dir.display()
-        );
-    }
-    let missing: Vec<String> = (1..=m)
-        .filter(|k| !parts.iter().any(|(s, _)| s.k() == *k))
-        .map(|k| format!("{k}/{m}"))
-        .collect();
-    if !missing.is_empty() {
-        bail!(
-            "shards {} have not written their manifest parts yet",
-            missing.join(", ")
-        );
-    }
-    let mut texts = Vec::new();
-    for (_, p) in &parts {
-        texts.push((
-            p.display().to_string(),
-            fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
-        ));
-    }
     let count = info.config.count;
-    let merged = manifest::merge_parts(&texts, count)?;
     let layout = Layout {
         root: dir.to_path_buf(),
         size: info.config.size,
         bits: info.bit_depth,
     };
-    let incomplete: Vec<String> = match l.shard_size {
-        Some(n) => (0..count.div_ceil(n))
-            .filter(|&t| {
-                !tar_is_complete(&tar_path(dir, t), t * n..((t + 1) * n).min(count), &layout)
-            })
-            .map(tar_name)
-            .collect(),
+    Ok(Some(match l.shard_size {
+        Some(n) => {
+            // The JSON members must be the merged manifest's rows.
+            let mut lines = merged.lines();
+            let header = lines.next().unwrap_or_default();
+            let rows: Vec<&str> = lines.collect();
+            let json = |i: u64| -> Result<Vec<u8>> {
+                let row = rows
+                    .get(i as usize)
+                    .with_context(|| format!("sample {i} has no manifest row"))?;
+                Ok(row_json(header, row))
+            };
+            (0..count.div_ceil(n))
+                .filter_map(|t| {
+                    match check_tar(
+                        &tar_path(dir, t),
+                        t * n..((t + 1) * n).min(count),
+                        &layout,
+                        &json,
+                    ) {
+                        TarState::Complete => None,
+                        TarState::Missing => Some(format!("{} (missing)", tar_name(t))),
+                        TarState::Damaged(why) => Some(format!("{} ({why})", tar_name(t))),
+                    }
+                })
+                .collect()
+        }
         None => (0..count)
             .into_par_iter()
             .filter(|&i| !layout.is_complete(i))
             .map(|i| format!("sample {i}"))
             .collect(),
-    };
-    if !incomplete.is_empty() {
-        bail!(
-            "{} missing or incomplete (first: {}); rerun their shards",
-            incomplete.len(),
-            incomplete[0]
-        );
-    }
-    let out = dir.join(MANIFEST_FILE);
-    dgmn_io::write_atomic(&out, merged.as_bytes())?;
-    crate::note!(
-        "merged {} parts into {} ({count} samples)",
-        parts.len(),
-        out.display()
-    );
-    Ok(true)
+    }))
 }

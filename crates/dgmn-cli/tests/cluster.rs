@@ -68,7 +68,7 @@ fn err(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Every file under `dir` (relative path → bytes), manifest parts left out.
+/// Every file under `dir` (relative path → bytes), manifest parts and lock files left out.
 fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -80,7 +80,8 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
                 continue;
             }
             let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            if !rel.starts_with("manifest.part-") {
+            // Lock files hold no data (a one-machine run and shards leave different ones).
+            if !rel.starts_with("manifest.part-") && !rel.starts_with(".lock") {
                 out.insert(rel, fs::read(&p).unwrap());
             }
         }

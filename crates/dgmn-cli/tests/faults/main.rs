@@ -6,7 +6,8 @@
 //! must exit below 100 (no panic, no abort), never print "panicked", and
 //! name the bad input in its message; closed pipes end quietly with 0.
 //!
-//! Exit codes checked: 0 done, 1 error, 2 usage, 130 interrupted.
+//! Exit codes checked: 0 done, 1 error, 2 usage, 130 interrupted (143 and 129 for
+//! `SIGTERM`/`SIGHUP` in `tests/writers.rs`).
 
 mod common;
 mod compare;

@@ -263,7 +263,7 @@ fn synth_resume_after_damage_kill_interrupt_and_full_disk() {
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     let written: usize = err
-        .split("interrupted: ")
+        .split("interrupted by SIGINT: ")
         .nth(1)
         .and_then(|s| s.split_whitespace().next())
         .and_then(|n| n.parse().ok())

@@ -176,60 +176,69 @@ fn recorded_seed(dir: &Path) -> u64 {
 
 #[test]
 fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
-    const N: u64 = 300;
+    // Small and repeated: without the locks both runs succeeded in about a third of the
+    // races on a 2-core machine, so twelve races catch it most of the time.
+    const N: u64 = 30;
     let tmp = tempfile::tempdir().unwrap();
     let p = params_file(tmp.path());
-    let out = tmp.path().join("ds");
-    let children: Vec<Child> = [7u64, 8]
+    let fresh: Vec<BTreeMap<String, Vec<u8>>> = [7u64, 8]
         .iter()
         .map(|&seed| {
-            synth_cmd(&p, &out, seed, N, &["--threads", "1"])
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
+            let d = tmp.path().join(format!("fresh-{seed}"));
+            ok(&run(synth_cmd(&p, &d, seed, N, &[])));
+            files(&d)
         })
         .collect();
-    let outputs: Vec<Output> = children
-        .into_iter()
-        .map(|c| c.wait_with_output().unwrap())
-        .collect();
-    let codes: Vec<i32> = outputs.iter().map(code).collect();
-    let winners: Vec<usize> = (0..2).filter(|&i| codes[i] == 0).collect();
-    assert_eq!(
-        winners.len(),
-        1,
-        "exactly one run may succeed: exits {codes:?}\n{}\n{}",
-        stderr(&outputs[0]),
-        stderr(&outputs[1])
-    );
-    let loser = &outputs[1 - winners[0]];
-    let e = stderr(loser);
-    assert_eq!(code(loser), 1, "{e}");
-    assert!(
-        e.contains("another `dgmn synth` is writing") || e.contains("other settings"),
-        "{e}"
-    );
-    assert!(e.contains(&out.display().to_string()), "{e}");
-    // The dataset is the winner's alone, as dataset.toml says: a fresh run of the recorded
-    // seed gives the same files.
-    let seed = recorded_seed(&out);
-    assert_eq!(seed, [7, 8][winners[0]]);
-    let fresh = tmp.path().join("fresh");
-    ok(&run(synth_cmd(&p, &fresh, seed, N, &[])));
-    assert!(
-        files(&out) == files(&fresh),
-        "files differ from seed {seed}'s"
-    );
-    // The loser's settings stay refused after the race; the winner's rerun is complete.
-    let other = [7, 8][1 - winners[0]];
-    fails(
-        &run(synth_cmd(&p, &out, other, N, &[])),
-        1,
-        "other settings",
-    );
-    let e = ok(&run(synth_cmd(&p, &out, seed, N, &[])));
-    assert!(e.contains(&format!("{N} of {N}")), "{e}");
+    for round in 0..12 {
+        let out = tmp.path().join(format!("ds-{round}"));
+        let children: Vec<Child> = [7u64, 8]
+            .iter()
+            .map(|&seed| {
+                synth_cmd(&p, &out, seed, N, &["--threads", "1"])
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        let outputs: Vec<Output> = children
+            .into_iter()
+            .map(|c| c.wait_with_output().unwrap())
+            .collect();
+        let codes: Vec<i32> = outputs.iter().map(code).collect();
+        let winners: Vec<usize> = (0..2).filter(|&i| codes[i] == 0).collect();
+        assert_eq!(
+            winners.len(),
+            1,
+            "round {round}: exactly one run may succeed: exits {codes:?}\n{}\n{}",
+            stderr(&outputs[0]),
+            stderr(&outputs[1])
+        );
+        let w = winners[0];
+        let loser = &outputs[1 - w];
+        let e = stderr(loser);
+        assert_eq!(code(loser), 1, "{e}");
+        assert!(
+            e.contains("another `dgmn synth` is writing") || e.contains("other settings"),
+            "{e}"
+        );
+        assert!(e.contains(&out.display().to_string()), "{e}");
+        // The dataset is the winner's alone, as dataset.toml says.
+        let seed = recorded_seed(&out);
+        assert_eq!(seed, [7, 8][w], "round {round}");
+        assert!(
+            files(&out) == fresh[w],
+            "round {round}: files differ from seed {seed}'s"
+        );
+        // The loser's settings stay refused; the winner's rerun finds it complete.
+        fails(
+            &run(synth_cmd(&p, &out, [7, 8][1 - w], N, &[])),
+            1,
+            "other settings",
+        );
+        let e = ok(&run(synth_cmd(&p, &out, seed, N, &[])));
+        assert!(e.contains(&format!("{N} of {N}")), "{e}");
+    }
 }
 
 #[test]

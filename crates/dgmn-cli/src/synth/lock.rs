@@ -165,10 +165,8 @@ impl WriterLock {
 /// refused here.
 pub(super) fn setup<T>(dir: &Path, role: Role, f: impl FnOnce() -> Result<T>) -> Result<T> {
     let mut lock = RwLock::new(open_lock_file(&dir.join(SETUP_LOCK))?);
-    let _guard = match lock.write() {
-        Ok(g) => Some(g),
-        Err(_) => None, // cannot lock here: warned by `WriterLock::acquire`
-    };
+    // Where the file system cannot lock, `WriterLock::acquire` has warned.
+    let _guard = lock.write().ok();
     if let Role::Shard(s) = role {
         check_other_splits(dir, s)?;
     }

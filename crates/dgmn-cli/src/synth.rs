@@ -286,6 +286,7 @@ pub fn run(args: Args) -> Result<()> {
     }
 
     if let Some(i) = single {
+        check_written(&out, [layout.sharp(i), layout.degraded(i)])?;
         let plan = planner.plan(i)?;
         crate::outln!("{}", planner.manifest_header())?;
         crate::outln!("{}", planner.manifest_row(&plan))?;

@@ -444,6 +444,12 @@ pub(super) fn run(
     let elapsed = t0.elapsed().as_secs_f64();
 
     if let Some(i) = args.index {
+        let written = if webdataset {
+            vec![tar_path(out, i / args.shard_size)]
+        } else {
+            vec![layout.sharp(i), layout.degraded(i)]
+        };
+        super::check_written(out, written)?;
         crate::outln!("{}", source.header())?;
         crate::outln!("{}", source.row(i)?)?;
         return Ok(());

@@ -11,8 +11,16 @@
 //! sharp/000123.png             the ideal image of sample 123
 //! degraded/000123.png          its DGMN degradation
 //! manifest.csv                 one row per sample (whole runs, or after --merge)
-//! manifest.part-K-of-M.csv     the rows of shard K of M
+//! manifest.part-K-of-M.csv     the rows of shard K of M, after a `# dgmn-synth dataset ID` line
+//! .lock, .lock-shard-K-of-M    one writer per dataset or shard (`lock`), no data
 //! ```
+//!
+//! Writers: a whole run, `--index` and `--merge` hold `.lock` exclusively, a shard holds it
+//! shared and its `.lock-shard-K-of-M` exclusively; a second writer is refused at once.
+//! `dataset.toml`, `layout.toml` and the folders are created or checked under `.lock-setup`,
+//! so shards may start together in any order. Before reporting success a run checks that the
+//! files it reports exist. A manifest part carries the dataset's identity (a hash of
+//! `dataset.toml` and `layout.toml`); `--merge` refuses a part of another dataset.
 //!
 //! Identity: a rerun checks `dataset.toml` against its settings and
 //! refuses other settings; samples without a `dataset.toml` are refused
@@ -24,7 +32,8 @@
 //! and bit depth. Files are written by `dgmn_io::write_atomic` (a hidden
 //! `.<name>.<pid>-<n>.tmp` in the same directory, then a rename), so a killed
 //! job leaves at most stray temporaries, which a rerun of the shard that owns
-//! them removes. Manifest rows are rebuilt from the deterministic
+//! them removes (its locks keep every live writer of them away). `SIGINT`, `SIGTERM` and
+//! `SIGHUP` stop the run after the samples being written (`crate::signals`). Manifest rows are rebuilt from the deterministic
 //! plan, never accumulated, so a resumed run writes the same manifest as an
 //! uninterrupted one.
 

@@ -14,15 +14,17 @@
 //! `NNNNNN.degraded.png` and `NNNNNN.json` (the manifest row as an object),
 //! in index order, with fixed headers (mode 0644, mtime 0, uid/gid 0), so
 //! the bytes depend only on the samples. Each shard is written to a hidden
-//! temporary and renamed when whole; on a rerun a shard whose member list is
-//! complete is kept, any other is redone. With `--shard K/M` machine `K`
+//! temporary and renamed when whole; on a rerun a shard is kept only if its member list,
+//! every header checksum, every PNG's chunk CRCs, every JSON member (byte for byte its
+//! regenerated manifest row) and its end-of-archive blocks (and nothing after them) check
+//! out; any other is redone, and the run says which check failed. With `--shard K/M` machine `K`
 //! writes the tar shards `t` with `t mod M = K − 1`.
 //!
 //! Resume and interruption follow the parent module's rules: a kept PNG
 //! passes `dgmn_synth::verify::check_sample_png` (every chunk CRC), a kept
-//! tar shard lists exactly its members and every PNG in it passes the same
-//! check; Ctrl-C stops taking new samples (or tar shards), exits 130 and says
-//! how many were finished.
+//! tar shard passes the checks above; Ctrl-C, `SIGTERM` and `SIGHUP` stop taking new samples
+//! (a tar shard being written is dropped between two batches and its temporary removed),
+//! exit 128 + the signal and say how many were finished.
 
 use std::fs;
 use std::io::{BufWriter, Write};

@@ -280,6 +280,9 @@ pub(crate) fn check_out_dir(dir: &Path) -> Result<()> {
 
 /// Run `dgmn fit`.
 pub fn run(args: Args) -> Result<()> {
+    // Ctrl-C, SIGTERM, SIGHUP → stop after the current iteration, keep the best. Installed
+    // first, so a signal during the preparation stops the fit at its first iteration.
+    let stop = crate::signals::stop_flag();
     let settings = settings(&args)?;
     let photo = dgmn_io::read_photo(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
@@ -306,8 +309,6 @@ pub fn run(args: Args) -> Result<()> {
     let passes = dgmn_fit::job::passes(&prep);
     let label = score_label(&settings.metric);
 
-    // Ctrl-C → stop after the current iteration, keep the best.
-    let stop = crate::signals::stop_flag();
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -54,3 +54,37 @@ fn fit_fault_corpus() {
         fault_code(&r, "No space left", Some(1));
     }
 }
+
+/// `SIGTERM` and `SIGHUP` stop a fit like Ctrl-C: the best result so far is written, the
+/// exit code is 128 + the signal (143, 129), the message says how far it got.
+#[test]
+fn fit_stops_on_sigterm_and_sighup() {
+    let tmp = tempfile::tempdir().unwrap();
+    let real = good_png(tmp.path(), "real.png", 64);
+    for (sig, code) in [("TERM", 143), ("HUP", 129), ("INT", 130)] {
+        let out = tmp.path().join(format!("fit-{sig}"));
+        let child = dgmn()
+            .args(["fit", "--quiet", "--iters", "1000000", "--real"])
+            .arg(&real)
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let st = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(code), "SIG{sig}: {err}");
+        assert!(err.contains("interrupted after"), "{err}");
+        assert!(
+            out.join("params.toml").is_file(),
+            "SIG{sig}: no result written"
+        );
+    }
+}

@@ -17,8 +17,7 @@ use dgmn_fit::{FitInput, FitSettings, NoiseSetting, RangesName, RangesSetting, s
 use dgmn_optim::{Control, IterationInfo};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 
 /// Arguments of `dgmn fit`.
 #[derive(Debug, clap::Args)]
@@ -250,6 +249,9 @@ pub(crate) fn check_out_dir(dir: &Path) -> Result<()> {
 
 /// Run `dgmn fit`.
 pub fn run(args: Args) -> Result<()> {
+    // Ctrl-C, SIGTERM, SIGHUP → stop after the current iteration, keep the best. Installed
+    // first, so a signal during the preparation stops the fit at its first iteration.
+    let stop = crate::signals::stop_flag();
     let settings = settings(&args)?;
     let photo = dgmn_io::read_photo(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
@@ -276,12 +278,6 @@ pub fn run(args: Args) -> Result<()> {
     let passes = dgmn_fit::job::passes(&prep);
     let label = score_label(&settings.metric);
 
-    // Ctrl-C → stop after the current iteration, keep the best.
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

@@ -104,7 +104,7 @@ impl ParamArgs {
 }
 
 fn load_params_file(path: &Path) -> anyhow::Result<ParamsFile> {
-    let text = std::fs::read_to_string(path)
+    let text = dgmn_io::read_text(path)
         .with_context(|| format!("cannot read parameter file {}", path.display()))?;
     ParamsFile::from_toml_str(&text).with_context(|| format!("parameter file {}", path.display()))
 }

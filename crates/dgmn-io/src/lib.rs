@@ -22,6 +22,11 @@
 //!   (droplet photographs are opaque).
 //! * **`.npy`**: 2-D `float32` or `float64` arrays (C or Fortran order), values taken as they
 //!   are (no scaling, no clamping); NaN or ±inf are rejected with the position of the first one.
+//! * **Float values** beyond ±[`MAX_ABS_VALUE`] (1e6), in a float TIFF or a `.npy`, are refused
+//!   like non-finite ones: finite, but every sum of squares over such an image overflows.
+//! * **Files, not devices**: a directory, a device (`/dev/zero`) or a socket is refused before
+//!   anything is read; a file (or pipe) is read up to [`MAX_FILE_BYTES`] (1 GiB; text files
+//!   [`read_text`]: [`MAX_TEXT_BYTES`], 16 MiB), and a longer one is refused naming the cap.
 //!
 //! # Writing
 //! * [`write_gray`] dispatches on the extension: `.png` and `.tif`/`.tiff` are quantised to 8 or
@@ -45,8 +50,8 @@ mod write;
 
 pub use jpeg::{ZIGZAG, jpeg_luma_table};
 pub use read::{
-    FitDirFiles, Photo, PngHeader, check_png, decode_gray, image_size, list_images, read_fit_dir,
-    read_gray, read_npy_f64, read_photo, read_planes,
+    FitDirFiles, Photo, PngHeader, check_png, check_values, decode_gray, image_size, list_images,
+    read_capped, read_fit_dir, read_gray, read_npy_f64, read_photo, read_planes, read_text,
 };
 pub use write::{
     AtomicFile, encode_png, encode_png_into, encode_png_with, encode_rgb_png, encode_tiff,
@@ -56,6 +61,21 @@ pub use write::{
 /// The most memory a decoded image may take (512 MiB, the `image` crate's default; about
 /// 16k × 16k 16-bit gray pixels).
 pub const MAX_DECODE_BYTES: u64 = 512 << 20;
+
+/// The most bytes an image or array file may have (1 GiB, twice [`MAX_DECODE_BYTES`]: room
+/// for a `float64` `.npy` at the decoding limit). Reading stops there, so an unbounded input
+/// (a pipe that never ends) cannot take the memory.
+pub const MAX_FILE_BYTES: u64 = 2 * MAX_DECODE_BYTES;
+
+/// The most bytes a text file (a TOML configuration, parameter or range file) may have:
+/// 16 MiB, far above any real one (they are a few hundred bytes to a few MiB).
+pub const MAX_TEXT_BYTES: u64 = 16 << 20;
+
+/// The largest magnitude a float sample may have (`1e6`). Images are gray values in `[0, 1]`;
+/// floats are taken as they are, but beyond this their squares and sums over an image lose
+/// all precision or overflow (a float TIFF at `3e38` made every metric NaN), so such a file is
+/// refused with the position of the first such value.
+pub const MAX_ABS_VALUE: f64 = 1e6;
 
 /// Luma weights (R, G, B) used to convert colour images to gray: Rec. 709 / sRGB primaries,
 /// applied to the stored (gamma-encoded) values.
@@ -204,6 +224,34 @@ pub enum IoError {
         /// The value.
         value: f64,
     },
+    /// A finite value beyond [`MAX_ABS_VALUE`].
+    #[error("{}: value {value:.3e} at [{row}, {col}] is outside the accepted range ±{:e} (images are gray values in [0, 1]; rescale the data)", path.display(), MAX_ABS_VALUE)]
+    OutOfRange {
+        /// The file (`<memory>` for in-memory data).
+        path: PathBuf,
+        /// Row of the first such value.
+        row: usize,
+        /// Column of the first such value.
+        col: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The path is a directory, a device or a socket, not a file that can be read.
+    #[error("{}: is {what}, not a regular file", path.display())]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is ("a directory", "a device or socket").
+        what: &'static str,
+    },
+    /// The file has more bytes than the cap for its kind.
+    #[error("{}: larger than the limit of {} for this kind of file (reading stopped there)", path.display(), human_bytes(*limit))]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The cap in bytes ([`MAX_FILE_BYTES`], [`MAX_TEXT_BYTES`]).
+        limit: u64,
+    },
     /// Encoding failed, or the arguments of an encoder do not fit together.
     #[error("{}: cannot encode: {detail}", path.display())]
     Encode {
@@ -212,6 +260,17 @@ pub enum IoError {
         /// What went wrong.
         detail: String,
     },
+}
+
+/// `bytes` as `1 GiB`, `16 MiB` or `512 bytes`, for messages.
+pub(crate) fn human_bytes(bytes: u64) -> String {
+    if bytes >= 1 << 30 && bytes % (1 << 30) == 0 {
+        format!("{} GiB", bytes >> 30)
+    } else if bytes >= 1 << 20 && bytes % (1 << 20) == 0 {
+        format!("{} MiB", bytes >> 20)
+    } else {
+        format!("{bytes} bytes")
+    }
 }
 
 pub(crate) fn memory_path() -> PathBuf {

@@ -8,7 +8,10 @@ use image::{DynamicImage, ImageError, ImageFormat};
 use ndarray::{Array2, Array3, ArrayD, Axis, Ix2};
 use ndarray_npy::{ReadNpyError, ReadNpyExt};
 
-use crate::{FileKind, IoError, LUMA_WEIGHTS, MAX_DECODE_BYTES, io_err};
+use crate::{
+    FileKind, IoError, LUMA_WEIGHTS, MAX_ABS_VALUE, MAX_DECODE_BYTES, MAX_FILE_BYTES,
+    MAX_TEXT_BYTES, io_err,
+};
 
 /// Read an image or a 2-D float array as gray values (see the crate docs for the rules).
 ///
@@ -18,6 +21,7 @@ use crate::{FileKind, IoError, LUMA_WEIGHTS, MAX_DECODE_BYTES, io_err};
 /// [`IoError::NonFinite`], [`IoError::Io`].
 pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let path = path.as_ref();
+    check_file(path)?;
     let kind = FileKind::from_path(path)?;
     decode_gray(path, &read_bytes(path)?, kind)
 }
@@ -38,6 +42,7 @@ pub struct Photo {
 /// As [`read_gray`].
 pub fn read_photo(path: impl AsRef<Path>) -> Result<Photo, IoError> {
     let path = path.as_ref();
+    check_file(path)?;
     let kind = FileKind::from_path(path)?;
     let bytes = read_bytes(path)?;
     let image = decode_gray(path, &bytes, kind)?;
@@ -48,9 +53,76 @@ pub fn read_photo(path: impl AsRef<Path>) -> Result<Photo, IoError> {
     Ok(Photo { image, jpeg_table })
 }
 
-/// The bytes of `path`; an empty file is [`IoError::Corrupt`].
+/// Refuse a directory, a device or a socket ([`IoError::NotAFile`]) before its extension or
+/// content is looked at; a regular file or a pipe passes. A missing path is
+/// [`IoError::NotFound`].
+fn check_file(path: &Path) -> Result<(), IoError> {
+    let meta = fs::metadata(path).map_err(|e| io_err(path, e))?;
+    let ft = meta.file_type();
+    if ft.is_file() {
+        return Ok(());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_fifo() {
+            return Ok(());
+        }
+    }
+    Err(IoError::NotAFile {
+        path: path.to_path_buf(),
+        what: if ft.is_dir() {
+            "a directory"
+        } else {
+            "a device or socket"
+        },
+    })
+}
+
+/// The bytes of `path`, at most `limit` of them: a directory, a device or a socket is
+/// [`IoError::NotAFile`] (nothing is read), a longer file or pipe [`IoError::TooLarge`]
+/// (reading stops at `limit + 1` bytes).
+///
+/// # Errors
+/// Those above, [`IoError::NotFound`], [`IoError::Io`].
+pub fn read_capped(path: impl AsRef<Path>, limit: u64) -> Result<Vec<u8>, IoError> {
+    use std::io::Read;
+    let path = path.as_ref();
+    check_file(path)?;
+    let file = fs::File::open(path).map_err(|e| io_err(path, e))?;
+    let hint = file.metadata().map(|m| m.len()).unwrap_or(0).min(limit);
+    let mut bytes = Vec::with_capacity(hint as usize + 1);
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_err(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(IoError::TooLarge {
+            path: path.to_path_buf(),
+            limit,
+        });
+    }
+    Ok(bytes)
+}
+
+/// A text file (a TOML configuration, parameter or range file) of at most
+/// [`MAX_TEXT_BYTES`], as [`read_capped`] reads it; text that is not UTF-8 is
+/// [`IoError::Corrupt`].
+///
+/// # Errors
+/// As [`read_capped`], and [`IoError::Corrupt`].
+pub fn read_text(path: impl AsRef<Path>) -> Result<String, IoError> {
+    let path = path.as_ref();
+    let bytes = read_capped(path, MAX_TEXT_BYTES)?;
+    String::from_utf8(bytes).map_err(|e| IoError::Corrupt {
+        path: path.to_path_buf(),
+        detail: format!("not UTF-8 text ({e})"),
+    })
+}
+
+/// The bytes of `path` ([`read_capped`] at [`MAX_FILE_BYTES`]); an empty file is
+/// [`IoError::Corrupt`].
 fn read_bytes(path: &Path) -> Result<Vec<u8>, IoError> {
-    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    let bytes = read_capped(path, MAX_FILE_BYTES)?;
     if bytes.is_empty() {
         return Err(IoError::Corrupt {
             path: path.to_path_buf(),
@@ -83,7 +155,7 @@ pub fn decode_gray(
         None => decode_npy_f32(path, bytes)?,
     };
     check_nonempty(path, img.dim())?;
-    check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
+    check_values(path, img.iter().map(|&v| v as f64), img.ncols())?;
     Ok(img)
 }
 
@@ -96,6 +168,7 @@ pub fn decode_gray(
 /// As [`read_gray`].
 pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
     let path = path.as_ref();
+    check_file(path)?;
     let kind = FileKind::from_path(path)?;
     let bytes = read_bytes(path)?;
     let Some(format) = image_format(kind) else {
@@ -108,13 +181,13 @@ pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
     if format == ImageFormat::Tiff
         && let Some(img) = decode_tiff_direct(path, &bytes)?
     {
-        check_finite(path, img.iter().map(|&v| v as f64), img.ncols())?;
+        check_values(path, img.iter().map(|&v| v as f64), img.ncols())?;
         return Ok(img.insert_axis(Axis(0)));
     }
     let dynimg =
         image::load_from_memory_with_format(&bytes, format).map_err(|e| image_err(path, e))?;
     let planes = dynamic_to_planes(path, dynimg)?;
-    check_finite(
+    check_values(
         path,
         planes.iter().map(|&v| v as f64),
         planes.len_of(Axis(2)) * planes.len_of(Axis(0)),
@@ -191,7 +264,7 @@ pub fn list_images(dir: impl AsRef<Path>) -> Result<Vec<PathBuf>, IoError> {
 /// [`crate::write_npy_f64`]). Values are taken as they are; NaN/inf are rejected.
 pub fn read_npy_f64(path: impl AsRef<Path>) -> Result<Array2<f64>, IoError> {
     let path = path.as_ref();
-    let bytes = fs::read(path).map_err(|e| io_err(path, e))?;
+    let bytes = read_capped(path, MAX_FILE_BYTES)?;
     check_npy_size(path, &bytes)?;
     let arr = match ArrayD::<f64>::read_npy(&bytes[..]) {
         Ok(a) => a,
@@ -202,7 +275,7 @@ pub fn read_npy_f64(path: impl AsRef<Path>) -> Result<Array2<f64>, IoError> {
     };
     let arr = into_2d(path, arr)?;
     check_nonempty(path, arr.dim())?;
-    check_finite(path, arr.iter().copied(), arr.ncols())?;
+    check_values(path, arr.iter().copied(), arr.ncols())?;
     Ok(arr)
 }
 
@@ -229,6 +302,44 @@ pub(crate) fn check_finite(
                 row: i / ncols.max(1),
                 col: i % ncols.max(1),
                 value: v,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Check sample values (row-major, `ncols` per row): the first NaN or ±inf is
+/// [`IoError::NonFinite`], the first finite value beyond ±[`MAX_ABS_VALUE`]
+/// [`IoError::OutOfRange`], each with its position. `path` names the data in the message
+/// (`<memory>`, an argument's name).
+///
+/// # Errors
+/// Those above.
+pub fn check_values(
+    path: impl AsRef<Path>,
+    values: impl Iterator<Item = f64>,
+    ncols: usize,
+) -> Result<(), IoError> {
+    let path = path.as_ref();
+    for (i, v) in values.enumerate() {
+        // One comparison per value on the fast path: NaN fails `<=`.
+        if !(v.abs() <= MAX_ABS_VALUE) {
+            let (row, col) = (i / ncols.max(1), i % ncols.max(1));
+            let path = path.to_path_buf();
+            return Err(if v.is_finite() {
+                IoError::OutOfRange {
+                    path,
+                    row,
+                    col,
+                    value: v,
+                }
+            } else {
+                IoError::NonFinite {
+                    path,
+                    row,
+                    col,
+                    value: v,
+                }
             });
         }
     }
@@ -651,7 +762,7 @@ fn decode_npy_f32(path: &Path, bytes: &[u8]) -> Result<Array2<f32>, IoError> {
             let a64 = ArrayD::<f64>::read_npy(bytes).map_err(|e| npy_err(path, e))?;
             let a64 = into_2d(path, a64)?;
             check_nonempty(path, a64.dim())?;
-            check_finite(path, a64.iter().copied(), a64.ncols())?;
+            check_values(path, a64.iter().copied(), a64.ncols())?;
             if let Some((i, v)) = a64
                 .iter()
                 .enumerate()
@@ -775,7 +886,7 @@ pub fn read_fit_dir(dir: impl AsRef<Path>) -> Result<FitDirFiles, IoError> {
     }
     let text = |name: &str| -> Result<String, IoError> {
         let p = dir.join(name);
-        fs::read_to_string(&p).map_err(|e| match io_err(&p, e) {
+        read_text(&p).map_err(|e| match e {
             IoError::NotFound { path } => IoError::Corrupt {
                 path,
                 detail: "missing: is this directory the --out of `dgmn fit`?".into(),

@@ -363,16 +363,5 @@ pub fn ranges_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ParamRanges> {
 
 /// Read a text file with `dgmn-io`'s error rules.
 pub fn read_text(path: &std::path::Path) -> PyResult<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        io_err(if e.kind() == std::io::ErrorKind::NotFound {
-            dgmn_io::IoError::NotFound {
-                path: path.to_path_buf(),
-            }
-        } else {
-            dgmn_io::IoError::Io {
-                path: path.to_path_buf(),
-                source: e,
-            }
-        })
-    })
+    dgmn_io::read_text(path).map_err(io_err)
 }

@@ -14,7 +14,7 @@ use crate::SynthError;
 /// a file of another format (saying how to rebuild it), an invalid model.
 pub fn load_camera(dir: &Path) -> Result<CameraModel, SynthError> {
     let path = dir.join("camera.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = dgmn_io::read_text(&path).map_err(|e| {
         SynthError::Settings(format!(
             "cannot read {}: {e} (is {} the --out of `dgmn camera`?)",
             path.display(),

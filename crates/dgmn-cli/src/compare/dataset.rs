@@ -92,7 +92,7 @@ pub fn run(args: &Args) -> Result<()> {
     let samples_dir = dataset_dir(&args.synthetic);
     let mut samples = Folder::list(&samples_dir, "dataset")?;
     if let Some(g) = &args.groups {
-        let text = std::fs::read_to_string(g)
+        let text = dgmn_io::read_text(g)
             .with_context(|| format!("cannot read the groups file {}", g.display()))?;
         let map = parse_groups(&text).with_context(|| format!("{}", g.display()))?;
         // A photo is covered when it is listed, or when it is a group itself (a frame named as

@@ -54,5 +54,5 @@ pub use fft::{
 pub use kernel::{Kernel, KernelMoments, moments_of};
 pub use motion::{
     MotionModel, fill_motion, max_motion_kernel_extent, max_motion_kernel_size, motion_kernel,
-    motion_kernel_extent, motion_kernel_size, round_to_odd,
+    motion_kernel_extent, motion_kernel_size, reduce_degrees, round_to_odd,
 };

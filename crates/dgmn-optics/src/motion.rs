@@ -96,6 +96,18 @@ fn check_motion_args(kv: f64, theta_deg: f64) -> Result<()> {
     Ok(())
 }
 
+/// `theta_deg` reduced exactly into `[0°, 360°)` when it lies outside `(−360°, 360°)`
+/// (`rem_euclid` of finite floats is exact: `1e20` becomes exactly `280`, so
+/// `theta = 1e20` draws the same kernel as `theta = 280`); angles inside are kept as they
+/// are, so their kernels do not change by a bit.
+pub fn reduce_degrees(theta_deg: f64) -> f64 {
+    if theta_deg.abs() < 360.0 {
+        theta_deg
+    } else {
+        theta_deg.rem_euclid(360.0)
+    }
+}
+
 /// `kv` rounded to the nearest odd integer (at least 1).
 pub fn round_to_odd(kv: f64) -> usize {
     let n = kv.round().max(1.0) as usize;
@@ -110,7 +122,7 @@ pub fn motion_kernel_size(kv: f64, theta_deg: f64, model: MotionModel) -> Result
     check_motion_args(kv, theta_deg)?;
     Ok(match model {
         MotionModel::Line => {
-            let t = theta_deg.to_radians();
+            let t = reduce_degrees(theta_deg).to_radians();
             band(0.5 * kv * t.cos().abs().max(t.sin().abs()))
         }
         MotionModel::Literal => round_to_odd(kv),
@@ -143,7 +155,7 @@ pub fn motion_kernel_extent(kv: f64, theta_deg: f64, model: MotionModel) -> Resu
     let n = motion_kernel_size(kv, theta_deg, model)?;
     Ok(match model {
         MotionModel::Line => {
-            let t = theta_deg.to_radians();
+            let t = reduce_degrees(theta_deg).to_radians();
             (
                 band(0.5 * kv * t.sin().abs()).min(n),
                 band(0.5 * kv * t.cos().abs()).min(n),
@@ -240,7 +252,7 @@ pub fn fill_motion(
         });
     }
     out.fill(0.0);
-    let t = theta_deg.to_radians();
+    let t = reduce_degrees(theta_deg).to_radians();
     let (dx, dy) = (t.cos(), t.sin());
     let h = (n / 2) as f64;
     match model {

@@ -360,3 +360,23 @@ fn motion_band_holds_the_line_and_the_plan_holds_every_band() {
     assert!(max_motion_kernel_extent(10.0, [f64::NAN, 80.0], MotionModel::Line).is_err());
     assert!(max_motion_kernel_extent(10.0, [0.0, f64::INFINITY], MotionModel::Line).is_err());
 }
+
+/// Issue 24: an angle outside (−360°, 360°) is reduced exactly, so `theta = 1e20` (exactly
+/// 280 mod 360) draws the same kernel as 280, and angles inside are untouched.
+#[test]
+fn huge_angles_reduce_exactly() {
+    use dgmn_optics::{MotionModel, motion_kernel, reduce_degrees};
+    assert_eq!(reduce_degrees(1e20), 280.0);
+    assert_eq!(reduce_degrees(-1e20), 80.0);
+    assert_eq!(reduce_degrees(725.0), 5.0);
+    for t in [0.0, 90.0, 280.0, 359.75, -10.0, -359.5] {
+        assert_eq!(reduce_degrees(t).to_bits(), f64::to_bits(t));
+    }
+    for model in [MotionModel::Line, MotionModel::Literal] {
+        let a = motion_kernel(20.0, 1e20, model).unwrap();
+        let b = motion_kernel(20.0, 280.0, model).unwrap();
+        assert_eq!(a.array(), b.array(), "{model:?}");
+        let c = motion_kernel(20.0, 280.0 + 360.0 * 7.0, model).unwrap();
+        assert_eq!(c.array(), b.array(), "{model:?}");
+    }
+}

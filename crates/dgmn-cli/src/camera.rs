@@ -48,10 +48,10 @@ pub struct Args {
     #[arg(long)]
     keep_going: bool,
     /// Samples drawn for `samples.png` (default 8).
-    #[arg(long, default_value_t = 8)]
+    #[arg(allow_negative_numbers = true, long, default_value_t = 8)]
     samples: usize,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads (default: all cores; at most 64 per core).
+    #[arg(allow_negative_numbers = true, long)]
     threads: Option<usize>,
     /// No progress bar.
     #[arg(long)]
@@ -85,9 +85,10 @@ fn stem_of(p: &Path) -> String {
 
 /// Run `dgmn camera`.
 pub fn run(args: Args) -> Result<()> {
+    crate::limits::check_threads("--threads", args.threads)?;
     let settings = match &args.config {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
+            let text = dgmn_io::read_text(p)
                 .with_context(|| format!("cannot read the fit settings {}", p.display()))?;
             FitSettings::from_toml_str(&text)
                 .with_context(|| format!("fit settings {}", p.display()))?

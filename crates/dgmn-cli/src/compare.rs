@@ -41,17 +41,22 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// σ (px) of the smoothing before the low-pass structure error (pairs only).
-    #[arg(long, default_value_t = 2.0, conflicts_with = "dataset")]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        default_value_t = 2.0,
+        conflicts_with = "dataset"
+    )]
     pub lowpass_sigma: f64,
     /// --dataset: the crop side S in px (default: the dataset's image size, which it must equal).
-    #[arg(long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    #[arg(allow_negative_numbers = true, long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub size: Option<u32>,
     /// --dataset: crops cut from each whole frame around its main drop.
-    #[arg(long, requires = "dataset", default_value_t = 6,
+    #[arg(allow_negative_numbers = true, long, requires = "dataset", default_value_t = 6,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub crops_per_frame: u32,
     /// --dataset: samples taken from the dataset (default: as many as usable photo crops).
-    #[arg(long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..))]
+    #[arg(allow_negative_numbers = true, long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..))]
     pub samples: Option<u32>,
     /// --dataset: the images' groups (source frames), a TSV of `file<TAB>group` lines, or a
     /// file with a header naming the columns `file` and `group` (or `source_frame`, as the
@@ -61,10 +66,20 @@ pub struct Args {
     #[arg(long, requires = "dataset")]
     pub groups: Option<PathBuf>,
     /// --dataset: the seed of the crops, the choice of samples and the tests.
-    #[arg(long, requires = "dataset", default_value_t = 0)]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        requires = "dataset",
+        default_value_t = 0
+    )]
     pub seed: u64,
     /// --dataset: group-label permutations of each test's p-value.
-    #[arg(long, requires = "dataset", default_value_t = 100)]
+    #[arg(
+        allow_negative_numbers = true,
+        long,
+        requires = "dataset",
+        default_value_t = 100
+    )]
     pub permutations: usize,
 }
 
@@ -72,6 +87,17 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     if args.dataset {
         return dataset::run(&args);
+    }
+    for p in [&args.real, &args.synthetic] {
+        if let Ok(dims) = dgmn_io::image_size(p) {
+            crate::limits::check_pixels(
+                p,
+                dims,
+                crate::limits::FIT_BYTES_PER_PIXEL,
+                "a realism report",
+                "compare crops of the images",
+            )?;
+        }
     }
     let real = dgmn_io::read_gray(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;

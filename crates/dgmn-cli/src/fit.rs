@@ -56,10 +56,10 @@ pub struct Args {
     #[arg(long)]
     pub algo: Option<String>,
     /// Population size (search agents, default 15).
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub agents: Option<usize>,
     /// Iterations (generations, default 50).
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub iters: Option<usize>,
     /// Image-quality metric: ms-ssim (default; the fit minimises 1 − MS-SSIM), sdists,
     /// ssim, dists (needs --dists-weights).
@@ -69,10 +69,10 @@ pub struct Args {
     #[arg(long)]
     pub dists_weights: Option<PathBuf>,
     /// Seed of the optimizer (default 1).
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub seed: Option<u64>,
     /// Seed of the synthetic noise, fixed during the fit (common random numbers; default 0).
-    #[arg(long)]
+    #[arg(allow_negative_numbers = true, long)]
     pub noise_seed: Option<u64>,
     /// Parameter ranges: `camera` (default: sized by the photograph's measured blur, θ over
     /// the half-circle), `paper` (Table 3), or a TOML file in Table 3's layout.
@@ -120,7 +120,7 @@ pub struct Args {
     pub roi: Option<String>,
     /// In a whole frame, fit the object numbered N in the summary's list instead of the main
     /// drop.
-    #[arg(long, value_name = "N")]
+    #[arg(allow_negative_numbers = true, long, value_name = "N")]
     pub drop: Option<usize>,
     /// Output directory (created; files of an earlier fit there are replaced).
     #[arg(long)]
@@ -149,7 +149,7 @@ impl std::error::Error for Interrupted {}
 pub fn settings(args: &Args) -> Result<FitSettings> {
     let mut s = match &args.config {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
+            let text = dgmn_io::read_text(p)
                 .with_context(|| format!("cannot read the fit settings {}", p.display()))?;
             FitSettings::from_toml_str(&text)
                 .with_context(|| format!("fit settings {}", p.display()))?
@@ -200,7 +200,7 @@ pub fn settings(args: &Args) -> Result<FitSettings> {
             "paper" | "table3" => RangesSetting::Named(RangesName::Paper),
             _ => {
                 let p = Path::new(r);
-                let text = std::fs::read_to_string(p).with_context(|| {
+                let text = dgmn_io::read_text(p).with_context(|| {
                     format!("--ranges {r}: not `camera` or `paper`, and not a readable file")
                 })?;
                 RangesSetting::Explicit(
@@ -279,9 +279,29 @@ pub(crate) fn check_out_dir(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The pixel budget of a fit (README, "Exit codes, bad input and limits"): the photograph,
+/// or with `--roi` its window, at most [`crate::limits::MAX_WORKING_BYTES`] at
+/// [`crate::limits::FIT_BYTES_PER_PIXEL`] (16.7 Mpx, 4096×4096), checked from the header
+/// before the photograph is decoded. A window is cut right after reading, so a larger
+/// photograph passes with `--roi` (up to the decoding limit of `dgmn_io`).
+fn check_photo_size(real: &Path, roi: Option<[usize; 4]>) -> Result<()> {
+    use crate::limits::{FIT_BYTES_PER_PIXEL, check_pixels};
+    let hint = "crop the photograph, or fit a window of it with --roi X,Y,W,H";
+    match roi {
+        Some([_, _, w, h]) => {
+            check_pixels(real, (h, w), FIT_BYTES_PER_PIXEL, "a fit's --roi", hint)
+        }
+        None => match dgmn_io::image_size(real) {
+            Ok(dims) => check_pixels(real, dims, FIT_BYTES_PER_PIXEL, "a fit", hint),
+            Err(_) => Ok(()), // the read reports the file
+        },
+    }
+}
+
 /// Run `dgmn fit`.
 pub fn run(args: Args) -> Result<()> {
     let settings = settings(&args)?;
+    check_photo_size(&args.real, settings.roi)?;
     let photo = dgmn_io::read_photo(&args.real)
         .with_context(|| format!("cannot read the photograph {}", args.real.display()))?;
     let real = photo.image;

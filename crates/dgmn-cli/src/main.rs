@@ -18,6 +18,7 @@ mod degrade;
 mod fit;
 mod ideal;
 mod kernel;
+pub mod limits;
 mod metric;
 mod optimize;
 mod synth;

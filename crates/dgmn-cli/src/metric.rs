@@ -34,9 +34,43 @@ pub struct Args {
     pub b: Vec<PathBuf>,
 }
 
+/// Bytes per pixel of a metric's prepared reference and of one candidate being scored, both
+/// rounded up from what the code allocates: SSIM keeps the reference and its two filtered
+/// moments in `f64` (24 B/px); MS-SSIM that on a pyramid (×4/3) and the candidate's pyramid;
+/// `sdists` its `f32` pyramid; DISTS the VGG16 feature maps (64 channels of `f32` at full
+/// resolution, two of them, and the next stages' at a quarter).
+fn metric_bytes_per_pixel(name: &str) -> (u64, u64) {
+    match name {
+        "ssim" => (24, 24),
+        "ms-ssim" => (40, 40),
+        "sdists" => (16, 16),
+        _ => (1024, 1024),
+    }
+}
+
+/// Refuse, from the images' headers and before anything is decoded, a metric whose images and
+/// working memory would need more than [`crate::limits::MAX_WORKING_BYTES`]: every image is
+/// held as `f32` (4 B/px), the reference's prepared form, and one candidate's work per thread.
+fn check_memory(metric: &str, args: &Args) -> anyhow::Result<()> {
+    let Ok(dims) = dgmn_io::image_size(&args.a) else {
+        return Ok(()); // the read below reports the file
+    };
+    let (prepared, per_candidate) = metric_bytes_per_pixel(metric);
+    let threads = rayon::current_num_threads().min(args.b.len()).max(1) as u64;
+    let per_px = 4 * (1 + args.b.len() as u64) + prepared + per_candidate * threads;
+    crate::limits::check_pixels(
+        &args.a,
+        dims,
+        per_px,
+        &format!("--metric {metric} against {} candidate(s)", args.b.len()),
+        "crop or downscale the images, or score fewer candidates at once",
+    )
+}
+
 /// Run `dgmn metric`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let metric = dgmn_iqa::metric_by_name(&args.metric, args.dists_weights.as_deref())?;
+    check_memory(metric.name(), &args)?;
     // dgmn-io's errors name the file already.
     let a = dgmn_io::read_gray(&args.a).context("reference image")?;
     let cands = args
@@ -53,6 +87,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for (path, d) in args.b.iter().zip(distances) {
         let distance =
             d.with_context(|| format!("scoring {} against {}", path.display(), args.a.display()))?;
+        // The readers refuse values beyond ±1e6; should a score still not be a number, it is
+        // an error, never a NaN printed with exit 0.
+        if !distance.is_finite() {
+            anyhow::bail!(
+                "scoring {} against {}: the {} score is {distance} (not a number): the images' \
+                 values are out of the range the metric computes in",
+                path.display(),
+                args.a.display(),
+                metric.name()
+            );
+        }
         let value = if similarity { 1.0 - distance } else { distance };
         let line = if args.json {
             let mut j = serde_json::json!({ "metric": metric.name(), "orientation": orientation, "value": value });

@@ -19,6 +19,17 @@ use serde::{Deserialize, Serialize};
 /// does. MISABO stays available as `--algo misabo`.
 pub const DEFAULT_ALGO: &str = "lshade";
 
+/// The most memory a fit's search (populations and history) may need: 4 GiB, as
+/// `dgmn optimize`'s and the renderers' limit.
+pub const MAX_SEARCH_BYTES: u64 = 4 << 30;
+
+/// The most parameters a fit searches (na, kd, ks, gk, gs, kv, θ and a spare).
+pub const SEARCH_DIMENSIONS: usize = 8;
+
+/// Bytes of convergence history kept per iteration and pass (best score, mean, the
+/// iteration's best parameters), rounded up.
+pub const HISTORY_BYTES_PER_ITERATION: u64 = 128;
+
 /// The default metric of a fit: MS-SSIM (as the distance 1 − MS-SSIM), chosen by the recovery
 /// study (`cargo xtask recovery`): on the fixtures with hidden parameters it gave the lowest
 /// noise-free render error of the fitted parameters (median RMSE 0.56 gray levels of 255,
@@ -223,6 +234,45 @@ impl FitSettings {
         toml::to_string(&Wrap { fit: self }).unwrap_or_default()
     }
 
+    /// Refuse a population or iteration count whose memory would pass [`MAX_SEARCH_BYTES`],
+    /// estimated before anything is allocated as `dgmn optimize --pop` does: 8 copies of the
+    /// population (archives, trial vectors, scores) of at most [`SEARCH_DIMENSIONS`] `f64`
+    /// parameters each, and [`HISTORY_BYTES_PER_ITERATION`] of convergence history per
+    /// iteration and pass.
+    ///
+    /// # Errors
+    /// [`FitError::Invalid`] naming `agents` or `iterations`, the estimate and the limit.
+    pub fn check_memory(&self) -> Result<(), FitError> {
+        let gib = |b: u128| b as f64 / (1u64 << 30) as f64;
+        let pop = 8 * 8 * self.agents as u128 * SEARCH_DIMENSIONS as u128;
+        if pop > MAX_SEARCH_BYTES as u128 {
+            return Err(FitError::Invalid {
+                name: "agents",
+                reason: format!(
+                    "{} agents would need about {:.1} GiB for the populations (limit 4 GiB, \
+                     estimated before allocating; at most {} agents)",
+                    self.agents,
+                    gib(pop),
+                    MAX_SEARCH_BYTES / (8 * 8 * SEARCH_DIMENSIONS as u64)
+                ),
+            });
+        }
+        let hist = 2 * HISTORY_BYTES_PER_ITERATION as u128 * self.iters as u128;
+        if pop + hist > MAX_SEARCH_BYTES as u128 {
+            return Err(FitError::Invalid {
+                name: "iterations",
+                reason: format!(
+                    "{} iterations with {} agents would need about {:.1} GiB (limit 4 GiB, \
+                     estimated before allocating)",
+                    self.iters,
+                    self.agents,
+                    gib(pop + hist)
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Check what can be checked without the images.
     ///
     /// # Errors
@@ -240,6 +290,7 @@ impl FitSettings {
                 reason: "must be at least 1 (the default is 50)".into(),
             });
         }
+        self.check_memory()?;
         if let RangesSetting::Explicit(r) = &self.ranges {
             r.validate().map_err(|e| FitError::Invalid {
                 name: "ranges",

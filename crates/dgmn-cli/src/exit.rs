@@ -126,6 +126,35 @@ macro_rules! note {
     ($($t:tt)*) => { $crate::exit::err_line(format_args!($($t)*)) };
 }
 
+/// Whether a rerun of the same command may get past `e`: an interruption, or an
+/// operating-system condition that can go away (a full disk or quota, an interrupted or
+/// timed-out call, memory, a busy resource). Bad input (a corrupt image, a malformed
+/// setting, a refused limit) fails on every rerun, so its message must not advise one;
+/// commands add "rerun the same command to go on" only when this is true.
+pub fn is_resumable(e: &anyhow::Error) -> bool {
+    use std::io::ErrorKind as K;
+    let transient = |io: &std::io::Error| {
+        matches!(
+            io.kind(),
+            K::StorageFull
+                | K::QuotaExceeded
+                | K::Interrupted
+                | K::TimedOut
+                | K::OutOfMemory
+                | K::ResourceBusy
+                | K::WouldBlock
+        )
+    };
+    e.chain().any(|c| {
+        c.is::<Interrupted>()
+            || c.downcast_ref::<std::io::Error>().is_some_and(transient)
+            || matches!(
+                c.downcast_ref::<dgmn_io::IoError>(),
+                Some(dgmn_io::IoError::Io { source, .. }) if transient(source)
+            )
+    })
+}
+
 /// The exit code of a failed command, after printing its message (none for
 /// a closed stdout).
 pub fn report(e: &anyhow::Error) -> u8 {
@@ -203,5 +232,21 @@ mod tests {
         let full = StdoutError(std::io::Error::from_raw_os_error(28));
         assert_eq!(report(&anyhow::Error::from(full)), ERROR);
         assert_eq!(report(&anyhow::anyhow!("bad")), ERROR);
+    }
+
+    #[test]
+    fn only_transient_errors_are_resumable() {
+        let full = dgmn_io::IoError::Io {
+            path: "x.png".into(),
+            source: std::io::Error::from_raw_os_error(28),
+        };
+        assert!(is_resumable(&anyhow::Error::from(full).context("writing")));
+        assert!(is_resumable(&Interrupted::new("3 of 9").into()));
+        let corrupt = dgmn_io::IoError::Corrupt {
+            path: "x.png".into(),
+            detail: "bad".into(),
+        };
+        assert!(!is_resumable(&anyhow::Error::from(corrupt)));
+        assert!(!is_resumable(&anyhow::anyhow!("kd = 20 must be odd")));
     }
 }

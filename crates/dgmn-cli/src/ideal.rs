@@ -63,7 +63,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1.0, requires = "from")]
     pub sigma: f64,
     /// With --from: fixed threshold instead of Otsu's.
-    #[arg(long, requires = "from")]
+    #[arg(long, allow_negative_numbers = true, requires = "from")]
     pub threshold: Option<f32>,
     /// With --from: drop components smaller than this many pixels.
     #[arg(long, default_value_t = 30, requires = "from")]

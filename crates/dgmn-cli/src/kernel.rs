@@ -32,6 +32,9 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// The kernels `--kind` names.
+const KINDS: [&str; 4] = ["diffraction", "defocus", "motion", "composite"];
+
 /// Run `dgmn kernel`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let summary = kernel(&args)?;
@@ -45,6 +48,13 @@ fn kernel(args: &Args) -> anyhow::Result<serde_json::Value> {
         .parse()
         .map_err(|e| crate::exit::usage(format!("--model: {e}")))?;
     let kind = args.kind.trim().to_ascii_lowercase();
+    // The kind first: an unknown one is named before any parameter is asked for.
+    if !KINDS.contains(&kind.as_str()) {
+        return Err(crate::exit::usage(format!(
+            "--kind must be diffraction, defocus, motion or composite, got {:?}",
+            args.kind
+        )));
+    }
     let out_kind = dgmn_io::FileKind::from_path(&args.out).context("--out")?;
     let params = args.params.load()?.params;
     let options = args.params.options()?;

@@ -108,11 +108,14 @@ impl SegmentOptions {
             });
         }
         if let Some(t) = self.threshold
-            && !t.is_finite()
+            && !(t > 0.0 && t < 1.0)
         {
             return Err(DropletError::InvalidParameter {
                 name: "threshold",
-                detail: format!("{t} (must be finite)"),
+                detail: format!(
+                    "{t} is outside (0, 1): gray values lie in [0, 1], so a threshold of 1 or \
+                     more marks every pixel dark and one of 0 or less none"
+                ),
             });
         }
         if !(self.droplet_quantile.is_finite() && (0.0..=1.0).contains(&self.droplet_quantile)) {
@@ -418,6 +421,17 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         .and(&dark)
         .fold(0usize, |n, &m, &d| n + usize::from(m && !d));
     let covered = mask.iter().filter(|m| **m).count() as f32 / (h * w) as f32;
+    if covered > opts.max_mask_fraction
+        && let Some(t) = opts.threshold
+    {
+        return Err(DropletError::NoDroplet(format!(
+            "the fixed threshold {t} marks {:.0} % of the frame dark (at most {:.0} % allowed): \
+             it is above the backlight's level; choose one between the droplet's and the \
+             backlight's gray levels, or leave it out (Otsu's threshold)",
+            100.0 * covered,
+            100.0 * opts.max_mask_fraction
+        )));
+    }
     if covered > opts.max_mask_fraction {
         return Err(DropletError::NoDroplet(format!(
             "the dark region covers {:.0} % of the frame (at most {:.0} % allowed): dgmn expects dark \

@@ -45,19 +45,27 @@ where
     }
 }
 
-/// An error exit (1, or `code` when given) without a panic, whose message
-/// names `needle` (case-insensitive).
+/// Exit code of bad input (README's table: "1 error: bad input or a failed read or write").
+pub const BAD_INPUT: i32 = 1;
+/// Exit code of a malformed command line (README's table: "2 usage").
+pub const USAGE: i32 = 2;
+
+/// A bad-input error exit, exactly [`BAD_INPUT`] (1), without a panic, whose message names
+/// `needle` (case-insensitive).
 pub fn fault(r: &Run, needle: &str) {
-    fault_code(r, needle, None)
+    fault_code(r, needle, Some(BAD_INPUT))
 }
 
-/// As [`fault`], with the exact exit code.
+/// A usage error exit, exactly [`USAGE`] (2), whose message names `needle`.
+pub fn usage_fault(r: &Run, needle: &str) {
+    fault_code(r, needle, Some(USAGE))
+}
+
+/// As [`fault`], with the exact exit code (`None`: [`BAD_INPUT`]; every case asserts the
+/// README's exit code, never just "an error").
 pub fn fault_code(r: &Run, needle: &str, code: Option<i32>) {
     let ctx = format!("`dgmn {}`\nexit {}\nstderr: {}", r.what, r.code, r.stderr);
-    assert!(r.code > 0 && r.code < 100, "exit code out of range: {ctx}");
-    if let Some(c) = code {
-        assert_eq!(r.code, c, "{ctx}");
-    }
+    assert_eq!(r.code, code.unwrap_or(BAD_INPUT), "exit code: {ctx}");
     assert!(!r.stderr.contains("panicked"), "panic: {ctx}");
     assert!(
         r.stderr.to_lowercase().contains(&needle.to_lowercase()),
@@ -101,12 +109,18 @@ pub fn with_closed_stdout(args: &[&std::ffi::OsStr]) -> Run {
     }
 }
 
+/// Whether `/dev/full` exists: the full-device cases are separate tests, marked
+/// `#[ignore]` with the reason by `build.rs` when it does not (`cfg(dgmn_no_dev_full)`), so a
+/// skipped case shows as ignored instead of passing.
+pub fn have_dev_full() -> bool {
+    Path::new("/dev/full").exists()
+}
+
 /// Run with stdout (`stderr = false`) or stderr on /dev/full; `None` when
 /// there is no /dev/full.
 pub fn with_full(args: &[&std::ffi::OsStr], stderr: bool) -> Option<Run> {
     let full = Path::new("/dev/full");
     if !full.exists() {
-        eprintln!("SKIPPED: /dev/full is not available; full-device cases not run");
         return None;
     }
     let f = fs::OpenOptions::new().write(true).open(full).unwrap();

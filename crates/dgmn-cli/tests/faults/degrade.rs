@@ -106,11 +106,13 @@ fn degrade_fault_corpus() {
         ]);
         fault_code(&r, value, Some(2));
     }
-    for (flag, value, needle) in [
-        ("--wavelength", "nan", "wavelength"),
-        ("--wavelength", "1e-300", "ks"),
-        ("--fixed-sigma", "-1", "sigma"),
-        ("--seed", "-1", "seed"),
+    // Values out of range are bad input (1); a value clap cannot parse as its type (a
+    // negative seed for an unsigned one) is a usage error (2).
+    for (flag, value, needle, code) in [
+        ("--wavelength", "nan", "wavelength", BAD_INPUT),
+        ("--wavelength", "1e-300", "ks", BAD_INPUT),
+        ("--fixed-sigma", "-1", "sigma", BAD_INPUT),
+        ("--seed", "-1", "seed", USAGE),
     ] {
         let r = run([
             OsStr::new("degrade"),
@@ -122,7 +124,7 @@ fn degrade_fault_corpus() {
             OsStr::new("--out"),
             out.as_os_str(),
         ]);
-        fault(&r, needle);
+        fault_code(&r, needle, Some(code));
     }
     // Printing the summary: closed and full stdout, full stderr.
     output_faults(&[

@@ -145,6 +145,12 @@ fn synth_bad_settings_and_files() {
             let at = args.iter().position(|a| a == "--count").unwrap();
             args.drain(at..at + 2);
         }
+        // Likewise the default --size (given twice, clap refused the repetition, exit 2,
+        // and the size's own check was never reached).
+        if extra[0] == "--size" {
+            let at = args.iter().position(|a| a == "--size").unwrap();
+            args.drain(at..at + 2);
+        }
         let r = run(args);
         fault_code(&r, needle, code);
     }
@@ -286,15 +292,30 @@ fn synth_resume_after_damage_kill_interrupt_and_full_disk() {
     let args = synth_args(&p, &one, N, &["--index", "3"]);
     let os: Vec<&OsStr> = args.iter().map(|a| a.as_os_str()).collect();
     output_faults(&os);
+}
 
+/// The full-disk case on its own, ignored with the reason where the machine cannot mount a
+/// tmpfs unprivileged (`build.rs` checks).
+#[test]
+#[cfg_attr(
+    dgmn_no_tmpfs,
+    ignore = "cannot mount a tmpfs with `unshare -r -m` here (no unprivileged user and mount \
+              namespaces): the full-disk case needs one"
+)]
+fn synth_full_disk_then_resume() {
+    const N: u64 = 40;
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let p = params(d);
+    let reference = d.join("reference");
+    success(&run(synth_args(&p, &reference, N, &[])));
     full_disk_then_resume(d, &p, &reference, N);
 }
 
 /// A full disk: a 300 KiB tmpfs in a user and mount namespace (`unshare
 /// -rm`), where the dataset does not fit; the run fails naming the file and
 /// the cause and keeps what it finished; with the tmpfs enlarged, a rerun
-/// completes it byte-identically. Skipped visibly where unprivileged
-/// namespaces are not available.
+/// completes it byte-identically.
 fn full_disk_then_resume(d: &Path, p: &Path, reference: &Path, n: u64) {
     let mnt = d.join("mnt");
     fs::create_dir_all(&mnt).unwrap();
@@ -319,15 +340,11 @@ fn full_disk_then_resume(d: &Path, p: &Path, reference: &Path, n: u64) {
         .env_remove("RUST_BACKTRACE")
         .stderr(Stdio::null())
         .status();
-    match st {
-        Ok(s) if s.success() => {}
-        other => {
-            eprintln!(
-                "SKIPPED: full-disk case (cannot mount a tmpfs with `unshare -rm`: {other:?})"
-            );
-            return;
-        }
-    }
+    // build.rs found that a tmpfs can be mounted: a failure here is a failure.
+    assert!(
+        st.as_ref().is_ok_and(|s| s.success()),
+        "cannot mount a tmpfs with `unshare -rm`: {st:?}"
+    );
     let code = fs::read_to_string(d.join("first.code")).unwrap();
     let err = fs::read_to_string(d.join("first.err")).unwrap();
     assert_eq!(code.trim(), "1", "full disk: {err}");

@@ -322,8 +322,7 @@ pub fn check_values(
 ) -> Result<(), IoError> {
     let path = path.as_ref();
     for (i, v) in values.enumerate() {
-        // One comparison per value on the fast path: NaN fails `<=`.
-        if !(v.abs() <= MAX_ABS_VALUE) {
+        if v.is_nan() || v.abs() > MAX_ABS_VALUE {
             let (row, col) = (i / ncols.max(1), i % ncols.max(1));
             let path = path.to_path_buf();
             return Err(if v.is_finite() {

@@ -160,6 +160,10 @@ fn ideal_from_real_segments_the_nine_photographs() {
 /// The photo options on the photographs: a backlight that varies across the frame, the spot
 /// kept, and a rim ring found just outside the outline on the large drops.
 #[test]
+#[cfg_attr(
+    not(dgmn_photos),
+    ignore = "real photographs not found at ../shared/droplets or $DGMN_DROPLETS (see build.rs)"
+)]
 fn photo_ideal_keeps_backlight_spot_and_rim() {
     let Some(dir) = common::photos_dir("photo ideal on real photographs") else {
         return;

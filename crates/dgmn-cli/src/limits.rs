@@ -95,6 +95,6 @@ mod tests {
         let p = Path::new("x.png");
         assert!(check_pixels(p, (4096, 4096), 256, "a fit", "crop it").is_ok());
         let e = check_pixels(p, (4097, 4096), 256, "a fit", "crop it").unwrap_err();
-        assert!(e.to_string().contains("4 GiB") && e.to_string().contains("crop it"));
+        assert!(e.to_string().contains("4.0 GiB") && e.to_string().contains("crop it"));
     }
 }

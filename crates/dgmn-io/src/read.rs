@@ -21,7 +21,7 @@ use crate::{
 /// [`IoError::NonFinite`], [`IoError::Io`].
 pub fn read_gray(path: impl AsRef<Path>) -> Result<Array2<f32>, IoError> {
     let path = path.as_ref();
-    check_file(path)?;
+    check_not_special(path)?;
     let kind = FileKind::from_path(path)?;
     decode_gray(path, &read_bytes(path)?, kind)
 }
@@ -42,7 +42,7 @@ pub struct Photo {
 /// As [`read_gray`].
 pub fn read_photo(path: impl AsRef<Path>) -> Result<Photo, IoError> {
     let path = path.as_ref();
-    check_file(path)?;
+    check_not_special(path)?;
     let kind = FileKind::from_path(path)?;
     let bytes = read_bytes(path)?;
     let image = decode_gray(path, &bytes, kind)?;
@@ -51,6 +51,15 @@ pub fn read_photo(path: impl AsRef<Path>) -> Result<Photo, IoError> {
         _ => None,
     };
     Ok(Photo { image, jpeg_table })
+}
+
+/// [`check_file`] for a path that exists: a directory, device or socket is refused before its
+/// extension is looked at; a missing path passes (the extension, then the read, report it).
+fn check_not_special(path: &Path) -> Result<(), IoError> {
+    match check_file(path) {
+        Err(IoError::NotFound { .. }) => Ok(()),
+        other => other,
+    }
 }
 
 /// Refuse a directory, a device or a socket ([`IoError::NotAFile`]) before its extension or
@@ -168,7 +177,7 @@ pub fn decode_gray(
 /// As [`read_gray`].
 pub fn read_planes(path: impl AsRef<Path>) -> Result<Array3<f32>, IoError> {
     let path = path.as_ref();
-    check_file(path)?;
+    check_not_special(path)?;
     let kind = FileKind::from_path(path)?;
     let bytes = read_bytes(path)?;
     let Some(format) = image_format(kind) else {

@@ -64,6 +64,18 @@ def _ranges(ranges: RangesLike) -> Union[None, str, Dict[str, Tuple[float, float
     return os.fspath(ranges)
 
 
+def _nonneg(name: str, value: Any, bits: int = 64) -> int:
+    """``value`` as an integer in ``[0, 2**bits)``, or a ``DgmnError`` naming ``name`` (not
+    the bare ``OverflowError`` the Rust conversion raises for ``seed=-1``)."""
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise DgmnError(f"{name} must be an integer, got {type(value).__name__}") from None
+    if not 0 <= v < 2**bits:
+        raise DgmnError(f"{name}={v} is out of range: it must be between 0 and 2**{bits} - 1")
+    return v
+
+
 class _PerProcess:
     """Holds picklable settings and a Rust core built once per process."""
 
@@ -96,11 +108,15 @@ class _PerProcess:
         except TypeError:
             raise TypeError(f"dataset indices must be integers, got {type(i).__name__}") from None
         n = len(self)
-        if i < 0:
-            i += n
-        if not 0 <= i < n:
-            raise IndexError(f"index {i} is out of range for a dataset of {n} items")
-        return i
+        j = i + n if i < 0 else i
+        if not 0 <= j < n:
+            # The index as given (``ds[-11]``, not the -1 it wraps to), and the length.
+            raise IndexError(
+                f"index {i} is out of range for a dataset of {n} items "
+                f"(valid: {-n} to {n - 1})"
+            )
+        return j
+
 
     def __getitem__(self, i: Any) -> Tuple[np.ndarray, np.ndarray]:
         """``(degraded, sharp)`` of item ``i``: float32 arrays ``C x H x W`` in [0, 1]."""
@@ -200,9 +216,9 @@ class Pairs(_PerProcess):
         centres = [] if camera is not None else _centres(params, fits)
         self._settings = dict(
             centres=[] if use_camera else centres,
-            count=int(count),
-            seed=int(seed),
-            size=int(size),
+            count=_nonneg("count", count),
+            seed=_nonneg("seed", seed),
+            size=_nonneg("size", size),
             model=str(model),
             jitter=None if jitter is None else float(jitter),
             shapes=[str(s) for s in shapes],
@@ -272,9 +288,9 @@ class DegradeFolder(_PerProcess):
         self._settings = dict(
             root=os.fspath(root),
             centres=_centres(params, fits),
-            count=None if count is None else int(count),
-            seed=int(seed),
-            size=int(size),
+            count=None if count is None else _nonneg("count", count),
+            seed=_nonneg("seed", seed),
+            size=_nonneg("size", size),
             model=str(model),
             jitter=float(jitter),
             crop=str(crop),

@@ -1,6 +1,7 @@
 """dgmn.degrade and dgmn.Renderer: identity with `dgmn degrade`, inputs, errors."""
 
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -89,28 +90,40 @@ def test_inputs_strided_and_integer_dtypes():
 
 
 def test_gil_is_released_during_render():
-    """A Python thread keeps running while another thread renders."""
+    """A Python thread runs *while* one long render call runs: its timestamps fall inside the
+    call's window and cover most of it. (Ticks between calls, which a held GIL would also
+    allow, do not count.)"""
     p = Params.centre()
-    img = ideal(230)
+    img = ideal(1024)
     r = dgmn.Renderer(p, img.shape)
-    ticks = []
+    r.render(img, seed=0)  # plans and buffers made before the measured call
+    stamps = []
     stop = threading.Event()
+    started = threading.Event()
 
     def count():
+        started.set()
         while not stop.is_set():
-            ticks.append(1)
+            stamps.append(time.perf_counter_ns())
 
     t = threading.Thread(target=count)
     t.start()
     try:
-        before = len(ticks)
-        for k in range(5):
-            r.render(img, seed=k)
-        during = len(ticks) - before
+        started.wait()
+        time.sleep(0.01)
+        t0 = time.perf_counter_ns()
+        r.render(img, seed=1)
+        t1 = time.perf_counter_ns()
     finally:
         stop.set()
         t.join()
-    assert during > 0
+    window = t1 - t0
+    inside = [s for s in stamps if t0 < s < t1]
+    assert window > 10_000_000, f"the call took only {window / 1e6:.1f} ms: too short to tell"
+    assert len(inside) >= 100, f"{len(inside)} ticks during a {window / 1e6:.0f} ms call"
+    # The ticks cover the call: with the GIL held they could only bunch at its edges.
+    gaps = [b - a for a, b in zip([t0] + inside, inside + [t1])]
+    assert max(gaps) < window / 2, f"a gap of {max(gaps) / 1e6:.0f} ms in {window / 1e6:.0f} ms"
 
 
 @pytest.mark.parametrize(
@@ -143,7 +156,7 @@ def test_bad_settings_and_values():
         dgmn.degrade(img, p, wavelength_um=-1.0)
     with pytest.raises(DgmnError, match="motion"):
         dgmn.degrade(img, p, motion="zigzag")
-    with pytest.raises(OverflowError):
+    with pytest.raises(DgmnError, match="seed=-1"):
         dgmn.degrade(img, p, seed=-1)
     with pytest.raises(DgmnError, match="params must be"):
         dgmn.degrade(img, "na=0.1")
@@ -171,3 +184,30 @@ def test_read_write_images(tmp_path):
         dgmn.write_image(tmp_path / "b.png", img, bits=12)
     with pytest.raises(DgmnError, match="extension"):
         dgmn.write_image(tmp_path / "b.jpg", img)
+
+
+def test_arguments_and_inputs_are_named():
+    """Issue 24: the argument named for negative integers, byte order converted, huge values
+    refused (never NaN), a directory called one."""
+    p = Params.centre()
+    img = ideal(48)
+    with pytest.raises(DgmnError, match=r"seed=-1 is out of range"):
+        dgmn.degrade(img, p, seed=-1)
+    with pytest.raises(DgmnError, match=r"shape \(-5, 10\)"):
+        dgmn.Renderer(p, (-5, 10))
+    with pytest.raises(DgmnError, match=r"seed=-3"):
+        dgmn.Renderer(p, img.shape).render(img, seed=-3)
+    # Big-endian float32 (and float64) arrays are converted, with the same result.
+    want = dgmn.degrade(img, p, seed=1)
+    assert same(dgmn.degrade(img.astype(">f4"), p, seed=1), want)
+    assert same(dgmn.degrade(img.astype(">f8"), p, seed=1), want)
+    # Finite but huge values are refused naming the first one, never NaN out.
+    huge = img.copy()
+    huge[2, 3] = 3e38
+    with pytest.raises(DgmnError, match=r"value 3.000e38 at \[2, 3\] is outside"):
+        dgmn.degrade(huge, p, seed=1)
+
+
+def test_read_image_of_a_directory(tmp_path):
+    with pytest.raises(DgmnError, match="is a directory"):
+        dgmn.read_image(tmp_path)

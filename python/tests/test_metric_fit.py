@@ -63,6 +63,13 @@ def test_fit_matches_cli(cli, tmp_path, repo):
     assert res.realism is None or "noise_ratio" in res.realism
     assert (tmp_path / "py" / "params.toml").is_file() and (tmp_path / "py" / "report.json").is_file()
     assert Params.load(tmp_path / "py" / "params.toml") == want
+    # The images too: the same files, byte for byte, and the arrays they quantise.
+    for name in ("synthetic.png", "ideal.png"):
+        assert (tmp_path / "py" / name).read_bytes() == (out / name).read_bytes(), name
+    for arr, name in ((res.synthetic, "synthetic.png"), (res.ideal, "ideal.png")):
+        png = dgmn.read_image(out / name)
+        assert png.shape == arr.shape
+        assert np.abs(np.clip(arr, 0, 1) - png).max() <= 0.5 / 255 + 1e-6, name
     # degrade with the fit's file reproduces its synthetic image bit for bit (the recorded
     # ranges plan the same FFT grid), and equals `dgmn degrade --params params.toml` (model,
     # noise, seed and ranges from the file).
@@ -113,5 +120,21 @@ def test_noise_estimator_and_realism(repo):
     rep = dgmn.realism(real, real)
     assert rep["noise_ratio"] == pytest.approx(1.0) and rep["edge_width_ratio"] == pytest.approx(1.0)
     assert rep["lowpass_error"] == pytest.approx(0.0, abs=1e-9)
+    # Against images that differ in known ways (the identity above only checks the plumbing):
+    # the photograph's own noise added once more (σ × √2), and a 5×5 box blur (less noise, a
+    # structure error; edges no sharper: X1's edges are already several pixels wide, so a
+    # 5×5 box widens them by under 1 %, measured).
+    sigma = dgmn.estimate_noise(real)["sigma"]
+    noisier = (real + sigma * rng.standard_normal(real.shape)).astype(np.float32)
+    rep = dgmn.realism(real, noisier)
+    assert rep["noise_ratio"] == pytest.approx(np.sqrt(2.0), rel=0.15), rep["noise_ratio"]
+    assert rep["edge_width_ratio"] == pytest.approx(1.0, abs=0.15), rep["edge_width_ratio"]
+    pad = np.pad(real, 2, mode="edge")
+    blurred = sum(pad[i : i + real.shape[0], j : j + real.shape[1]] for i in range(5) for j in range(5))
+    blurred = (blurred / 25.0).astype(np.float32)
+    rep = dgmn.realism(real, blurred)
+    assert rep["edge_width_ratio"] >= 1.0, rep["edge_width_ratio"]
+    assert rep["noise_ratio"] < 0.5, rep["noise_ratio"]
+    assert rep["lowpass_error"] > 0.0
     with pytest.raises(DgmnError):
         dgmn.realism(real, real[:, :100])

@@ -128,6 +128,9 @@ def test_dataset_semantics_and_determinism(params_file):
         ds[8]
     with pytest.raises(IndexError):
         ds[-9]
+    # The index as given and the length, not the wrapped-around value.
+    with pytest.raises(IndexError, match=r"index -11 is out of range for a dataset of 8 items"):
+        ds[-11]
     with pytest.raises(TypeError):
         ds[1.5]
     assert len(list(ds)) == 8  # the iteration protocol stops at the IndexError
@@ -163,6 +166,11 @@ def test_two_processes_with_disjoint_indices_equal_one(tmp_path, params_file, me
     "kwargs, words",
     [
         (dict(count=0), ["count"]),
+        # Negative integers: a DgmnError naming the argument, not a bare OverflowError.
+        (dict(count=-1), ["count=-1", "out of range"]),
+        (dict(seed=-1), ["seed=-1", "out of range"]),
+        (dict(seed=2**64), ["seed", "out of range"]),
+        (dict(size=-5), ["size=-5"]),
         (dict(size=3), ["size"]),
         (dict(shapes=["round", "blob"]), ["blob"]),
         (dict(jitter=2.0), ["jitter"]),

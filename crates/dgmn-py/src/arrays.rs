@@ -83,11 +83,19 @@ pub fn gray_input<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<GrayInpu
         )));
     }
     let ro_err = |e: numpy::BorrowError| err(format!("{what}: {e}"));
+    // Float samples by `dgmn_io`'s rule: finite and within ±1e6 (`MAX_ABS_VALUE`), so that
+    // no result is NaN without an error.
+    let check = |values: &mut dyn Iterator<Item = f64>| {
+        dgmn_io::check_values(what, values, shape[1]).map_err(err)
+    };
     if let Ok(a) = obj.cast::<PyArray2<f32>>() {
-        return Ok(GrayInput::Borrowed(a.try_readonly().map_err(ro_err)?));
+        let ro = a.try_readonly().map_err(ro_err)?;
+        check(&mut ro.as_array().iter().map(|&v| f64::from(v)))?;
+        return Ok(GrayInput::Borrowed(ro));
     }
     if let Ok(a) = obj.cast::<PyArray2<f64>>() {
         let ro = a.try_readonly().map_err(ro_err)?;
+        check(&mut ro.as_array().iter().copied())?;
         return Ok(GrayInput::Owned(ro.as_array().mapv(|x| x as f32)));
     }
     if let Ok(a) = obj.cast::<PyArray2<u16>>() {
@@ -107,6 +115,20 @@ pub fn gray_input<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<GrayInpu
         .str()
         .map(|s| s.to_string())
         .unwrap_or_else(|_| "?".into());
+    // The same sample types in the other byte order (`>f4` on a little-endian machine, as
+    // FITS and some TIFF readers give them): converted to the native order once.
+    let native = if cfg!(target_endian = "little") {
+        '<'
+    } else {
+        '>'
+    };
+    if let Some(rest) = dtype.strip_prefix(['<', '>'])
+        && !dtype.starts_with(native)
+        && ["f4", "f8", "u2"].contains(&rest)
+    {
+        let converted = obj.call_method1("astype", (format!("={rest}"),))?;
+        return gray_input(&converted, what);
+    }
     Err(err(format!(
         "{what} has dtype {dtype}; expected float32 (values in [0, 1]), float64, uint8 or uint16"
     )))

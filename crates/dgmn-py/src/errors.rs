@@ -29,6 +29,34 @@ pub fn io_err(e: dgmn_io::IoError) -> PyErr {
     }
 }
 
+/// An integer argument `name` in `0..=max`: a `dgmn.DgmnError` naming the argument and the
+/// range for a negative or too large value (not the bare `OverflowError` of the conversion),
+/// a `TypeError` naming it for something that is not an integer.
+pub fn int_arg(obj: &Bound<'_, PyAny>, name: &str, max: u64) -> PyResult<u64> {
+    let v: i128 = obj.extract().map_err(|_| {
+        pyo3::exceptions::PyTypeError::new_err(format!(
+            "{name} must be an integer, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_else(|_| "?".into())
+        ))
+    })?;
+    if v < 0 || v > i128::from(max) {
+        return Err(err(format!(
+            "{name}={v} is out of range: it must be between 0 and {max}"
+        )));
+    }
+    Ok(v as u64)
+}
+
+/// An optional `seed`-like argument (`None` passes) by [`int_arg`]'s rule over all of `u64`.
+pub fn opt_u64_arg(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<u64>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| int_arg(o, name, u64::MAX))
+        .transpose()
+}
+
 /// A `dgmn-synth` error, with the same rule for I/O as [`io_err`].
 pub fn synth_err(e: dgmn_synth::SynthError) -> PyErr {
     err(e)

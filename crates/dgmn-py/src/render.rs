@@ -115,12 +115,13 @@ pub fn degrade<'py>(
     sharp: &Bound<'py, PyAny>,
     params: &Bound<'py, PyAny>,
     model: Option<&str>,
-    seed: Option<u64>,
+    seed: Option<&Bound<'py, PyAny>>,
     noise: &str,
     fixed_sigma: Option<f64>,
     motion: &str,
     wavelength_um: f64,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let seed = crate::errors::opt_u64_arg(seed, "seed")?;
     let file = params_arg(params)?;
     let st = RenderSettings::new(&file, model, noise, fixed_sigma, motion, wavelength_um)?;
     let input = gray_input(sharp, "sharp")?;
@@ -193,13 +194,26 @@ impl PyRenderer {
     fn new(
         py: Python<'_>,
         params: &Bound<'_, PyAny>,
-        shape: (usize, usize),
+        shape: &Bound<'_, PyAny>,
         model: Option<&str>,
         noise: &str,
         fixed_sigma: Option<f64>,
         motion: &str,
         wavelength_um: f64,
     ) -> PyResult<Self> {
+        // Any integers, so that `(-5, 10)` is refused by the range below, naming `shape`.
+        let (h, w): (i128, i128) = shape.extract().map_err(|_| {
+            err(format!(
+                "shape must be a pair (H, W) of integers, got {}",
+                shape.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?;
+        if !(1..=1 << 15).contains(&h) || !(1..=1 << 15).contains(&w) {
+            return Err(err(format!(
+                "shape ({h}, {w}) must be (H, W) with 1 ≤ H, W ≤ 32768"
+            )));
+        }
+        let shape = (h as usize, w as usize);
         let file = params_arg(params)?;
         let settings =
             RenderSettings::new(&file, model, noise, fixed_sigma, motion, wavelength_um)?;
@@ -233,8 +247,9 @@ impl PyRenderer {
         &self,
         py: Python<'py>,
         sharp: &Bound<'py, PyAny>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let seed = crate::errors::opt_u64_arg(seed, "seed")?;
         let input = gray_input(sharp, "sharp")?;
         let view = input.view();
         if view.dim() != self.shape {

@@ -33,7 +33,7 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 #[test]
-fn white_noise_at_several_levels_within_10_percent() {
+fn white_noise_at_several_levels_within_1_4_percent() {
     let clean = scene();
     for (k, sigma) in [0.003f32, 0.01, 0.03].into_iter().enumerate() {
         let z = normals(10 + k as u64);
@@ -44,7 +44,7 @@ fn white_noise_at_several_levels_within_10_percent() {
             e.sigma, e.lag1_correlation
         );
         assert!(
-            rel(e.sigma, f64::from(sigma)) < 0.10,
+            rel(e.sigma, f64::from(sigma)) < 0.014,
             "σ {sigma}: {}",
             e.sigma
         );
@@ -72,7 +72,7 @@ fn poisson_gaussian_noise_level_function() {
     for i in [0.04, 0.3, 0.5, 0.62] {
         let want = (a * i + b).sqrt();
         assert!(
-            rel(e.sigma_at(i), want) < 0.10,
+            rel(e.sigma_at(i), want) < 0.03,
             "σ({i}) = {} vs {want}",
             e.sigma_at(i)
         );
@@ -95,7 +95,7 @@ fn correlated_noise_gives_the_per_pixel_sigma() {
             e.sigma, e.lag1_correlation
         );
         assert!(
-            rel(e.sigma, f64::from(sigma)) < 0.10,
+            rel(e.sigma, f64::from(sigma)) < 0.03,
             "{} vs {sigma}",
             e.sigma
         );
@@ -132,7 +132,7 @@ fn jpeg_round_trip(img: &Array2<f32>, quality: u8) -> Array2<f32> {
 /// Real JPEG compression of a noisy 8-bit image: the truth is the per-pixel σ of
 /// (decoded − clean), measured on the background.
 #[test]
-fn jpeg_compressed_noise_within_10_percent() {
+fn jpeg_compressed_noise_within_1_5_percent() {
     let clean = scene();
     for (k, (sigma, q)) in [(0.01f32, 90u8), (0.02, 85)].into_iter().enumerate() {
         let noisy = &clean + &normals(40 + k as u64).mapv(|v| v * sigma);
@@ -153,7 +153,7 @@ fn jpeg_compressed_noise_within_10_percent() {
             "jpeg q{q} σ {sigma}: truth {truth:.5}, estimate {:.5}, ρ1 {:.2}",
             e.sigma, e.lag1_correlation
         );
-        assert!(rel(e.sigma, truth) < 0.10, "{} vs {truth}", e.sigma);
+        assert!(rel(e.sigma, truth) < 0.015, "{} vs {truth}", e.sigma);
     }
 }
 

@@ -35,15 +35,17 @@ pub struct Args {
 }
 
 /// Bytes per pixel of a metric's prepared reference and of one candidate being scored, both
-/// rounded up from what the code allocates: SSIM keeps the reference and its two filtered
-/// moments in `f64` (24 B/px); MS-SSIM that on a pyramid (×4/3) and the candidate's pyramid;
-/// `sdists` its `f32` pyramid; DISTS the VGG16 feature maps (64 channels of `f32` at full
-/// resolution, two of them, and the next stages' at a quarter).
+/// rounded up from what the code allocates and checked against the peak memory of
+/// `dgmn metric REF REF` on a 4000×4000 image (whole process, 16 Mpx): SSIM keeps the
+/// reference and its two filtered moments in `f64` (24 B/px; measured 33 B/px in all against
+/// the 56 estimated); MS-SSIM that on a pyramid (measured 49 against 88); `sdists` its
+/// pyramids and channel sums (measured 59 against 72); DISTS the VGG16 feature maps (64
+/// channels of `f32` at full resolution, two of them, and the next stages' at a quarter).
 fn metric_bytes_per_pixel(name: &str) -> (u64, u64) {
     match name {
         "ssim" => (24, 24),
         "ms-ssim" => (40, 40),
-        "sdists" => (16, 16),
+        "sdists" => (40, 24),
         _ => (1024, 1024),
     }
 }

@@ -276,11 +276,13 @@ pub fn run(args: Args) -> Result<()> {
     let report = match outcome {
         Ok(r) => r,
         Err(f) => {
-            return Err(f.error.context(format!(
-                "{} new samples were finished and are kept ({skipped} were already complete); \
-                 rerun the same command to go on",
-                f.written
-            )));
+            return Err(kept(
+                f.error,
+                format!(
+                    "{} new samples were finished and are kept ({skipped} were already complete)",
+                    f.written
+                ),
+            ));
         }
     };
     let done = report.written;
@@ -637,12 +639,23 @@ fn dataset_identity(dir: &Path) -> Result<String> {
 
 /// Refuse to report success when a file this run reports is not there (the directory was
 /// removed or moved while the run wrote it).
+/// `e` with what the run kept; "rerun the same command to go on" only when a rerun can get
+/// past `e` (`exit::is_resumable`): bad input fails on every rerun.
+pub(crate) fn kept(e: anyhow::Error, what: String) -> anyhow::Error {
+    if crate::exit::is_resumable(&e) {
+        e.context(format!("{what}; rerun the same command to go on"))
+    } else {
+        e.context(what)
+    }
+}
+
 fn check_written(out: &Path, files: impl IntoIterator<Item = PathBuf>) -> Result<()> {
     let mut missing = files.into_iter().filter(|p| !p.is_file());
     if let Some(first) = missing.next() {
         let more = missing.count();
         bail!(
-            "{} lost files while this run wrote it: {} {}is missing (was the directory removed              or moved?); rerun the same command to write them again",
+            "{} lost files while this run wrote it: {} {}is missing (was the directory removed \
+             or moved?); rerun the same command to write them again",
             out.display(),
             first.display(),
             if more > 0 {

@@ -372,10 +372,10 @@ pub(super) fn run(
                         .into());
                     }
                     Err(e) => {
-                        return Err(e.context(format!(
-                            "{done} new tar shards were finished and are kept; rerun the same \
-                             command to go on"
-                        )));
+                        return Err(super::kept(
+                            e,
+                            format!("{done} new tar shards were finished and are kept"),
+                        ));
                     }
                 }
                 done += 1;
@@ -436,10 +436,13 @@ pub(super) fn run(
                 ))
                 .into());
             }
-            return Err(e.context(format!(
-                "{done} new samples were finished and are kept ({skipped} were already \
-                 complete); rerun the same command to go on"
-            )));
+            return Err(super::kept(
+                e,
+                format!(
+                    "{done} new samples were finished and are kept ({skipped} were already \
+                     complete)"
+                ),
+            ));
         }
         (wanted, done, skipped)
     };

@@ -355,6 +355,8 @@ fn full_disk_then_resume(d: &Path, p: &Path, reference: &Path, n: u64) {
         "names no file: {err}"
     );
     assert!(err.contains("were finished and are kept"), "{err}");
+    // A full disk can go away: the message says to rerun.
+    assert!(err.contains("rerun the same command to go on"), "{err}");
     let code = fs::read_to_string(d.join("second.code")).unwrap();
     let err2 = fs::read_to_string(d.join("second.err")).unwrap();
     assert_eq!(code.trim(), "0", "after freeing space: {err2}");

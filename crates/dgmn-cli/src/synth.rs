@@ -144,7 +144,7 @@ pub struct Args {
     /// paper's 12–26 µm droplets; default 4 px/µm, 48–104 px at 230×230).
     #[arg(long, value_name = "PX")]
     px_per_um: Option<f64>,
-    /// Worker threads (default: all cores). Samples do not depend on it.
+    /// Worker threads (default: all cores; at most 64 per core). Samples do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
     /// No progress bar.
@@ -163,6 +163,8 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(dir) = &args.merge {
         return merge(dir);
     }
+    // Before any thread is started (100000 threads took minutes, then overflowed a stack).
+    crate::limits::check_threads("--threads", args.threads)?;
     let out = args
         .out
         .clone()

@@ -139,6 +139,23 @@ fn threads_are_capped_at_once() {
     usage_fault(&r, "--threads 100000 is above the limit of");
     assert!(r.stderr.contains("per core"), "{}", r.stderr);
     quick(&r, Duration::from_secs(5), t);
+    // synth too, before any thread starts (it used to start them and overflow a stack).
+    let params = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/params_example.toml");
+    let t = Instant::now();
+    let r = run([
+        OsStr::new("synth"),
+        OsStr::new("--params"),
+        params.as_os_str(),
+        OsStr::new("--count"),
+        OsStr::new("2"),
+        OsStr::new("--threads"),
+        OsStr::new("100000"),
+        OsStr::new("--out"),
+        d.join("ds").as_os_str(),
+    ]);
+    usage_fault(&r, "--threads 100000 is above the limit of");
+    quick(&r, Duration::from_secs(5), t);
+    assert!(!d.join("ds").exists());
 }
 
 #[test]

@@ -292,24 +292,6 @@ impl Prepared {
     }
 }
 
-/// [`SpotModel::transmission`] with the spot ellipse prepared (the same arithmetic).
-#[inline]
-fn spot_transmission(m: &SpotModel, spot: &Prepared, tau_d: f32, x: f64, y: f64) -> f32 {
-    let w = if spot.b >= 2.0 {
-        m.weight(spot.rho(x, y))
-    } else {
-        let mut s = 0.0;
-        for sy in 0..4 {
-            for sx in 0..4 {
-                let (xx, yy) = (x + (sx as f64 - 1.5) / 4.0, y + (sy as f64 - 1.5) / 4.0);
-                s += m.weight(spot.rho(xx, yy));
-            }
-        }
-        s / 16.0
-    };
-    tau_d + (m.level - tau_d) * w as f32
-}
-
 /// The backlight polynomial on the pixel grid: the powers of each column's and each row's
 /// offset computed once (with `powi`, as [`BacklightSpec::at`] does, so every value keeps its
 /// bits), the sum per pixel in the same order.
@@ -547,8 +529,13 @@ impl SharpScene {
                                 && let (Some(m), Some(se)) = (&self.spot, spot)
                                 && se.rho(fx, fy) < 3.0
                             {
-                                inside_tau =
-                                    inside_tau.max(spot_transmission(m, se, tau_d, fx, fy));
+                                inside_tau = inside_tau.max(m.transmission_by(
+                                    se.b,
+                                    |x, y| se.rho(x, y),
+                                    tau_d,
+                                    fx,
+                                    fy,
+                                ));
                             }
                         }
                         for &i in &near_c {

@@ -201,14 +201,27 @@ impl SpotModel {
     /// [`SpotModel::ellipse_in`]) and the drop's own transmission `tau_d`; averaged over 4 × 4
     /// points of the pixel for spots under 4 px across.
     pub fn transmission(&self, spot: &Ellipse, tau_d: f32, x: f64, y: f64) -> f32 {
-        let w = if spot.b >= 2.0 {
-            self.weight(spot.rho(x, y))
+        self.transmission_by(spot.b, |x, y| spot.rho(x, y), tau_d, x, y)
+    }
+
+    /// [`SpotModel::transmission`] for a spot of minor semi-axis `spot_b` whose normalised
+    /// radius is `rho` (a prepared ellipse's, in the renderer).
+    pub(crate) fn transmission_by(
+        &self,
+        spot_b: f64,
+        rho: impl Fn(f64, f64) -> f64,
+        tau_d: f32,
+        x: f64,
+        y: f64,
+    ) -> f32 {
+        let w = if spot_b >= 2.0 {
+            self.weight(rho(x, y))
         } else {
             let mut s = 0.0;
             for sy in 0..4 {
                 for sx in 0..4 {
                     let (xx, yy) = (x + (sx as f64 - 1.5) / 4.0, y + (sy as f64 - 1.5) / 4.0);
-                    s += self.weight(spot.rho(xx, yy));
+                    s += self.weight(rho(xx, yy));
                 }
             }
             s / 16.0

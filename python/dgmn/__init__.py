@@ -20,6 +20,10 @@ values in [0, 1] (1 = bright backlit background).
 * :mod:`dgmn.synth` -- map-style datasets for PyTorch: :class:`dgmn.synth.Pairs`
   (``dgmn synth`` on the fly) and :class:`dgmn.synth.DegradeFolder` (degraded
   crops of a folder of sharp photographs).
+* :func:`analyze_frame`, :func:`label_mask` -- a whole frame's drops, ligaments, satellites and
+  edge objects (as ``dgmn fit`` finds them), and connected components of a mask.
+* :mod:`dgmn.eval` -- measures for checking a network on a camera's real frames without clean
+  truth: the classic drop segmentation, mask scores, background noise left and method noise.
 * :func:`read_image`, :func:`write_image`, :func:`list_images` -- the CLI's
   image files and rules.
 
@@ -35,17 +39,19 @@ from ._dgmn import (
     Params,
     Renderer,
     __version__,
+    analyze_frame,
     compare_dataset,
     degrade,
     estimate_noise,
     fit,
+    label_mask,
     list_images,
     metric,
     read_image,
     realism,
     write_image,
 )
-from . import dataset_realism, synth
+from . import dataset_realism, eval, synth
 
 __all__ = [
     "DEFAULT_FIT_METRIC",
@@ -55,11 +61,14 @@ __all__ = [
     "Params",
     "Renderer",
     "__version__",
+    "analyze_frame",
     "compare_dataset",
     "dataset_realism",
     "degrade",
+    "eval",
     "estimate_noise",
     "fit",
+    "label_mask",
     "list_images",
     "metric",
     "read_image",

@@ -142,6 +142,14 @@ def fit(
 ) -> FitResult:
     """Fit DGMN's parameters to ``real`` as ``dgmn fit`` does (options: the keys of fit.toml)."""
 
+def analyze_frame(image: _Image, **options: Any) -> Dict[str, Any]:
+    """The objects of a whole frame (objects, main, flight_deg, labels, ...)."""
+    ...
+
+def label_mask(mask: npt.NDArray[np.bool_]) -> Tuple[npt.NDArray[np.uint32], List[int]]:
+    """8-connected components of a bool mask: (labels, areas)."""
+    ...
+
 def estimate_noise(
     image: _Image, mask: Optional[npt.NDArray[np.bool_]] = None, **options: Any
 ) -> Dict[str, Any]:

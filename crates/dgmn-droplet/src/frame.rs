@@ -213,6 +213,10 @@ pub struct FrameAnalysis {
     /// The mask of edge objects (for [`fit_window`]); not serialised.
     #[serde(skip)]
     pub edge_mask: Array2<bool>,
+    /// Per pixel, the [`FrameObject::number`] of the object it belongs to (holes filled), or
+    /// 0 (background and objects below `min_area_px`); not serialised.
+    #[serde(skip)]
+    pub labels: Array2<u32>,
 }
 
 impl FrameAnalysis {
@@ -358,6 +362,8 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
     let filled = outside.mapv(|o| !o);
     let (labels, comps) = components(&filled);
     let mut objects: Vec<FrameObject> = Vec::new();
+    // The component of each object, to number the label image after sorting.
+    let mut comp_of: Vec<usize> = Vec::new();
     // Per component: moments and the darkest level.
     let n = comps.len();
     let mut mom = vec![[0f64; 5]; n]; // Σx, Σy, Σxx, Σyy, Σxy
@@ -400,6 +406,7 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
         } else {
             ObjectKind::Drop
         };
+        comp_of.push(k);
         objects.push(FrameObject {
             number: 0,
             kind,
@@ -425,13 +432,20 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
         ObjectKind::Faint => 1,
         _ => 0,
     };
-    objects.sort_by(|a, b| {
+    let mut order: Vec<usize> = (0..objects.len()).collect();
+    order.sort_by(|&i, &j| {
+        let (a, b) = (&objects[i], &objects[j]);
         rank(a.kind)
             .cmp(&rank(b.kind))
             .then(b.area.cmp(&a.area))
             .then(a.cy.total_cmp(&b.cy))
             .then(a.cx.total_cmp(&b.cx))
     });
+    let mut number_of_comp = vec![0u32; n];
+    for (pos, &i) in order.iter().enumerate() {
+        number_of_comp[comp_of[i]] = pos as u32 + 1;
+    }
+    let mut objects: Vec<FrameObject> = order.iter().map(|&i| objects[i].clone()).collect();
     let main = objects.iter().position(|o| o.kind == ObjectKind::Drop);
     // (Objects are sorted, so the first drop is the largest.)
     if let Some(mi) = main {
@@ -469,6 +483,13 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
         .max_by_key(|(_, c)| c.area)
         .map(|(k, _)| k as u32 + 1);
     let edge_mask = labels.mapv(|l| l > 0 && edge_labels.contains(&l));
+    let numbered = labels.mapv(|l| {
+        if l == 0 {
+            0
+        } else {
+            number_of_comp[(l - 1) as usize]
+        }
+    });
     let (mut flight_deg, mut flight_from) = (None, "unknown".to_string());
     if let Some(m) = main.map(|i| &objects[i]) {
         if let Some(le) = largest_edge {
@@ -512,6 +533,7 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
         backlight_median: bmed,
         block,
         edge_mask,
+        labels: numbered,
     })
 }
 

@@ -36,7 +36,7 @@ pub use frame::{
     FrameAnalysis, FrameObject, FrameOptions, ObjectKind, analyze_frame, fit_window,
     frame_backlight,
 };
-pub use morph::distance_to as distance_to_mask;
+pub use morph::{distance_to as distance_to_mask, label_components};
 pub use random::{RandomDropletConfig, sample_seed, splitmix64};
 pub use render::{render_ideal, render_ideal_into};
 pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};

@@ -125,3 +125,25 @@ fn a_frame_with_only_the_nozzle_has_no_main_drop() {
     nan[[3, 4]] = f32::NAN;
     assert!(analyze_frame(&nan, &FrameOptions::default()).is_err());
 }
+
+#[test]
+fn the_label_image_numbers_every_object_and_fills_the_spot() {
+    let img = frame(true);
+    let a = analyze_frame(&img, &FrameOptions::default()).unwrap();
+    for o in &a.objects {
+        let area = a.labels.iter().filter(|&&l| l as usize == o.number).count();
+        assert_eq!(area, o.area, "object {} ({:?})", o.number, o.kind);
+    }
+    let main = a.main_drop().unwrap();
+    // The bright spot at the main drop's centre is a hole of the dark outline: filled.
+    assert_eq!(a.labels[[380, 420]] as usize, main.number);
+    // Just outside the drop (radius 50) is background.
+    assert_eq!(a.labels[[380, 475]], 0);
+    // The nozzle's pixels carry the edge object's number.
+    let nozzle = a
+        .objects
+        .iter()
+        .find(|o| o.kind == ObjectKind::Edge)
+        .unwrap();
+    assert_eq!(a.labels[[380, 50]] as usize, nozzle.number);
+}

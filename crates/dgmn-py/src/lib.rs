@@ -54,6 +54,8 @@ fn _dgmn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
     m.add_function(wrap_pyfunction!(measure::estimate_noise, m)?)?;
     m.add_function(wrap_pyfunction!(measure::realism, m)?)?;
+    m.add_function(wrap_pyfunction!(measure::analyze_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(measure::label_mask, m)?)?;
     m.add_function(wrap_pyfunction!(dataset::compare_dataset, m)?)?;
     m.add("METRIC_NAMES", dgmn_iqa::METRIC_NAMES.to_vec())?;
     m.add("DEFAULT_FIT_METRIC", metric::DEFAULT_FIT_METRIC)?;

@@ -2,7 +2,7 @@
 //! photograph and the realism report of a synthetic image against it.
 
 use dgmn_measure::{NoiseOptions, RealismOptions};
-use numpy::{PyArray2, PyArrayMethods};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde::Serialize;
@@ -100,4 +100,54 @@ pub fn realism<'py>(
         .map_err(err)
     })?;
     json::to_py(py, &json::value(&report)?)
+}
+
+/// analyze_frame(image, **options)
+/// --
+///
+/// The objects of a whole camera frame (``dgmn-droplet``'s frame analysis, as ``dgmn fit``
+/// finds the drops): the backlight by a grey-level closing, objects darker than
+/// ``object_level`` (default 0.6) of it with their holes (the bright spot) filled, classified as
+/// ``main_drop``, ``drop``, ``ligament``, ``satellite``, ``faint`` (never as dark as a drop:
+/// dust) or ``edge`` (touching the frame's edge: the nozzle). Returns a dict: ``objects``
+/// (list of dicts: ``number``, ``kind``, ``area``, ``bbox`` [x0, y0, w, h], ``cx``, ``cy``,
+/// ``equivalent_diameter``, ``elongation``, ``orientation_deg``, ``min_level``,
+/// ``touches_edge``), ``main`` (index into ``objects`` or ``None``), ``flight_deg``,
+/// ``flight_from``, ``backlight_median``, ``block`` and ``labels`` (uint32 (H, W): each
+/// pixel's object ``number``, 0 for none). ``options`` are the fields of ``FrameOptions``.
+#[pyfunction]
+#[pyo3(signature = (image, **options_kw))]
+pub fn analyze_frame<'py>(
+    py: Python<'py>,
+    image: &Bound<'py, PyAny>,
+    options_kw: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let img = gray_input(image, "image")?.to_owned_array();
+    let opts: dgmn_droplet::FrameOptions = options("frame", options_kw)?;
+    let a = detached(py, || dgmn_droplet::analyze_frame(&img, &opts).map_err(err))?;
+    let out = json::to_py(py, &json::value(&a)?)?;
+    let labels = a.labels.into_pyarray(py);
+    out.cast::<PyDict>()?.set_item("labels", labels)?;
+    Ok(out)
+}
+
+/// label_mask(mask)
+/// --
+///
+/// The 8-connected components of a 2-D bool mask: ``(labels, areas)`` with ``labels`` uint32
+/// (H, W) (0 = not in the mask, ``k`` = the ``k``-th component in raster order) and
+/// ``areas[k - 1]`` its pixel count.
+#[pyfunction]
+pub fn label_mask<'py>(
+    py: Python<'py>,
+    mask: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyArray2<u32>>, Vec<usize>)> {
+    let m = mask
+        .cast::<PyArray2<bool>>()
+        .map_err(|_| err("mask must be a 2-D numpy bool array"))?
+        .readonly()
+        .as_array()
+        .to_owned();
+    let (labels, areas) = detached(py, || Ok(dgmn_droplet::label_components(&m)))?;
+    Ok((labels.into_pyarray(py), areas))
 }

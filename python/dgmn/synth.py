@@ -251,6 +251,8 @@ class Pairs(_PerProcess):
         return self._core().dataset_toml(bit_depth)
 
     def __repr__(self) -> str:
+        if "_c" not in self.__dict__:  # settings that never built (repr must not raise)
+            return "dgmn.synth.Pairs(<not built>)"
         return f"dgmn.synth.Pairs(len={len(self)}, size={self._core().size})"
 
 
@@ -308,6 +310,8 @@ class DegradeFolder(_PerProcess):
         return self._core().sources()
 
     def __repr__(self) -> str:
+        if "_c" not in self.__dict__:
+            return "dgmn.synth.DegradeFolder(<not built>)"
         return (
             f"dgmn.synth.DegradeFolder({self._settings['root']!r}, len={len(self)}, "
             f"images={len(self.sources)})"

@@ -16,6 +16,7 @@ mod fig5;
 mod fig8;
 mod fig9;
 mod recovery;
+mod sim2real;
 mod table2;
 mod table4;
 mod table5;
@@ -54,6 +55,9 @@ enum Task {
     Camera(camera::Args),
     /// Camera models' training pairs against photographs the model never saw (issue 23).
     CameraPairs(camera_pairs::Args),
+    /// Networks trained only on synthetic pairs (camera, paper, generic, camera without
+    /// texture), scored on real frames the camera model never saw (issue 25).
+    Sim2real(sim2real::Args),
     /// Regenerate the synthetic droplet fixtures X1–X9 (fixtures/droplets).
     DropletFixtures(recovery::FixturesArgs),
     /// Criterion benches with baselines, a run record and a noise-robust
@@ -76,5 +80,6 @@ fn main() -> anyhow::Result<()> {
         Task::Bench(a) => bench::run(a),
         Task::Camera(a) => camera::run(a),
         Task::CameraPairs(a) => camera_pairs::run(a),
+        Task::Sim2real(a) => sim2real::run_study(a),
     }
 }

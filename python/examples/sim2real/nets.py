@@ -1,0 +1,171 @@
+"""A small U-Net and its training loop, for (degraded, sharp) pairs of ``dgmn`` (PyTorch).
+
+This file is an example, not part of the ``dgmn`` package: the package never imports torch.
+The network predicts two maps from a degraded image: the clean image (channel 0) and the drop
+mask's logit (channel 1), so one network and one budget serve both tasks of the sim-to-real
+study (``study.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Dict, Iterator, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+import dgmn
+from dgmn import eval as ev
+
+
+def _block(cin: int, cout: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(cin, cout, 3, padding=1),
+        nn.GroupNorm(min(8, cout), cout),
+        nn.ReLU(inplace=True),
+        nn.Conv2d(cout, cout, 3, padding=1),
+        nn.GroupNorm(min(8, cout), cout),
+        nn.ReLU(inplace=True),
+    )
+
+
+class UNet(nn.Module):
+    """A 4-level U-Net (``width`` channels at the top, doubled per level; about 0.47 M
+    parameters at ``width=16``). Input: ``N x 1 x H x W`` with H, W multiples of 8. Output:
+    ``N x 2 x H x W``: the clean image (the input plus a predicted correction) and the mask
+    logit."""
+
+    def __init__(self, width: int = 16) -> None:
+        super().__init__()
+        w = width
+        self.enc = nn.ModuleList([_block(1, w), _block(w, 2 * w), _block(2 * w, 4 * w)])
+        self.mid = _block(4 * w, 8 * w)
+        self.up = nn.ModuleList(
+            [
+                nn.ConvTranspose2d(8 * w, 4 * w, 2, stride=2),
+                nn.ConvTranspose2d(4 * w, 2 * w, 2, stride=2),
+                nn.ConvTranspose2d(2 * w, w, 2, stride=2),
+            ]
+        )
+        self.dec = nn.ModuleList([_block(8 * w, 4 * w), _block(4 * w, 2 * w), _block(2 * w, w)])
+        self.head = nn.Conv2d(w, 2, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        skips = []
+        h = x
+        for e in self.enc:
+            h = e(h)
+            skips.append(h)
+            h = F.max_pool2d(h, 2)
+        h = self.mid(h)
+        for up, dec, s in zip(self.up, self.dec, reversed(skips)):
+            h = dec(torch.cat([up(h), s], dim=1))
+        out = self.head(h)
+        return torch.cat([x + out[:, :1], out[:, 1:]], dim=1)
+
+
+def parameter_count(net: nn.Module) -> int:
+    """Trainable parameters."""
+    return sum(p.numel() for p in net.parameters() if p.requires_grad)
+
+
+def mask_of_sharp(sharp: np.ndarray) -> np.ndarray:
+    """The training mask of a sharp (noise-free) image: :func:`dgmn.eval.segment` at half the
+    backlight, drops cut by the border kept, a closing radius of 0.6 of the image's side."""
+    seg = ev.segment(sharp, keep_edge=True, closing_radius_px=0.6 * max(sharp.shape), min_area_px=4)
+    return seg.mask
+
+
+class PairBank:
+    """Training pairs held in memory: ``degraded``, ``sharp`` (float32 ``N x H x W``) and
+    ``mask`` (bool), with seeded random crops."""
+
+    def __init__(self, degraded: np.ndarray, sharp: np.ndarray, mask: np.ndarray) -> None:
+        if not (degraded.shape == sharp.shape == mask.shape) or degraded.ndim != 3:
+            raise ValueError(
+                f"pairs must share an N x H x W shape: {degraded.shape}, {sharp.shape}, {mask.shape}"
+            )
+        self.degraded, self.sharp, self.mask = degraded, sharp, mask
+
+    @classmethod
+    def from_pairs(cls, pairs: Sequence[Tuple[np.ndarray, np.ndarray]]) -> "PairBank":
+        """From ``(degraded, sharp)`` items (``C x H x W`` or ``H x W``), such as those of
+        :class:`dgmn.synth.Pairs`; masks from :func:`mask_of_sharp`."""
+        d = np.stack([np.asarray(p[0], np.float32).reshape(p[0].shape[-2:]) for p in pairs])
+        s = np.stack([np.asarray(p[1], np.float32).reshape(p[1].shape[-2:]) for p in pairs])
+        m = np.stack([mask_of_sharp(x) for x in s])
+        return cls(d, s, m)
+
+    def __len__(self) -> int:
+        return len(self.degraded)
+
+    def batches(self, batch: int, crop: int, seed: int) -> Iterator[Tuple[torch.Tensor, ...]]:
+        """Endless seeded batches of random ``crop`` x ``crop`` windows."""
+        rng = np.random.default_rng(seed)
+        n, h, w = self.degraded.shape
+        if crop > min(h, w):
+            raise ValueError(f"crop {crop} is larger than the pairs ({h} x {w})")
+        while True:
+            idx = rng.integers(0, n, batch)
+            ys = rng.integers(0, h - crop + 1, batch)
+            xs = rng.integers(0, w - crop + 1, batch)
+            sl = [(i, slice(y, y + crop), slice(x, x + crop)) for i, y, x in zip(idx, ys, xs)]
+            d = np.stack([self.degraded[i][a, b] for i, a, b in sl])[:, None]
+            s = np.stack([self.sharp[i][a, b] for i, a, b in sl])[:, None]
+            m = np.stack([self.mask[i][a, b] for i, a, b in sl])[:, None].astype(np.float32)
+            yield torch.from_numpy(d), torch.from_numpy(s), torch.from_numpy(m)
+
+
+def loss_of(out: torch.Tensor, sharp: torch.Tensor, mask: torch.Tensor) -> Tuple[torch.Tensor, Dict[str, float]]:
+    """L1 on the clean image plus the mask's binary cross-entropy."""
+    l1 = F.l1_loss(out[:, :1], sharp)
+    bce = F.binary_cross_entropy_with_logits(out[:, 1:], mask)
+    return l1 + 0.1 * bce, {"l1": l1.item(), "bce": bce.item()}
+
+
+def train(
+    net: nn.Module,
+    bank: PairBank,
+    *,
+    steps: int,
+    batch: int = 8,
+    crop: int = 128,
+    lr: float = 2e-3,
+    seed: int = 0,
+    log_every: int = 0,
+    log=print,
+) -> Dict[str, float]:
+    """Train ``net`` for ``steps`` Adam steps (cosine-decayed learning rate) on seeded random
+    crops of ``bank``; returns the last step's losses."""
+    torch.manual_seed(seed)
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
+    net.train()
+    last: Dict[str, float] = {}
+    for step, (d, s, m) in zip(range(steps), bank.batches(batch, crop, seed)):
+        opt.zero_grad(set_to_none=True)
+        loss, parts = loss_of(net(d), s, m)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"the loss is not finite at step {step}: {parts}")
+        loss.backward()
+        opt.step()
+        sched.step()
+        last = {"loss": loss.item(), **parts}
+        if log_every and (step + 1) % log_every == 0:
+            log(f"  step {step + 1}/{steps}: loss {last['loss']:.4f} (l1 {parts['l1']:.4f}, bce {parts['bce']:.4f})")
+    return last
+
+
+@torch.no_grad()
+def predict(net: nn.Module, image: np.ndarray, multiple: int = 8) -> Tuple[np.ndarray, np.ndarray]:
+    """The clean image and the drop mask (probability > 0.5) of one 2-D image (reflect-padded
+    to a multiple of ``multiple``)."""
+    net.eval()
+    h, w = image.shape
+    ph, pw = (-h) % multiple, (-w) % multiple
+    x = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32))[None, None]
+    if ph or pw:
+        x = F.pad(x, (0, pw, 0, ph), mode="reflect")
+    out = net(x)[0, :, :h, :w]
+    return out[0].clamp(0, 1).numpy(), (out[1] > 0).numpy()

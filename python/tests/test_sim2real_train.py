@@ -1,0 +1,54 @@
+"""The sim-to-real study's training loop (python/examples/sim2real): two steps on four pairs.
+
+Needs PyTorch, which CI does not install (the study's environment is made as the README's
+"Does it help?" section says): without it these tests show as skipped, with the reason.
+"""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip(
+    "torch", reason="PyTorch is not installed: the sim2real example's training loop needs it"
+)
+
+import dgmn  # noqa: E402
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "examples", "sim2real"))
+import nets  # noqa: E402
+
+
+def four_pairs():
+    p = dgmn.Params(na=0.1, kd=21, ks=0.5, gk=21, gs=2.0, kv=40.0)
+    ds = dgmn.synth.Pairs(params=p, count=4, size=64, seed=3)
+    return [ds[i] for i in range(4)]
+
+
+def test_the_training_loop_runs_two_steps_on_four_pairs():
+    bank = nets.PairBank.from_pairs(four_pairs())
+    assert bank.degraded.shape == (4, 64, 64) and bank.mask.any()
+    net = nets.UNet(width=8)
+    before = [p.detach().clone() for p in net.parameters()]
+    last = nets.train(net, bank, steps=2, batch=2, crop=32, seed=0)
+    assert np.isfinite(last["loss"]) and last["loss"] > 0
+    changed = sum(not torch.equal(a, b) for a, b in zip(before, net.parameters()))
+    assert changed == len(before)
+    clean, mask = nets.predict(net, bank.degraded[0][:60, :50])
+    assert clean.shape == (60, 50) and mask.shape == (60, 50) and mask.dtype == bool
+
+
+def test_training_is_determined_by_the_seed():
+    bank = nets.PairBank.from_pairs(four_pairs())
+    outs = []
+    for _ in range(2):
+        torch.manual_seed(5)
+        net = nets.UNet(width=8)
+        outs.append(nets.train(net, bank, steps=2, batch=2, crop=32, seed=5)["loss"])
+    assert outs[0] == outs[1]
+
+
+def test_the_default_unet_has_about_half_a_million_parameters():
+    n = nets.parameter_count(nets.UNet())
+    assert 400_000 < n < 600_000, n

@@ -246,6 +246,13 @@ class Pairs(_PerProcess):
             return _dgmn._SynthCore.from_dataset_toml(s["dataset_toml"])
         return _dgmn._SynthCore(**s)
 
+    def mask(self, i: Any) -> np.ndarray:
+        """The drop mask of item ``i``'s sharp scene: a bool array ``S x S``, true on every
+        drop, ligament, satellite and tail pixel (the bright spot included) -- segmentation
+        labels for the pair. Camera scenes: the scene's bodies at coverage >= 1/2; procedural
+        droplets: their shape rendered alone and taken below 1/2."""
+        return self._core().mask(self._index(i))
+
     def dataset_toml(self, bit_depth: int = 16) -> str:
         """The ``dataset.toml`` that ``dgmn synth`` writes for these settings."""
         return self._core().dataset_toml(bit_depth)

@@ -234,6 +234,18 @@ def test_camera_pairs_are_the_cli_samples(cli, tmp_path, repo):
     ds2 = Pairs(fits=fits, count=3, size=96)
     for i in range(3):
         assert np.array_equal(quantise16(ds2[i][0][0]), png16(out2 / "degraded" / f"{i:06d}.png"))
+    # The scene masks: the drop's pixels, bright spot included (it is inside the drop's hull),
+    # and nothing of the background.
+    big = Pairs(camera=cam, count=4, size=256)
+    for i in range(4):
+        m = big.mask(i)
+        sharp = big[i][1][0]
+        assert m.shape == sharp.shape and m.dtype == bool
+        bg = np.median(sharp[~m])
+        assert 0.05 < m.mean() < 0.9
+        assert (sharp[~m] > 0.5 * bg).mean() > 0.99  # background is not in the mask
+        inside = sharp[m]
+        assert (inside < 0.5 * bg).mean() > 0.5  # mostly dark drop pixels, the rest spot/rim
     with pytest.raises(DgmnError, match="camera.toml"):
         Pairs(camera=tmp_path / "photos", count=2)
     with pytest.raises(DgmnError, match="scene="):
@@ -242,3 +254,22 @@ def test_camera_pairs_are_the_cli_samples(cli, tmp_path, repo):
     with pytest.raises(DgmnError, match="shapes= chooses procedural"):
         Pairs(fits=fits, count=3, size=96, shapes=["round"])
     assert Pairs(fits=fits, count=3, size=96, scene="procedural", shapes=["round"]).info(0)["shape"] == "round"
+
+
+def test_procedural_masks_are_the_droplets_shape():
+    """Pairs.mask of procedural scenes: below half-way between the background and the droplet
+    level of the sharp image, the spot (if any) filled; shifts with the sample."""
+    p = Params(na=0.1, kd=51, ks=0.5, gk=41, gs=2.5, kv=40.0)
+    ds = Pairs(p, count=6, size=128, seed=2)
+    for i in range(6):
+        m = ds.mask(i)
+        sharp = ds[i][1][0]
+        info = ds.info(i)
+        mid = 0.5 * (info["background"] + info["droplet_level"])
+        dark = sharp < mid
+        # Every dark pixel is in the mask; the mask's extra pixels are the bright spot's.
+        assert (dark & ~m).sum() <= 0.01 * dark.sum() + 4, i
+        assert (m & ~dark).sum() <= 0.25 * m.sum(), i
+    assert not np.array_equal(ds.mask(0), ds.mask(1))
+    with pytest.raises(IndexError):
+        ds.mask(6)

@@ -22,8 +22,7 @@ import nets  # noqa: E402
 
 def four_pairs():
     p = dgmn.Params(na=0.1, kd=21, ks=0.5, gk=21, gs=2.0, kv=40.0)
-    ds = dgmn.synth.Pairs(params=p, count=4, size=64, seed=3)
-    return [ds[i] for i in range(4)]
+    return dgmn.synth.Pairs(params=p, count=4, size=64, seed=3)
 
 
 def test_the_training_loop_runs_two_steps_on_four_pairs():

@@ -12,7 +12,7 @@ use dgmn_synth::{
     SynthConfig,
 };
 use ndarray::{Array3, Axis};
-use numpy::{IntoPyArray, PyArray3};
+use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -271,6 +271,15 @@ impl SynthCore {
             }
             Ok(t0.elapsed().as_secs_f64())
         })
+    }
+
+    /// The drop mask of sample ``index``'s sharp scene, a new H×W bool array.
+    fn mask<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let m = detached(py, || {
+            let plan = self.planner.plan(index).map_err(synth_err)?;
+            plan.mask().map_err(synth_err)
+        })?;
+        Ok(m.into_pyarray(py))
     }
 
     /// Sample ``index``'s row of ``manifest.csv`` as a dict.

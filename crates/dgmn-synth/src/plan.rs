@@ -26,6 +26,7 @@ use std::fmt::Write as _;
 use dgmn_camera::SceneInfo;
 use dgmn_degrade::{BOX_HI, BOX_LO, DgmnParams, ParamSpace};
 use dgmn_droplet::{DropletSpec, RandomDropletConfig, Shape, SharpScene};
+use ndarray::Array2;
 use rand::Rng;
 
 use crate::SynthError;
@@ -87,6 +88,29 @@ impl SamplePlan {
     /// The procedural droplet's shape (`None` for a camera's scene).
     pub fn shape(&self) -> Option<Shape> {
         self.droplet().map(|d| d.shape)
+    }
+
+    /// The sharp scene's drop mask (segmentation labels for training): every drop, ligament,
+    /// satellite and tail pixel, the bright spot included. A camera scene's bodies at coverage
+    /// ≥ ½ ([`SharpScene::mask`]); a procedural droplet rendered as pure shape (background 1,
+    /// droplet 0, no spot) and taken below ½.
+    ///
+    /// # Errors
+    /// A procedural droplet that does not render.
+    pub fn mask(&self) -> Result<Array2<bool>, SynthError> {
+        match &self.scene {
+            PlanScene::Camera { scene, .. } => Ok(scene.mask()),
+            PlanScene::Droplet(d) => {
+                let mut shape = d.clone();
+                shape.background = 1.0;
+                shape.droplet = 0.0;
+                shape.spot = None;
+                let img = dgmn_droplet::render_ideal(&shape).map_err(|e| {
+                    SynthError::Generate(format!("sample {}: mask: {e}", self.index))
+                })?;
+                Ok(img.mapv(|v| v < 0.5))
+            }
+        }
     }
 }
 

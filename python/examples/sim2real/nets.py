@@ -16,7 +16,6 @@ import torch.nn.functional as F
 from torch import nn
 
 import dgmn
-from dgmn import eval as ev
 
 
 def _block(cin: int, cout: int) -> nn.Sequential:
@@ -70,13 +69,6 @@ def parameter_count(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters() if p.requires_grad)
 
 
-def mask_of_sharp(sharp: np.ndarray) -> np.ndarray:
-    """The training mask of a sharp (noise-free) image: :func:`dgmn.eval.segment` at half the
-    backlight, drops cut by the border kept, a closing radius of 0.6 of the image's side."""
-    seg = ev.segment(sharp, keep_edge=True, closing_radius_px=0.6 * max(sharp.shape), min_area_px=4)
-    return seg.mask
-
-
 class PairBank:
     """Training pairs held in memory: ``degraded``, ``sharp`` (float32 ``N x H x W``) and
     ``mask`` (bool), with seeded random crops."""
@@ -89,12 +81,14 @@ class PairBank:
         self.degraded, self.sharp, self.mask = degraded, sharp, mask
 
     @classmethod
-    def from_pairs(cls, pairs: Sequence[Tuple[np.ndarray, np.ndarray]]) -> "PairBank":
-        """From ``(degraded, sharp)`` items (``C x H x W`` or ``H x W``), such as those of
-        :class:`dgmn.synth.Pairs`; masks from :func:`mask_of_sharp`."""
-        d = np.stack([np.asarray(p[0], np.float32).reshape(p[0].shape[-2:]) for p in pairs])
-        s = np.stack([np.asarray(p[1], np.float32).reshape(p[1].shape[-2:]) for p in pairs])
-        m = np.stack([mask_of_sharp(x) for x in s])
+    def from_pairs(cls, pairs: "dgmn.synth.Pairs", count: Optional[int] = None) -> "PairBank":
+        """The first ``count`` items of a :class:`dgmn.synth.Pairs` with their scene masks
+        (:meth:`dgmn.synth.Pairs.mask`)."""
+        n = len(pairs) if count is None else count
+        items = [pairs[i] for i in range(n)]
+        d = np.stack([it[0][0] for it in items])
+        s = np.stack([it[1][0] for it in items])
+        m = np.stack([pairs.mask(i) for i in range(n)])
         return cls(d, s, m)
 
     def __len__(self) -> int:
@@ -158,14 +152,17 @@ def train(
 
 
 @torch.no_grad()
-def predict(net: nn.Module, image: np.ndarray, multiple: int = 8) -> Tuple[np.ndarray, np.ndarray]:
-    """The clean image and the drop mask (probability > 0.5) of one 2-D image (reflect-padded
-    to a multiple of ``multiple``)."""
+def predict(
+    net: nn.Module, image: np.ndarray, multiple: int = 8, margin: int = 32
+) -> Tuple[np.ndarray, np.ndarray]:
+    """The clean image and the drop mask (probability > 0.5) of one 2-D image. The image is
+    mirrored by ``margin`` px on every side (the U-Net paper's overlap-tile border, so the
+    network never sees the window's edge as an edge) and to a multiple of ``multiple``."""
     net.eval()
     h, w = image.shape
-    ph, pw = (-h) % multiple, (-w) % multiple
+    m = min(margin, h - 1, w - 1)
+    ph, pw = (-(h + 2 * m)) % multiple, (-(w + 2 * m)) % multiple
     x = torch.from_numpy(np.ascontiguousarray(image, dtype=np.float32))[None, None]
-    if ph or pw:
-        x = F.pad(x, (0, pw, 0, ph), mode="reflect")
-    out = net(x)[0, :, :h, :w]
+    x = F.pad(x, (m, m + pw, m, m + ph), mode="reflect")
+    out = net(x)[0, :, m : m + h, m : m + w]
     return out[0].clamp(0, 1).numpy(), (out[1] > 0).numpy()

@@ -78,19 +78,15 @@ def make_bank(source: str, args: argparse.Namespace, seed: int) -> Tuple[PairBan
     if source in ("camera", "camera_white"):
         cam = args.camera if source == "camera" else args.camera_white
         ds = dgmn.synth.Pairs(camera=cam, count=n, seed=seed, size=size)
-        items = [ds[i] for i in range(n)]
         desc = f"dgmn.synth.Pairs(camera={cam!r}, size={size})"
     else:
         p = dgmn.Params.from_dict(TABLE3_CENTRE)
         ds = dgmn.synth.Pairs(params=p, model="m1", jitter=0.0, count=n, seed=seed, size=size)
-        items = [ds[i] for i in range(n)]
         desc = f"dgmn.synth.Pairs(params=Table 3 centre, model='m1', jitter=0, size={size})"
-        if source == "generic":
-            items = [
-                (generic_degrade(s[0], seed, i)[None], s) for i, (_, s) in enumerate(items)
-            ]
-            desc += " sharp images; blur U(0.2,3) px, white noise U(0.002,0.04), JPEG q U(30,95)"
-    bank = PairBank.from_pairs(items)
+    bank = PairBank.from_pairs(ds)
+    if source == "generic":
+        bank.degraded = np.stack([generic_degrade(s, seed, i) for i, s in enumerate(bank.sharp)])
+        desc += " sharp images; blur U(0.2,3) px, white noise U(0.002,0.04), JPEG q U(30,95)"
     info = {
         "pairs": n,
         "size": size,
@@ -111,10 +107,7 @@ def load_frames(folder: str) -> List[Tuple[str, np.ndarray]]:
     out = []
     for name in names:
         path = name if os.path.isabs(name) else os.path.join(folder, name)
-        img = np.asarray(dgmn.read_image(path), dtype=np.float32)
-        if img.ndim == 3:
-            img = img[0] if img.shape[0] in (1, 3) and img.shape[0] < img.shape[-1] else img.mean(-1)
-        out.append((os.path.basename(name), img))
+        out.append((os.path.basename(name), np.asarray(dgmn.read_image(path), dtype=np.float32)))
     return out
 
 
@@ -228,7 +221,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--steps", type=int, default=None, help="training steps per network (default 600, quick 150)")
     ap.add_argument("--pairs", type=int, default=None, help="training pairs per source and seed (default 384, quick 128)")
-    ap.add_argument("--size", type=int, default=192, help="side of the training pairs")
+    ap.add_argument("--size", type=int, default=256, help="side of the training pairs")
     ap.add_argument("--crop", type=int, default=96, help="side of the training crops")
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--width", type=int, default=16, help="U-Net width (16: about 0.48 M parameters)")

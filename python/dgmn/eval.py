@@ -40,6 +40,7 @@ __all__ = [
     "method_noise",
     "denoise_scores",
     "gaussian_blur",
+    "edge_slope",
 ]
 
 #: The object kinds of :func:`dgmn.analyze_frame` that are drops (ligaments and satellites too).
@@ -304,6 +305,27 @@ def method_noise(
     return {"corr": corr, "flagged": bool(corr > METHOD_NOISE_FLAG), "sigma": float(r[m].std())}
 
 
+def edge_slope(image: Any, drops: Any, *, sigma: float = 0.7) -> Optional[float]:
+    """How steep the drops' outline is: the 90th percentile, over a 3-px band about the outline
+    of ``drops`` (a bool mask), of the gradient magnitude of ``G_sigma * image``, divided by the
+    drop's
+    contrast (the median outside the drops minus the median inside them). Inversely
+    proportional to the edge width: a blurred image has a smaller slope, a sharpened one a
+    larger. ``None`` without an outline."""
+    img = _as_image(image, "image")
+    d = _as_mask(drops, "drops", img.shape)
+    outline = d & _dilate(~d, 1)
+    if not outline.any() or d.all():
+        return None
+    contrast = float(np.median(img[~d]) - np.median(img[d]))
+    if contrast <= 0:
+        return None
+    g = gradient_magnitude(img, sigma)
+    # The outline pixels and their outer neighbours: the steepest part straddles the boundary.
+    band = _dilate(outline, 1)
+    return float(np.percentile(g[band], 90) / contrast)
+
+
 def _drop_stats(img: np.ndarray, truth_main: np.ndarray, flat: np.ndarray) -> Dict[str, float]:
     seg = segment(img, keep_edge=True, closing_radius_px=max(img.shape) * 0.6)
     m = main_component(seg.mask, near=truth_main)
@@ -334,6 +356,9 @@ def denoise_scores(
       (:func:`dgmn.estimate_noise`), median over ``bins`` intensity bins of the output (1 = the
       residual is as strong as the photograph's noise at every level; ``None`` when the noise
       could not be measured).
+    * ``edge_sharpening``: :func:`edge_slope` of the output over that of the input (1 = the
+      outline kept, above 1 = the network sharpened it: part of the method noise is then the
+      blur it removed, not noise).
     * ``diameter_change_px``, ``contrast_ratio``: the main drop's equivalent diameter
       (segmented at half the backlight) of the output minus that of the input, and the
       drop's contrast (flat background median minus the 10th percentile of the drop's core)
@@ -374,6 +399,7 @@ def denoise_scores(
         pass
     tm = main_component(d)
     st_in, st_out = _drop_stats(x, tm, flat), _drop_stats(y, tm, flat)
+    e_in, e_out = edge_slope(x, d), edge_slope(y, d)
     return {
         "noise_left": noise_left,
         "noise_sigma_in": s_in,
@@ -385,4 +411,5 @@ def denoise_scores(
         "contrast_ratio": (st_out["contrast"] / st_in["contrast"])
         if st_in["contrast"] > 0
         else None,
+        "edge_sharpening": (e_out / e_in) if e_in and e_out is not None else None,
     }

@@ -136,3 +136,15 @@ def test_label_mask_counts_components():
     labels, areas = dgmn.label_mask(m)
     assert sorted(areas) == [4, 9]
     assert labels[0, 0] == 0 and labels[1, 1] != labels[7, 7]
+
+
+def test_edge_slope_falls_with_blur_and_rises_with_sharpening():
+    img, truth = frame(noise=0.0)
+    blurred = ev.gaussian_blur(img, 2.0)
+    s0, s1 = ev.edge_slope(img, truth), ev.edge_slope(blurred, truth)
+    assert s1 < 0.7 * s0
+    seg = ev.segment(blurred)
+    sc = ev.denoise_scores(blurred, img, drops=seg.mask, dont_care=seg.dont_care)
+    assert sc["edge_sharpening"] > 1.3  # the "output" is sharper than its input
+    same = ev.denoise_scores(blurred, blurred, drops=seg.mask, dont_care=seg.dont_care)
+    assert same["edge_sharpening"] == pytest.approx(1.0)

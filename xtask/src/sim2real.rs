@@ -114,9 +114,15 @@ pub fn run_study(args: Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("{}", args.out.display()))?;
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     run(
-        Command::new(cargo)
-            .current_dir(repo())
-            .args(["build", "--release", "-q", "-p", "dgmn-cli", "--bin", "dgmn"]),
+        Command::new(cargo).current_dir(repo()).args([
+            "build",
+            "--release",
+            "-q",
+            "-p",
+            "dgmn-cli",
+            "--bin",
+            "dgmn",
+        ]),
         "cargo build --release -p dgmn-cli",
     )?;
     let dgmn = repo().join("target/release/dgmn");

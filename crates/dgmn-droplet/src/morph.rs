@@ -242,6 +242,13 @@ pub fn distance_to(mask: &Array2<bool>) -> Array2<f32> {
     })
 }
 
+/// The 8-connected components of `mask`: a label image (0 = not in the mask, `k` = the
+/// `k`-th component in raster order of its first pixel) and each component's area in pixels.
+pub fn label_components(mask: &Array2<bool>) -> (Array2<u32>, Vec<usize>) {
+    let (labels, comps) = components(mask);
+    (labels, comps.iter().map(|c| c.area).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,11 +276,4 @@ mod tests {
         }
         assert!(distance_to(&Array2::from_elem((3, 3), false))[[1, 1]].is_infinite());
     }
-}
-
-/// The 8-connected components of `mask`: a label image (0 = not in the mask, `k` = the
-/// `k`-th component in raster order of its first pixel) and each component's area in pixels.
-pub fn label_components(mask: &Array2<bool>) -> (Array2<u32>, Vec<usize>) {
-    let (labels, comps) = components(mask);
-    (labels, comps.iter().map(|c| c.area).collect())
 }

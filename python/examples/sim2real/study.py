@@ -44,7 +44,14 @@ SOURCES = ("camera", "paper", "generic", "camera_white")
 #: Table 3's centre (the paper's manual BDDF is model M1 there).
 TABLE3_CENTRE = {"na": 0.0895, "kd": 71, "ks": 0.54, "gk": 71, "gs": 5.5, "kv": 42.5, "theta": 90.0}
 SEG_KEYS = ("iou", "diameter_err_px", "centroid_err_px")
-DEN_KEYS = ("noise_left", "method_noise_corr", "nlf_ratio", "diameter_change_px", "contrast_ratio")
+DEN_KEYS = (
+    "noise_left",
+    "method_noise_corr",
+    "nlf_ratio",
+    "edge_sharpening",
+    "diameter_change_px",
+    "contrast_ratio",
+)
 #: For each measure: +1 when higher is better, -1 when lower is better, 0 when closer to a value.
 BETTER = {
     "iou": 1,
@@ -397,8 +404,8 @@ def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
         "",
         "## Denoising (no clean truth: measures of the output against its input)",
         "",
-        "| source | noise left ↓ | method-noise corr ↓ | residual / photo NLF | drop diameter change px | drop contrast ratio |",
-        "|---|---|---|---|---|---|",
+        "| source | noise left ↓ | method-noise corr ↓ | residual / photo NLF | edge sharpening | drop diameter change px | drop contrast ratio |",
+        "|---|---|---|---|---|---|---|",
     ]
     for src in sources:
         e = r["denoising"][src]

@@ -253,6 +253,12 @@ class Pairs(_PerProcess):
         droplets: their shape rendered alone and taken below 1/2."""
         return self._core().mask(self._index(i))
 
+    def noise_free(self, i: Any) -> np.ndarray:
+        """Item ``i``'s degraded image without its noise: the same blur, no noise and no JPEG
+        texture (float32 ``1 x S x S``) -- the target of a network that should remove the
+        camera's noise but keep its blur (``pairs[i][0]`` is this plus the noise)."""
+        return self._core().noise_free(self._index(i))
+
     def dataset_toml(self, bit_depth: int = 16) -> str:
         """The ``dataset.toml`` that ``dgmn synth`` writes for these settings."""
         return self._core().dataset_toml(bit_depth)

@@ -273,3 +273,22 @@ def test_procedural_masks_are_the_droplets_shape():
     assert not np.array_equal(ds.mask(0), ds.mask(1))
     with pytest.raises(IndexError):
         ds.mask(6)
+
+
+def test_noise_free_is_the_degraded_image_without_its_noise():
+    p = Params(na=0.1, kd=51, ks=0.5, gk=41, gs=2.5, kv=40.0)
+    ds = Pairs(p, count=3, size=128, seed=4)
+    for i in range(3):
+        d, s = ds[i]
+        nf = ds.noise_free(i)
+        assert nf.shape == d.shape and nf.dtype == np.float32
+        r = (d - nf)[0]
+        # The residual is the noise: zero-mean, of the sample's noise level, and white-ish;
+        # the noise-free image is as smooth as the blur makes it.
+        assert abs(float(r.mean())) < 2e-3
+        assert r.std() > 2e-3
+        hp = lambda a: np.median(np.abs(np.diff(a[0], axis=1)))  # noqa: E731 (edges aside)
+        assert hp(nf) < 0.3 * hp(d)
+        assert not np.array_equal(nf, s)  # blurred, not the sharp image
+    with pytest.raises(IndexError):
+        ds.noise_free(3)

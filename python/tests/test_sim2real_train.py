@@ -51,3 +51,12 @@ def test_training_is_determined_by_the_seed():
 def test_the_default_unet_has_about_half_a_million_parameters():
     n = nets.parameter_count(nets.UNet())
     assert 400_000 < n < 600_000, n
+
+
+def test_the_noise_free_target_is_the_blur_alone():
+    pairs = four_pairs()
+    bank = nets.PairBank.from_pairs(pairs, target="noise_free")
+    assert np.array_equal(bank.sharp[1], pairs.noise_free(1)[0])
+    assert not np.array_equal(bank.sharp[1], pairs[1][1][0])
+    with pytest.raises(ValueError, match="target"):
+        nets.PairBank.from_pairs(pairs, target="clean")

@@ -273,6 +273,22 @@ impl SynthCore {
         })
     }
 
+    /// The noise-free degraded image of sample ``index`` (the blur alone), a new 1×H×W array.
+    fn noise_free<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let img = detached(py, || {
+            let plan = self.planner.plan(index).map_err(synth_err)?;
+            let taken = lock(&self.pool).pop();
+            let mut g = match taken {
+                Some(g) => g,
+                None => Generator::new(&self.planner).map_err(synth_err)?,
+            };
+            let r = g.generate_noise_free(&plan).map(|(_, d)| to_chw(d));
+            lock(&self.pool).push(g);
+            r.map_err(synth_err)
+        })?;
+        Ok(img.into_pyarray(py))
+    }
+
     /// The drop mask of sample ``index``'s sharp scene, a new H×W bool array.
     fn mask<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyArray2<bool>>> {
         let m = detached(py, || {

@@ -67,6 +67,33 @@ impl Generator {
         Ok(&self.sharp)
     }
 
+    /// `(sharp, noise-free degraded)` of `plan`: the blur of the degradation without its noise
+    /// (and so without a JPEG texture), valid until the next call. The degraded image of
+    /// [`Generator::generate`] is this plus the noise.
+    ///
+    /// # Errors
+    /// As [`Generator::generate`].
+    pub fn generate_noise_free(
+        &mut self,
+        plan: &SamplePlan,
+    ) -> Result<(&Array2<f32>, &Array2<f32>), SynthError> {
+        self.render_sharp(plan)?;
+        self.renderer
+            .render_noise_free(
+                self.sharp.view(),
+                &plan.params,
+                self.model,
+                &mut self.degraded,
+            )
+            .map_err(|e| match e {
+                SynthError::Generate(m) => {
+                    SynthError::Generate(format!("sample {}: {m}", plan.index))
+                }
+                other => other,
+            })?;
+        Ok((&self.sharp, &self.degraded))
+    }
+
     /// Only the degradation of the current sharp image (for timing the stages).
     ///
     /// # Errors

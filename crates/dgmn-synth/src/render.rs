@@ -112,6 +112,26 @@ impl SampleRenderer {
             .map_err(err)
     }
 
+    /// The degradation of `ideal` without its noise (the blur alone, clipped to `[0, 1]`): the
+    /// target of a network that should denoise without deblurring.
+    ///
+    /// # Errors
+    /// As [`SampleRenderer::render`].
+    pub fn render_noise_free(
+        &mut self,
+        ideal: ArrayView2<'_, f32>,
+        p: &DgmnParams,
+        model: Model,
+        out: &mut Array2<f32>,
+    ) -> Result<(), SynthError> {
+        self.renderer
+            .set_ideal(ideal, &mut self.scratch)
+            .map_err(err)?;
+        self.renderer
+            .render_with_noise(p, model, None, &mut self.scratch, out)
+            .map_err(err)
+    }
+
     /// [`SampleRenderer::render`] with an explicit noise model (`None` = the options' noise
     /// for `model`).
     ///

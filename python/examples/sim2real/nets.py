@@ -81,13 +81,22 @@ class PairBank:
         self.degraded, self.sharp, self.mask = degraded, sharp, mask
 
     @classmethod
-    def from_pairs(cls, pairs: "dgmn.synth.Pairs", count: Optional[int] = None) -> "PairBank":
+    def from_pairs(
+        cls, pairs: "dgmn.synth.Pairs", count: Optional[int] = None, target: str = "sharp"
+    ) -> "PairBank":
         """The first ``count`` items of a :class:`dgmn.synth.Pairs` with their scene masks
-        (:meth:`dgmn.synth.Pairs.mask`)."""
+        (:meth:`dgmn.synth.Pairs.mask`). ``target="sharp"``: restore the sharp image (denoise
+        and deblur); ``"noise_free"``: the degraded image without its noise
+        (:meth:`dgmn.synth.Pairs.noise_free`: denoise only)."""
+        if target not in ("sharp", "noise_free"):
+            raise ValueError(f"target={target!r}: expected 'sharp' or 'noise_free'")
         n = len(pairs) if count is None else count
         items = [pairs[i] for i in range(n)]
         d = np.stack([it[0][0] for it in items])
-        s = np.stack([it[1][0] for it in items])
+        if target == "sharp":
+            s = np.stack([it[1][0] for it in items])
+        else:
+            s = np.stack([pairs.noise_free(i)[0] for i in range(n)])
         m = np.stack([pairs.mask(i) for i in range(n)])
         return cls(d, s, m)
 

@@ -65,11 +65,14 @@ BETTER = {
 # ----------------------------------------------------------------------------- data sources
 
 
-def generic_degrade(sharp: np.ndarray, seed: int, index: int) -> np.ndarray:
+def generic_degrade(sharp: np.ndarray, seed: int, index: int, noise: bool = True) -> np.ndarray:
     """BasicSR-style degradation of one sharp image: Gaussian blur σ ~ U(0.2, 3) px, white
-    Gaussian noise σ ~ U(0.002, 0.04), JPEG quality ~ U(30, 95); seeded by (seed, index)."""
+    Gaussian noise σ ~ U(0.002, 0.04), JPEG quality ~ U(30, 95); seeded by (seed, index).
+    ``noise=False``: the same blur alone (the noise-free target)."""
     rng = np.random.default_rng([seed, index, 0x6E6])
     x = ev.gaussian_blur(sharp, float(rng.uniform(0.2, 3.0))).astype(np.float64)
+    if not noise:
+        return np.clip(x, 0, 1).astype(np.float32)
     x = x + float(rng.uniform(0.002, 0.04)) * rng.standard_normal(x.shape)
     q = int(rng.integers(30, 96))
     u8 = np.clip(np.round(x * 255.0), 0, 255).astype(np.uint8)
@@ -90,9 +93,12 @@ def make_bank(source: str, args: argparse.Namespace, seed: int) -> Tuple[PairBan
         p = dgmn.Params.from_dict(TABLE3_CENTRE)
         ds = dgmn.synth.Pairs(params=p, model="m1", jitter=0.0, count=n, seed=seed, size=size)
         desc = f"dgmn.synth.Pairs(params=Table 3 centre, model='m1', jitter=0, size={size})"
-    bank = PairBank.from_pairs(ds)
+    bank = PairBank.from_pairs(ds, target=args.target)
     if source == "generic":
-        bank.degraded = np.stack([generic_degrade(s, seed, i) for i, s in enumerate(bank.sharp)])
+        sharp = np.stack([ds[i][1][0] for i in range(n)])
+        bank.degraded = np.stack([generic_degrade(s, seed, i) for i, s in enumerate(sharp)])
+        if args.target == "noise_free":
+            bank.sharp = np.stack([generic_degrade(s, seed, i, noise=False) for i, s in enumerate(sharp)])
         desc += " sharp images; blur U(0.2,3) px, white noise U(0.002,0.04), JPEG q U(30,95)"
     info = {
         "pairs": n,
@@ -234,6 +240,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--width", type=int, default=16, help="U-Net width (16: about 0.48 M parameters)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads (default: all cores)")
     ap.add_argument("--sources", default=",".join(SOURCES))
+    ap.add_argument(
+        "--target",
+        choices=("sharp", "noise_free"),
+        default="sharp",
+        help="the clean target: the sharp ideal (denoise and deblur) or the noise-free degraded image (denoise only)",
+    )
     args = ap.parse_args(argv)
     args.steps = args.steps or (150 if args.quick else 600)
     args.pairs = args.pairs or (128 if args.quick else 384)
@@ -357,7 +369,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result["training"] = {"sources": banks, "log": train_log}
     result["settings"] = {
         "seeds": args.seeds, "steps": args.steps, "pairs": args.pairs, "size": args.size, "crop": args.crop,
-        "batch": args.batch, "width": args.width, "parameters": parameter_count(UNet(args.width)),
+        "batch": args.batch, "width": args.width, "target": args.target, "parameters": parameter_count(UNet(args.width)),
         "torch": torch.__version__, "threads": torch.get_num_threads(), "dgmn": dgmn.__version__,
         "machine": f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)",
         "camera": args.camera, "camera_white": args.camera_white, "test_frames": args.test_frames,
@@ -386,7 +398,7 @@ def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
         "# Sim-to-real: networks trained only on synthetic pairs, scored on real frames",
         "",
         f"U-Net of {s['parameters']} parameters, {s['steps']} steps of batch {s['batch']} on {s['crop']}² crops of "
-        f"{s['pairs']} pairs ({s['size']}²) per source and seed, {s['seeds']} seeds; torch {s['torch']} on "
+        f"{s['pairs']} pairs ({s['size']}²) per source and seed, {s['seeds']} seeds, target {s['target']}; torch {s['torch']} on "
         f"{s['threads']} threads, {s['machine']}; {s['wall_s'] / 60:.1f} min. Medians over (test frame, seed); "
         "± is the range of the per-seed medians.",
         "",

@@ -85,12 +85,7 @@ impl Generator {
                 self.model,
                 &mut self.degraded,
             )
-            .map_err(|e| match e {
-                SynthError::Generate(m) => {
-                    SynthError::Generate(format!("sample {}: {m}", plan.index))
-                }
-                other => other,
-            })?;
+            .map_err(|e| in_sample(plan.index, e))?;
         Ok((&self.sharp, &self.degraded))
     }
 
@@ -108,12 +103,15 @@ impl Generator {
                 plan.noise_seed,
                 &mut self.degraded,
             )
-            .map_err(|e| match e {
-                SynthError::Generate(m) => {
-                    SynthError::Generate(format!("sample {}: {m}", plan.index))
-                }
-                other => other,
-            })?;
+            .map_err(|e| in_sample(plan.index, e))?;
         Ok(&self.degraded)
+    }
+}
+
+/// A render error named with its sample.
+fn in_sample(index: u64, e: SynthError) -> SynthError {
+    match e {
+        SynthError::Generate(m) => SynthError::Generate(format!("sample {index}: {m}")),
+        other => other,
     }
 }

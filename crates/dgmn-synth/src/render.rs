@@ -124,12 +124,7 @@ impl SampleRenderer {
         model: Model,
         out: &mut Array2<f32>,
     ) -> Result<(), SynthError> {
-        self.renderer
-            .set_ideal(ideal, &mut self.scratch)
-            .map_err(err)?;
-        self.renderer
-            .render_with_noise(p, model, None, &mut self.scratch, out)
-            .map_err(err)
+        self.render_explicit(ideal, p, model, None, out)
     }
 
     /// [`SampleRenderer::render`] with an explicit noise model (`None` = the options' noise
@@ -149,11 +144,23 @@ impl SampleRenderer {
         let Some(n) = noise else {
             return self.render(ideal, p, model, noise_seed, out);
         };
+        self.render_explicit(ideal, p, model, Some((n, noise_seed)), out)
+    }
+
+    /// `ideal` degraded with an explicit noise model and seed, or none.
+    fn render_explicit(
+        &mut self,
+        ideal: ArrayView2<'_, f32>,
+        p: &DgmnParams,
+        model: Model,
+        noise: Option<(NoiseModel, u64)>,
+        out: &mut Array2<f32>,
+    ) -> Result<(), SynthError> {
         self.renderer
             .set_ideal(ideal, &mut self.scratch)
             .map_err(err)?;
         self.renderer
-            .render_with_noise(p, model, Some((n, noise_seed)), &mut self.scratch, out)
+            .render_with_noise(p, model, noise, &mut self.scratch, out)
             .map_err(err)
     }
 }

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long)]
     pub seed: Option<u64>,
     /// `model` (default: the noise model recorded in the --params file, e.g. a fit's
-    /// measured camera noise, else the model's paper noise), `paper` (fixed σ for m1/m2,
+    /// measured camera noise with its texture, else the model's paper noise), `paper` (fixed σ for m1/m2,
     /// eq. 1 for m3/dgmn, whatever the file records) or `none` (the blur alone, clipped to
     /// [0, 1]).
     #[arg(long, default_value = "model")]
@@ -168,7 +168,7 @@ fn degrade(args: &Args) -> anyhow::Result<serde_json::Value> {
     let noise_seed = args.seed.or(file.noise_seed).unwrap_or(0);
     let seed = match args.noise.trim().to_ascii_lowercase().as_str() {
         "model" => {
-            options.noise = file.noise;
+            file.apply_recorded_noise(&mut options);
             Some(noise_seed)
         }
         "paper" => Some(noise_seed),

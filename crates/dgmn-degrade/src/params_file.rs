@@ -83,6 +83,18 @@ struct Loose {
 }
 
 impl ParamsFile {
+    /// Render with the noise the file records: its noise model (`None` leaves the model's
+    /// paper noise) and its noise texture (a fit's camera coding or correlation kernel; none
+    /// recorded leaves the options' texture). What `dgmn degrade --noise model` and the Python
+    /// `degrade(noise="model")` do, so that a fit's `params.toml` reproduces its
+    /// `synthetic.png`.
+    pub fn apply_recorded_noise(&self, options: &mut crate::RenderOptions) {
+        options.noise = self.noise;
+        if let Some(t) = &self.texture {
+            options.texture = t.clone();
+        }
+    }
+
     /// A file holding only `params`.
     pub fn from_params(params: DgmnParams) -> Self {
         Self {

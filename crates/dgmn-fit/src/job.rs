@@ -3,6 +3,7 @@
 //! prepare the problem, run the optimizer. [`crate::report`] turns the result into the
 //! output files. Pure: images come in as arrays, files go out as bytes.
 
+use crate::calibrate::{NoiseCalibration, calibrate_noise};
 use crate::camera::{NoiseChoice, camera_ranges, noise_model};
 use crate::error::FitError;
 use crate::settings::{FitSettings, NoiseSetting, RangesName, RangesSetting, TextureSetting};
@@ -55,6 +56,9 @@ pub struct CameraReport {
     /// The noise texture chosen from it.
     #[serde(default)]
     pub texture: Option<TextureDecision>,
+    /// The closed-loop calibration of the sensor noise after the fit ([`crate::calibrate`]).
+    #[serde(default)]
+    pub noise_calibration: Option<NoiseCalibration>,
 }
 
 impl CameraReport {
@@ -276,6 +280,7 @@ pub fn prepare(
         edges_error,
         noise_correlation,
         texture: None,
+        noise_calibration: None,
     };
     // Ranges.
     let ranges = match &settings.ranges {
@@ -528,11 +533,14 @@ pub fn run(prep: &mut PreparedFit, observer: &mut dyn Observer) -> Result<FitRes
         kept: true,
     }];
     let stopped = matches!(first.stop_reason, dgmn_optim::StopReason::Observer);
-    if stopped || !prep.ideal_derived || !prep.settings.refine_ideal {
+    if stopped {
         return Ok(first);
     }
+    if !prep.ideal_derived || !prep.settings.refine_ideal {
+        return finish(prep, first);
+    }
     let Some((ideal, problem)) = refined_problem(prep, &first.params)? else {
-        return Ok(first);
+        return finish(prep, first);
     };
     let second = run_once(prep, &problem, observer)?;
     let better = second.score < first.score;
@@ -546,10 +554,46 @@ pub fn run(prep: &mut PreparedFit, observer: &mut dyn Observer) -> Result<FitRes
     if better {
         prep.ideal = ideal;
         prep.problem = problem;
-        Ok(second)
+        finish(prep, second)
     } else {
-        Ok(first)
+        finish(prep, first)
     }
+}
+
+/// After the kept pass: calibrate a measured Poisson–Gaussian noise in closed loop
+/// ([`crate::calibrate`]) and, when that improved the match of the noise level functions,
+/// render with the calibrated noise from here on (`params.toml`, `synthetic.png`, the camera
+/// model). The fitted parameters and the optimizer's score are left as they are; the score with
+/// the calibrated noise is in the calibration record.
+fn finish(prep: &mut PreparedFit, result: FitResult) -> Result<FitResult, FitError> {
+    let measured = matches!(prep.settings.noise, NoiseSetting::Named(c) if c != NoiseChoice::Paper);
+    if !measured {
+        return Ok(result);
+    }
+    let Some((noise, cal)) = calibrate_noise(prep, &result.params)? else {
+        return Ok(result);
+    };
+    if cal.after != cal.before {
+        prep.noise = noise;
+        prep.options.noise = Some(noise);
+        prep.resolved.noise = NoiseSetting::Explicit(noise);
+        prep.problem = FitProblem::with_options(
+            &prep.ideal,
+            &prep.real,
+            prep.model,
+            &prep.ranges,
+            prep.metric.as_ref(),
+            prep.settings.noise_seed,
+            prep.options.clone(),
+        )?;
+        if let Some(t) = prep.camera.texture.as_mut()
+            && t.sensor_nlf.is_some()
+        {
+            t.sensor_nlf = Some(cal.after);
+        }
+    }
+    prep.camera.noise_calibration = Some(cal);
+    Ok(result)
 }
 
 /// How many passes [`run`] makes with these settings (for progress bars).

@@ -34,6 +34,7 @@
 //! No file I/O and no printing: progress crosses the boundary as a
 //! [`dgmn_optim::Observer`]; outputs leave as bytes for the caller to write.
 
+pub mod calibrate;
 pub mod camera;
 pub mod dgmn;
 pub mod engine;

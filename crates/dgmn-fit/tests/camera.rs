@@ -165,3 +165,70 @@ fn bad_photographs_are_clear_errors() {
     };
     assert!(dgmn_fit::prepare(&input(photo(5)), &paper, None).is_ok());
 }
+
+/// A JPEG photograph of a known sensor: the sensor noise `(A, B)` coded with the IJG table of
+/// quality 75 on the file's own block grid.
+fn jpeg_photo(seed: u64, table: &[u16]) -> Array2<f32> {
+    let options = RenderOptions {
+        noise: Some(NoiseModel::PoissonGaussian { a: A, b: B }),
+        texture: dgmn_degrade::NoiseTexture::Jpeg {
+            table: table.to_vec(),
+            grid_offset: [0, 0],
+            pre_kernel: Vec::new(),
+        },
+        ..RenderOptions::default()
+    };
+    let ranges = dgmn_degrade::ParamRanges::table3().including(&TRUTH);
+    let r = Renderer::new(scene().view(), &ranges, options).unwrap();
+    let mut s = r.scratch();
+    let mut out = Array2::zeros((N, N));
+    r.render(&TRUTH, Model::Dgmn, Some(seed), &mut s, &mut out)
+        .unwrap();
+    out
+}
+
+#[test]
+fn the_sensor_noise_of_a_jpeg_photo_is_calibrated_in_closed_loop() {
+    let table = dgmn_degrade::texture::ijg_luma_table(75).to_vec();
+    let mut inp = input(jpeg_photo(21, &table));
+    inp.jpeg = Some(dgmn_fit::JpegOrigin {
+        table: table.clone(),
+        grid_offset: [0, 0],
+    });
+    let settings = FitSettings {
+        agents: 8,
+        iters: 8,
+        ..FitSettings::default()
+    };
+    let mut prep = dgmn_fit::prepare(&inp, &settings, None).unwrap();
+    let before = prep.noise;
+    let res = dgmn_fit::run(&mut prep, &mut NoObserver).unwrap();
+    let cal = prep
+        .camera
+        .noise_calibration
+        .clone()
+        .expect("a measured Poisson–Gaussian noise is calibrated");
+    assert_eq!(
+        before,
+        NoiseModel::PoissonGaussian {
+            a: cal.before.0,
+            b: cal.before.1
+        }
+    );
+    assert!(cal.bins >= 2, "{cal:?}");
+    assert!(cal.error_after <= cal.error_before, "{cal:?}");
+    // The calibrated sensor σ at the backlight's level is the true sensor's, within 5 %.
+    let (a, b) = cal.after;
+    let (got, want) = ((a * 0.6 + b).sqrt(), (A * 0.6 + B).sqrt());
+    assert!(
+        (got / want - 1.0).abs() < 0.05,
+        "σ(0.6) {got} vs {want}: {cal:?}"
+    );
+    // What the fit renders from here on (params.toml, synthetic.png) is the calibrated noise.
+    assert_eq!(prep.noise, NoiseModel::PoissonGaussian { a, b });
+    let out = dgmn_fit::build_outputs(&prep, &res).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_slice(&out.files.iter().find(|f| f.0 == "report.json").unwrap().1)
+            .unwrap();
+    assert!(report["camera"]["noise_calibration"]["error_after"].is_number());
+}

@@ -32,8 +32,8 @@ pub struct RenderSettings {
 impl RenderSettings {
     /// Build the settings as `dgmn degrade` does from its flags and the
     /// parameter file: `model` None = the file's model, else dgmn; `noise`
-    /// `"model"` = the file's recorded noise model (a fit's measured camera
-    /// noise) else the model's paper noise, `"paper"` = the paper noise
+    /// `"model"` = the file's recorded noise model and texture (a fit's
+    /// measured camera noise) else the model's paper noise, `"paper"` = the paper noise
     /// whatever the file records, `"none"` = no noise; `fixed_sigma` replaces
     /// any recorded noise by the fixed σ of M1/M2.
     ///
@@ -62,7 +62,7 @@ impl RenderSettings {
             .map_err(|e| err(format!("wavelength_um: {e}")))?;
         let noisy = match noise.trim().to_ascii_lowercase().as_str() {
             "model" => {
-                options.noise = file.noise;
+                file.apply_recorded_noise(&mut options);
                 true
             }
             "paper" => true,

@@ -2,21 +2,14 @@
 //! from a folder (resumed on a rerun), samples regenerated one by one, the dataset's identity
 //! holding the camera, and the bad inputs of a camera folder with their exact exit codes.
 
+mod common;
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
+use common::{code, dgmn, fixture};
 use ndarray::Array2;
-
-fn dgmn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dgmn"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/droplets")
-        .join(name)
-}
 
 /// A folder with the fixtures X1 and X3 and a small fit configuration.
 fn setup(dir: &Path) -> (PathBuf, PathBuf) {
@@ -45,21 +38,6 @@ fn camera(photos: &Path, out: &Path, cfg: &Path, extra: &[&str]) -> Output {
         .args(extra)
         .output()
         .unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn code(o: &Output, want: i32) -> String {
-    let t = text(o);
-    assert_eq!(o.status.code(), Some(want), "exit code: {t}");
-    assert!(!t.contains("panicked"), "{t}");
-    t
 }
 
 #[test]

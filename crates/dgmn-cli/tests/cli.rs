@@ -3,29 +3,13 @@
 //! the other commands, and bad input gets a clear error and a non-zero
 //! exit, never a panic.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn dgmn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dgmn"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/droplets")
-        .join(name)
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "failed: {}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use common::{dgmn, fixture, ok};
 
 /// A failure with a message containing `needle`, and no panic.
 fn fails_with(o: &Output, needle: &str) {

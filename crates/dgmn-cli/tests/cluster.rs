@@ -4,38 +4,13 @@
 //! for byte (PNG and WebDataset layouts); WebDataset resume and atomic
 //! shards; `--sharp-dir` crops, resume and `--index`; clear errors.
 
-use std::collections::BTreeMap;
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-const ENGINE_VARS: [&str; 6] = [
-    "SLURM_ARRAY_TASK_ID",
-    "SLURM_ARRAY_TASK_MIN",
-    "SLURM_ARRAY_TASK_MAX",
-    "SLURM_ARRAY_TASK_COUNT",
-    "SLURM_ARRAY_TASK_STEP",
-    "JOB_COMPLETION_INDEX",
-];
-
-/// The binary with no job-array variables of the machine running the tests.
-fn dgmn() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_dgmn"));
-    for v in ENGINE_VARS {
-        c.env_remove(v);
-    }
-    c
-}
-
-fn params_file(dir: &Path) -> PathBuf {
-    let p = dir.join("params.toml");
-    fs::write(
-        &p,
-        "na = 0.1\nkd = 31\nks = 0.5\ngk = 31\ngs = 3.0\nkv = 40\ntheta = 90.0\n",
-    )
-    .unwrap();
-    p
-}
+use common::{dgmn, fail, files, ok, params_file};
 
 fn synth(params: &Path, out: &Path, extra: &[&str], env: &[(&str, String)]) -> Output {
     let mut cmd = dgmn();
@@ -51,42 +26,6 @@ fn synth(params: &Path, out: &Path, extra: &[&str], env: &[(&str, String)]) -> O
         cmd.env(k, v);
     }
     cmd.output().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "failed: {}\n{}",
-        o.status,
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn err(o: &Output) -> String {
-    assert!(!o.status.success(), "unexpected success");
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Every file under `dir` (relative path → bytes), manifest parts and lock files left out.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            // Lock files hold no data (a one-machine run and shards leave different ones).
-            if !rel.starts_with("manifest.part-") && !rel.starts_with(".lock") {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 fn merge(dir: &Path) {
@@ -141,7 +80,7 @@ fn job_arrays_merge_to_the_one_machine_dataset_byte_for_byte() {
 fn shard_auto_without_an_engine_says_what_to_do() {
     let tmp = tempfile::tempdir().unwrap();
     let params = params_file(tmp.path());
-    let e = err(&synth(
+    let e = fail(&synth(
         &params,
         &tmp.path().join("d"),
         &["--shard", "auto"],
@@ -151,7 +90,7 @@ fn shard_auto_without_an_engine_says_what_to_do() {
         e.contains("SLURM_ARRAY_TASK_ID") && e.contains("JOB_COMPLETION_INDEX"),
         "{e}"
     );
-    let e = err(&synth(
+    let e = fail(&synth(
         &params,
         &tmp.path().join("d"),
         &["--shard", "auto"],
@@ -202,14 +141,14 @@ fn webdataset_shards_resume_and_read_back() {
     assert!(String::from_utf8_lossy(&msg.stderr).contains("1 tar shards written"));
     assert_eq!(files(&out), before);
     // Another layout is refused, in both directions.
-    let e = err(&synth(
+    let e = fail(&synth(
         &params,
         &out,
         &["--format", "webdataset", "--shard-size", "4"],
         &[],
     ));
     assert!(e.contains("layout.toml"), "{e}");
-    let e = err(&synth(&params, &out, &[], &[]));
+    let e = fail(&synth(&params, &out, &[], &[]));
     assert!(e.contains("webdataset"), "{e}");
 }
 
@@ -269,14 +208,14 @@ fn sharp_folder_crops_resume_and_index() {
     );
     // A changed folder (another image) is refused; a too-small image is named.
     fs::copy(src.join("b.jpg"), src.join("c.jpg")).unwrap();
-    let e = err(&synth(&params, &out, &["--sharp-dir", &sd], &[]));
+    let e = fail(&synth(&params, &out, &["--sharp-dir", &sd], &[]));
     assert!(e.contains("layout.toml"), "{e}");
     let small = tmp.path().join("small");
     fs::create_dir_all(&small).unwrap();
     image::GrayImage::new(40, 60)
         .save(small.join("tiny.png"))
         .unwrap();
-    let e = err(&synth(
+    let e = fail(&synth(
         &params,
         &tmp.path().join("big"),
         &["--sharp-dir", &small.display().to_string()],

@@ -2,34 +2,13 @@
 //! files (a fit killed while writing, a full disk, two fits on one --out) is refused by every
 //! reader, naming the file, instead of being used as if it were one fit.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn dgmn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dgmn"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/droplets")
-        .join(name)
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn code(o: &Output, want: i32) -> String {
-    let t = text(o);
-    assert_eq!(o.status.code(), Some(want), "exit code: {t}");
-    assert!(!t.contains("panicked"), "{t}");
-    t
-}
+use common::{code, dgmn, fixture};
 
 fn fit(photo: &str, out: &Path, cfg: &Path) {
     let o = dgmn()

@@ -3,26 +3,16 @@
 //! kill (deleted, truncated and temporary files), the manifest matches the
 //! files, bad arguments get clear errors.
 
+mod common;
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::{dgmn, fail, ok_stderr, params_file};
 
 const COUNT: u64 = 12;
 const SIZE: &str = "96";
-
-fn dgmn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dgmn"))
-}
-
-fn params_file(dir: &Path) -> PathBuf {
-    let p = dir.join("params.toml");
-    fs::write(
-        &p,
-        "na = 0.1\nkd = 31\nks = 0.5\ngk = 31\ngs = 3.0\nkv = 40\ntheta = 90.0\n",
-    )
-    .unwrap();
-    p
-}
 
 fn synth(params: &Path, out: &Path, extra: &[&str]) -> Output {
     let count = COUNT.to_string();
@@ -35,26 +25,6 @@ fn synth(params: &Path, out: &Path, extra: &[&str]) -> Output {
         .arg(out)
         .args(extra);
     cmd.output().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(
-        o.status.success(),
-        "dgmn failed: {err}\n{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    err
-}
-
-fn fail(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(!o.status.success(), "dgmn should have failed");
-    assert!(
-        !err.contains("panicked"),
-        "panic instead of an error: {err}"
-    );
-    err
 }
 
 fn png(dir: &Path, sub: &str, i: u64) -> PathBuf {
@@ -75,7 +45,7 @@ fn assert_same_samples(a: &Path, b: &Path, indices: impl IntoIterator<Item = u64
 fn reference(tmp: &Path) -> PathBuf {
     let params = params_file(tmp);
     let out = tmp.join("ref");
-    ok(&synth(&params, &out, &["--threads", "2"]));
+    ok_stderr(&synth(&params, &out, &["--threads", "2"]));
     out
 }
 
@@ -146,7 +116,7 @@ fn single_index_regenerates_bit_identically() {
     let params = tmp.path().join("params.toml");
     let single = tmp.path().join("single");
     let o = synth(&params, &single, &["--index", "5", "--threads", "1"]);
-    ok(&o);
+    ok_stderr(&o);
     assert_same_samples(&out, &single, [5]);
     assert!(!png(&single, "sharp", 4).exists());
     // The printed row is the manifest's row 5.
@@ -167,7 +137,7 @@ fn single_index_regenerates_bit_identically() {
         .arg(&other)
         .output()
         .unwrap();
-    ok(&o);
+    ok_stderr(&o);
     assert_ne!(
         fs::read(png(&out, "degraded", 5)).unwrap(),
         fs::read(png(&other, "degraded", 5)).unwrap()
@@ -181,7 +151,7 @@ fn shards_give_the_same_samples_as_one_run() {
     let params = tmp.path().join("params.toml");
     let sharded = tmp.path().join("sharded");
     for (k, threads) in [("1/3", "1"), ("2/3", "2"), ("3/3", "1")] {
-        ok(&synth(
+        ok_stderr(&synth(
             &params,
             &sharded,
             &["--shard", k, "--threads", threads],
@@ -195,7 +165,7 @@ fn shards_give_the_same_samples_as_one_run() {
         .arg(&sharded)
         .output()
         .unwrap();
-    ok(&o);
+    ok_stderr(&o);
     assert_same_samples(&out, &sharded, 0..COUNT);
     assert_eq!(
         fs::read_to_string(out.join("manifest.csv")).unwrap(),
@@ -242,7 +212,7 @@ fn resume_after_a_kill() {
         .modified()
         .unwrap();
 
-    let e = ok(&synth(&params, &resumed, &[]));
+    let e = ok_stderr(&synth(&params, &resumed, &[]));
     assert!(
         e.contains("7 of 12"),
         "expected 7 complete samples skipped: {e}"
@@ -270,8 +240,8 @@ fn png_compression_changes_bytes_not_pixels() {
     let tmp = tempfile::tempdir().unwrap();
     let params = params_file(tmp.path());
     let (auto, stored) = (tmp.path().join("auto"), tmp.path().join("stored"));
-    ok(&synth(&params, &auto, &[]));
-    ok(&synth(&params, &stored, &["--png-compression", "stored"]));
+    ok_stderr(&synth(&params, &auto, &[]));
+    ok_stderr(&synth(&params, &stored, &["--png-compression", "stored"]));
     let size = |d: &Path| -> u64 {
         (0..COUNT)
             .map(|i| fs::metadata(png(d, "sharp", i)).unwrap().len())
@@ -289,7 +259,7 @@ fn png_compression_changes_bytes_not_pixels() {
         }
     }
     let before = fs::read(png(&auto, "sharp", 3)).unwrap();
-    let e = ok(&synth(&params, &auto, &["--png-compression", "best"]));
+    let e = ok_stderr(&synth(&params, &auto, &["--png-compression", "best"]));
     assert!(!e.contains("other settings"), "{e}");
     assert_eq!(
         fs::read(png(&auto, "sharp", 3)).unwrap(),

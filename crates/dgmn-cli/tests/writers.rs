@@ -5,39 +5,19 @@
 //! foreign manifest part refused by `--merge`, `SIGTERM`/`SIGHUP` (143/129, a count, no
 //! temporary left) and stray temporaries of dead writers removed by the rerun.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const ENGINE_VARS: [&str; 6] = [
-    "SLURM_ARRAY_TASK_ID",
-    "SLURM_ARRAY_TASK_MIN",
-    "SLURM_ARRAY_TASK_MAX",
-    "SLURM_ARRAY_TASK_COUNT",
-    "SLURM_ARRAY_TASK_STEP",
-    "JOB_COMPLETION_INDEX",
-];
+use common::{dgmn, exit_code, files, ok_stderr, params_file_with, stderr};
 
-fn dgmn() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_dgmn"));
-    for v in ENGINE_VARS {
-        c.env_remove(v);
-    }
-    c.env_remove("RUST_BACKTRACE");
-    c
-}
-
-fn params_file(dir: &Path) -> PathBuf {
-    let p = dir.join("params.toml");
-    fs::write(
-        &p,
-        "na = 0.1\nkd = 21\nks = 0.5\ngk = 21\ngs = 2.0\nkv = 40\ntheta = 90.0\n",
-    )
-    .unwrap();
-    p
-}
+/// Lighter kernels than [`common::PARAMS`], for the many runs of these tests.
+const SMALL_PARAMS: &str =
+    "na = 0.1\nkd = 21\nks = 0.5\ngk = 21\ngs = 2.0\nkv = 40\ntheta = 90.0\n";
 
 /// `dgmn synth --quiet --size 48 --seed SEED --count N --params P --out OUT …`.
 fn synth_cmd(p: &Path, out: &Path, seed: u64, count: u64, extra: &[&str]) -> Command {
@@ -58,49 +38,13 @@ fn run(mut c: Command) -> Output {
     c.output().unwrap()
 }
 
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-#[track_caller]
-fn ok(o: &Output) -> String {
-    let e = stderr(o);
-    assert_eq!(code(o), 0, "failed: {e}");
-    e
-}
-
 #[track_caller]
 fn fails(o: &Output, exit: i32, needle: &str) -> String {
     let e = stderr(o);
-    assert_eq!(code(o), exit, "{e}");
+    assert_eq!(exit_code(o), exit, "{e}");
     assert!(!e.contains("panicked"), "{e}");
     assert!(e.contains(needle), "message does not name {needle:?}: {e}");
     e
-}
-
-/// Every file under `dir` (relative path → bytes), lock files and manifest parts left out.
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            if !name.starts_with(".lock") && !rel.starts_with("manifest.part-") {
-                out.insert(rel, fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 /// Hidden temporaries (`.*.tmp`) anywhere under `dir`.
@@ -180,12 +124,12 @@ fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
     // races on a 2-core machine, so twelve races catch it most of the time.
     const N: u64 = 30;
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     let fresh: Vec<BTreeMap<String, Vec<u8>>> = [7u64, 8]
         .iter()
         .map(|&seed| {
             let d = tmp.path().join(format!("fresh-{seed}"));
-            ok(&run(synth_cmd(&p, &d, seed, N, &[])));
+            ok_stderr(&run(synth_cmd(&p, &d, seed, N, &[])));
             files(&d)
         })
         .collect();
@@ -205,7 +149,7 @@ fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
             .into_iter()
             .map(|c| c.wait_with_output().unwrap())
             .collect();
-        let codes: Vec<i32> = outputs.iter().map(code).collect();
+        let codes: Vec<i32> = outputs.iter().map(exit_code).collect();
         let winners: Vec<usize> = (0..2).filter(|&i| codes[i] == 0).collect();
         assert_eq!(
             winners.len(),
@@ -217,7 +161,7 @@ fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
         let w = winners[0];
         let loser = &outputs[1 - w];
         let e = stderr(loser);
-        assert_eq!(code(loser), 1, "{e}");
+        assert_eq!(exit_code(loser), 1, "{e}");
         assert!(
             e.contains("another `dgmn synth` is writing") || e.contains("other settings"),
             "{e}"
@@ -236,7 +180,7 @@ fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
             1,
             "other settings",
         );
-        let e = ok(&run(synth_cmd(&p, &out, seed, N, &[])));
+        let e = ok_stderr(&run(synth_cmd(&p, &out, seed, N, &[])));
         assert!(e.contains(&format!("{N} of {N}")), "{e}");
     }
 }
@@ -244,13 +188,13 @@ fn two_runs_of_different_seeds_on_one_out_one_is_refused() {
 #[test]
 fn eight_shards_started_at_once_all_succeed_and_merge() {
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     for format in [
         &["--format", "png"][..],
         &["--format", "webdataset", "--shard-size", "2"],
     ] {
         let one = tmp.path().join(format!("one-{}", format[1]));
-        ok(&run(synth_cmd(&p, &one, 3, 16, format)));
+        ok_stderr(&run(synth_cmd(&p, &one, 3, 16, format)));
         let out = tmp.path().join(format!("sharded-{}", format[1]));
         let children: Vec<Child> = (1..=8)
             .map(|k| {
@@ -267,7 +211,7 @@ fn eight_shards_started_at_once_all_succeed_and_merge() {
         for (k, c) in children.into_iter().enumerate() {
             let o = c.wait_with_output().unwrap();
             assert_eq!(
-                code(&o),
+                exit_code(&o),
                 0,
                 "shard {}/8 ({}): {}",
                 k + 1,
@@ -275,7 +219,7 @@ fn eight_shards_started_at_once_all_succeed_and_merge() {
                 stderr(&o)
             );
         }
-        ok(&run({
+        ok_stderr(&run({
             let mut c = dgmn();
             c.args(["synth", "--merge"]).arg(&out);
             c
@@ -293,7 +237,7 @@ fn eight_shards_started_at_once_all_succeed_and_merge() {
 fn output_removed_mid_run_is_an_error() {
     const BIG: u64 = 1500;
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     // The whole directory removed.
     let out = tmp.path().join("gone");
     let child = spawn_until(synth_cmd(&p, &out, 7, BIG, &["--threads", "1"]), || {
@@ -302,7 +246,7 @@ fn output_removed_mid_run_is_an_error() {
     fs::remove_dir_all(&out).ok();
     let o = child.wait_with_output().unwrap();
     let e = stderr(&o);
-    assert_eq!(code(&o), 1, "{e}");
+    assert_eq!(exit_code(&o), 1, "{e}");
     assert!(!e.contains("panicked"), "{e}");
     assert!(!e.contains(&format!("{BIG} samples")), "{e}");
     // One finished sample removed while the run goes on: named, not reported as written.
@@ -314,9 +258,9 @@ fn output_removed_mid_run_is_an_error() {
     fs::remove_file(&lost).unwrap();
     let o = child.wait_with_output().unwrap();
     let e = stderr(&o);
-    assert_eq!(code(&o), 1, "{e}");
+    assert_eq!(exit_code(&o), 1, "{e}");
     assert!(e.contains("000000.png") && e.contains("missing"), "{e}");
-    ok(&run(synth_cmd(&p, &out, 7, BIG, &[])));
+    ok_stderr(&run(synth_cmd(&p, &out, 7, BIG, &[])));
     assert!(lost.is_file());
 }
 
@@ -335,10 +279,10 @@ fn member_offset(tar: &Path, name: &str) -> (u64, u64) {
 #[test]
 fn tampered_tar_shards_are_regenerated() {
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     let out = tmp.path().join("wds");
     let args = ["--format", "webdataset", "--shard-size", "3"];
-    ok(&run(synth_cmd(&p, &out, 3, 7, &args)));
+    ok_stderr(&run(synth_cmd(&p, &out, 3, 7, &args)));
     let before = files(&out);
     // One digit of a JSON member changed (the size and every header stay valid).
     let t0 = out.join("shard-000000.tar");
@@ -355,7 +299,7 @@ fn tampered_tar_shards_are_regenerated() {
     let mut bytes = fs::read(&t1).unwrap();
     bytes.extend_from_slice(b"garbage after the end of the archive");
     fs::write(&t1, &bytes).unwrap();
-    let e = ok(&run(synth_cmd(&p, &out, 3, 7, &args)));
+    let e = ok_stderr(&run(synth_cmd(&p, &out, 3, 7, &args)));
     assert!(e.contains("2 tar shards written"), "{e}");
     assert!(
         e.contains("shard-000000.tar: 000001.json differs from its manifest row"),
@@ -366,19 +310,19 @@ fn tampered_tar_shards_are_regenerated() {
         "{e}"
     );
     assert!(files(&out) == before, "not regenerated as before");
-    let e = ok(&run(synth_cmd(&p, &out, 3, 7, &args)));
+    let e = ok_stderr(&run(synth_cmd(&p, &out, 3, 7, &args)));
     assert!(e.contains("0 tar shards written"), "{e}");
 }
 
 #[test]
 fn merge_refuses_a_part_of_another_dataset() {
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for k in ["1/2", "2/2"] {
-        ok(&run(synth_cmd(&p, &a, 7, 8, &["--shard", k])));
+        ok_stderr(&run(synth_cmd(&p, &a, 7, 8, &["--shard", k])));
     }
-    ok(&run(synth_cmd(&p, &b, 8, 8, &["--shard", "2/2"])));
+    ok_stderr(&run(synth_cmd(&p, &b, 8, 8, &["--shard", "2/2"])));
     let part = "manifest.part-2-of-2.csv";
     fs::copy(b.join(part), a.join(part)).unwrap();
     let merge = |d: &Path| {
@@ -390,8 +334,8 @@ fn merge_refuses_a_part_of_another_dataset() {
     assert!(e.contains("another dataset"), "{e}");
     assert!(!a.join("manifest.csv").exists());
     // The shard rerun writes its part again; then the merge goes through.
-    ok(&run(synth_cmd(&p, &a, 7, 8, &["--shard", "2/2"])));
-    ok(&merge(&a));
+    ok_stderr(&run(synth_cmd(&p, &a, 7, 8, &["--shard", "2/2"])));
+    ok_stderr(&merge(&a));
 }
 
 /// The count of "interrupted by SIG…: N new …".
@@ -408,7 +352,7 @@ fn sigterm_and_sighup_stop_with_a_count_and_no_temporary() {
     // Long enough to be running when the test acts (the signal ends it early).
     const BIG: u64 = 5000;
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     for (sig, exit) in [("TERM", 143), ("HUP", 129)] {
         let out = tmp.path().join(format!("png-{sig}"));
         let child = spawn_until(synth_cmd(&p, &out, 7, BIG, &["--threads", "1"]), || {
@@ -424,7 +368,7 @@ fn sigterm_and_sighup_stop_with_a_count_and_no_temporary() {
         kill(&child, sig);
         let o = child.wait_with_output().unwrap();
         let e = stderr(&o);
-        assert_eq!(code(&o), exit, "SIG{sig}: {e}");
+        assert_eq!(exit_code(&o), exit, "SIG{sig}: {e}");
         let n = interrupted_count(&e, &format!("SIG{sig}"));
         assert_eq!(n, pngs(&out.join("sharp")), "{e}");
         assert_eq!(n, pngs(&out.join("degraded")), "{e}");
@@ -452,7 +396,7 @@ fn sigterm_and_sighup_stop_with_a_count_and_no_temporary() {
     kill(&child, "TERM");
     let o = child.wait_with_output().unwrap();
     let e = stderr(&o);
-    assert_eq!(code(&o), 143, "{e}");
+    assert_eq!(exit_code(&o), 143, "{e}");
     assert_eq!(interrupted_count(&e, "SIGTERM"), 0, "{e}");
     assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
     assert!(!out.join("shard-000000.tar").exists());
@@ -461,9 +405,9 @@ fn sigterm_and_sighup_stop_with_a_count_and_no_temporary() {
 #[test]
 fn stray_temporaries_of_dead_writers_are_removed_and_others_kept() {
     let tmp = tempfile::tempdir().unwrap();
-    let p = params_file(tmp.path());
+    let p = params_file_with(tmp.path(), SMALL_PARAMS);
     let out = tmp.path().join("ds");
-    ok(&run(synth_cmd(&p, &out, 7, 6, &[])));
+    ok_stderr(&run(synth_cmd(&p, &out, 7, 6, &[])));
     // What killed writers (pid 4000000000 is never alive) left behind.
     let stray = [
         out.join(".manifest.csv.4000000000-0.tmp"),
@@ -474,13 +418,13 @@ fn stray_temporaries_of_dead_writers_are_removed_and_others_kept() {
     for s in &stray {
         fs::write(s, b"partial").unwrap();
     }
-    ok(&run(synth_cmd(&p, &out, 7, 6, &[])));
+    ok_stderr(&run(synth_cmd(&p, &out, 7, 6, &[])));
     for s in &stray {
         assert!(!s.exists(), "{} left behind", s.display());
     }
     // A shard removes its own temporaries, never another shard's.
     let sharded = tmp.path().join("sharded");
-    ok(&run(synth_cmd(&p, &sharded, 7, 6, &["--shard", "1/2"])));
+    ok_stderr(&run(synth_cmd(&p, &sharded, 7, 6, &["--shard", "1/2"])));
     let own = [
         sharded.join(".manifest.part-1-of-2.csv.4000000000-0.tmp"),
         sharded.join("sharp").join(".000002.png.4000000000-1.tmp"),
@@ -492,7 +436,7 @@ fn stray_temporaries_of_dead_writers_are_removed_and_others_kept() {
     for s in own.iter().chain(&others) {
         fs::write(s, b"partial").unwrap();
     }
-    ok(&run(synth_cmd(&p, &sharded, 7, 6, &["--shard", "1/2"])));
+    ok_stderr(&run(synth_cmd(&p, &sharded, 7, 6, &["--shard", "1/2"])));
     for s in &own {
         assert!(!s.exists(), "{} left behind", s.display());
     }

@@ -37,25 +37,29 @@
 //! plan, never accumulated, so a resumed run writes the same manifest as an
 //! uninterrupted one.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use dgmn_io::{BitDepth, PngCompression};
+use dgmn_io::BitDepth;
 use dgmn_synth::manifest::{self, MANIFEST_FILE};
 use dgmn_synth::shard::Shard;
-use dgmn_synth::{Centre, DatasetInfo, Generator, Identity, Planner, SynthConfig};
+use dgmn_synth::{DatasetInfo, Generator, Planner};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use ndarray::Array2;
 use rayon::prelude::*;
 
 use crate::exit::{Interrupted, usage};
 
+mod config;
+mod layout;
 mod lock;
+mod merge;
 mod scale;
 
+use config::{build_config, parse_png_compression};
+use layout::{Buffers, Layout, Png, prepare_dataset};
 use lock::{Role, WriterLock};
+use merge::{dataset_identity, merge, part_preamble};
 
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
@@ -363,71 +367,6 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// How the images of a dataset are encoded.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Png {
-    depth: BitDepth,
-    compression: PngCompression,
-}
-
-impl Png {
-    /// One image's PNG bytes.
-    pub(super) fn encode(&self, img: &Array2<f32>) -> Result<Vec<u8>> {
-        let (mut samples, mut out) = (Vec::new(), Vec::new());
-        dgmn_io::encode_png_with(img, self.depth, self.compression, &mut samples, &mut out)?;
-        Ok(out)
-    }
-}
-
-/// `--png-compression`'s value.
-fn parse_png_compression(s: &str) -> Result<PngCompression> {
-    Ok(match s {
-        "auto" => PngCompression::Auto,
-        "fast" => PngCompression::Fast,
-        "stored" => PngCompression::Stored,
-        "best" => PngCompression::Best,
-        other => {
-            return Err(usage(format!(
-                "--png-compression {other:?}: auto, fast, stored or best"
-            )));
-        }
-    })
-}
-
-/// One worker's PNG buffers.
-#[derive(Default)]
-struct Buffers {
-    samples: Vec<u8>,
-    sharp_png: Vec<u8>,
-    degraded_png: Vec<u8>,
-}
-
-impl Buffers {
-    /// Encode and write sample `i` (degraded first, sharp last).
-    fn write(
-        &mut self,
-        layout: &Layout,
-        i: u64,
-        sharp: &Array2<f32>,
-        degraded: &Array2<f32>,
-        png: Png,
-    ) -> Result<()> {
-        let Png { depth, compression } = png;
-        let samples = &mut self.samples;
-        dgmn_io::encode_png_with(sharp, depth, compression, samples, &mut self.sharp_png)?;
-        dgmn_io::encode_png_with(
-            degraded,
-            depth,
-            compression,
-            samples,
-            &mut self.degraded_png,
-        )?;
-        dgmn_io::write_atomic(layout.degraded(i), &self.degraded_png)?;
-        dgmn_io::write_atomic(layout.sharp(i), &self.sharp_png)?;
-        Ok(())
-    }
-}
-
 fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(
         Some(len),
@@ -444,145 +383,6 @@ fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
         .expect("valid template"),
     );
     bar
-}
-
-/// Load the fits (or the single parameter file, or the camera) and the ranges into a config.
-fn build_config(args: &Args) -> Result<SynthConfig> {
-    let scene = match args.scene.as_deref().map(str::trim) {
-        None => {
-            if args.params.is_some() {
-                "procedural"
-            } else {
-                "camera"
-            }
-        }
-        Some(s @ ("camera" | "procedural")) => s,
-        Some(other) => {
-            return Err(usage(format!("--scene {other:?}: camera or procedural")));
-        }
-    };
-    if scene == "camera" && args.params.is_some() {
-        return Err(usage(
-            "--scene camera needs --camera DIR or --fits DIR...: a parameter file has no scene"
-                .to_string(),
-        ));
-    }
-    if scene == "procedural" && args.camera.is_some() {
-        return Err(usage(
-            "--scene procedural cannot be used with --camera (give the fits with --fits)"
-                .to_string(),
-        ));
-    }
-    if scene == "camera" && args.shapes.is_some() {
-        return Err(usage(
-            "--shapes chooses procedural droplets: camera scenes draw the camera's own drop \
-             shapes (add --scene procedural to use --shapes with --fits)"
-                .to_string(),
-        ));
-    }
-    if scene == "camera" {
-        let camera = match &args.camera {
-            Some(dir) => dgmn_synth::load_camera(dir)?,
-            None => dgmn_synth::camera_of_fits(&args.fits)?,
-        };
-        let mut config = SynthConfig::for_camera(camera);
-        if let Some(p) = &args.ranges {
-            let text = fs::read_to_string(p)
-                .with_context(|| format!("cannot read the ranges file {}", p.display()))?;
-            config.ranges = dgmn_synth::parse_ranges(&text)
-                .with_context(|| format!("ranges file {} is malformed", p.display()))?;
-        }
-        config.seed = args.seed;
-        config.count = args.count;
-        config.size = args.size;
-        let model: dgmn_degrade::Model = args
-            .model
-            .parse()
-            .map_err(|e| usage(format!("--model: {e}")))?;
-        if model != config.model {
-            return Err(usage(format!(
-                "--model {model}: the camera's photographs were fitted with {}",
-                config.model
-            )));
-        }
-        if let Some(j) = args.jitter {
-            config.jitter = j;
-        }
-        return Ok(config);
-    }
-    let mut centres = Vec::new();
-    let mut recorded: Vec<Option<dgmn_degrade::ParamRanges>> = Vec::new();
-    if let Some(p) = &args.params {
-        let text = fs::read_to_string(p)
-            .with_context(|| format!("cannot read the parameter file {}", p.display()))?;
-        let file = dgmn_synth::parse_params(&text)
-            .with_context(|| format!("parameter file {} is malformed", p.display()))?;
-        recorded.push(file.ranges);
-        centres.push(Centre {
-            name: p.display().to_string(),
-            params: file.params,
-            noise: file.noise,
-        });
-    }
-    for dir in &args.fits {
-        if !dir.is_dir() {
-            bail!(
-                "fit directory {} does not exist or is not a directory",
-                dir.display()
-            );
-        }
-        let p = dir.join("params.toml");
-        let text = fs::read_to_string(&p).with_context(|| {
-            format!(
-                "unreadable fit directory {}: cannot read {} (is it the --out of `dgmn fit`?)",
-                dir.display(),
-                p.display()
-            )
-        })?;
-        let file = dgmn_synth::parse_params(&text)
-            .with_context(|| format!("fit {}: params.toml is malformed", dir.display()))?;
-        // A fit's params.toml must be the one its set lists (not left by another fit).
-        dgmn_io::check_fit_set(dir, &["params.toml"])?;
-        recorded.push(file.ranges);
-        centres.push(Centre {
-            name: dir.display().to_string(),
-            params: file.params,
-            noise: file.noise,
-        });
-    }
-    let ranges = match &args.ranges {
-        Some(p) => {
-            let text = fs::read_to_string(p)
-                .with_context(|| format!("cannot read the ranges file {}", p.display()))?;
-            dgmn_synth::parse_ranges(&text)
-                .with_context(|| format!("ranges file {} is malformed", p.display()))?
-        }
-        // The fits' own ranges (a camera fit records them), joined; Table 3 for files that
-        // record none.
-        None if recorded.iter().any(Option::is_some) => recorded
-            .iter()
-            .map(|r| r.unwrap_or_else(dgmn_degrade::ParamRanges::table3))
-            .reduce(|a, b| a.hull(&b))
-            .unwrap_or_else(dgmn_degrade::ParamRanges::table3),
-        None => dgmn_degrade::ParamRanges::table3(),
-    };
-    let mut config = SynthConfig::new(centres);
-    config.seed = args.seed;
-    config.count = args.count;
-    config.size = args.size;
-    config.model = args
-        .model
-        .parse()
-        .map_err(|e| usage(format!("--model: {e}")))?;
-    config.jitter = args.jitter.unwrap_or(0.1);
-    if let Some(shapes) = &args.shapes {
-        config.shapes = dgmn_synth::parse_shapes(shapes).map_err(usage)?;
-    }
-    config.ranges = ranges;
-    if let Some(px) = args.px_per_um {
-        config.droplet.px_per_um = px;
-    }
-    Ok(config)
 }
 
 /// The locks a run of `shard` (or of sample `index`) takes.
@@ -603,44 +403,6 @@ fn remove_stray_shared(out: &Path, lock: &WriterLock) -> Result<()> {
     Ok(())
 }
 
-/// The first line of a manifest part: the identity of its dataset ([`dataset_identity`]),
-/// checked by `--merge`. Whole manifests have none.
-const IDENTITY_PREFIX: &str = "# dgmn-synth dataset ";
-
-/// The preamble of the manifest of `shard`: the identity line for a part, nothing for a
-/// whole manifest.
-fn part_preamble(shard: Shard, identity: &str) -> String {
-    if shard.is_whole() {
-        String::new()
-    } else {
-        format!("{IDENTITY_PREFIX}{identity}\n")
-    }
-}
-
-/// The identity of the dataset in `dir`: a 64-bit FNV-1a hash of its `dataset.toml` and
-/// `layout.toml` bytes (16 hex digits). Every shard of one dataset reads the same files, so
-/// their parts carry the same identity; a part of another seed or other settings does not.
-fn dataset_identity(dir: &Path) -> Result<String> {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for name in ["dataset.toml", scale::LAYOUT_FILE] {
-        let path = dir.join(name);
-        let bytes = match fs::read(&path) {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound && name != "dataset.toml" => {
-                Vec::new()
-            }
-            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-        };
-        for b in bytes.iter().chain(b"\0") {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    Ok(format!("{h:016x}"))
-}
-
-/// Refuse to report success when a file this run reports is not there (the directory was
-/// removed or moved while the run wrote it).
 /// `e` with what the run kept; "rerun the same command to go on" only when a rerun can get
 /// past `e` (`exit::is_resumable`): bad input fails on every rerun.
 pub(crate) fn kept(e: anyhow::Error, what: String) -> anyhow::Error {
@@ -651,6 +413,8 @@ pub(crate) fn kept(e: anyhow::Error, what: String) -> anyhow::Error {
     }
 }
 
+/// Refuse to report success when a file this run reports is not there (the directory was
+/// removed or moved while the run wrote it).
 fn check_written(out: &Path, files: impl IntoIterator<Item = PathBuf>) -> Result<()> {
     let mut missing = files.into_iter().filter(|p| !p.is_file());
     if let Some(first) = missing.next() {
@@ -668,249 +432,4 @@ fn check_written(out: &Path, files: impl IntoIterator<Item = PathBuf>) -> Result
         );
     }
     Ok(())
-}
-
-/// Create the directories (the PNG folders when `png_dirs`) and write or check
-/// `dataset.toml`. Called with the setup lock held ([`lock::setup`]).
-fn prepare_dataset(layout: &Layout, info: &DatasetInfo, png_dirs: bool) -> Result<Identity> {
-    let out = &layout.root;
-    let path = out.join("dataset.toml");
-    let existing = match fs::read_to_string(&path) {
-        Ok(t) => Some(t),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
-    };
-    let files = if existing.is_none() {
-        layout.count_dataset_files()?
-    } else {
-        0
-    };
-    let identity = info.check_identity(&out.display().to_string(), existing.as_deref(), files)?;
-    let mut dirs = vec![out.to_path_buf()];
-    if png_dirs {
-        dirs.extend([out.join("sharp"), out.join("degraded")]);
-    }
-    for d in dirs {
-        fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
-    }
-    if identity == Identity::New {
-        dgmn_io::write_atomic(&path, info.to_toml()?.as_bytes())?;
-    }
-    Ok(identity)
-}
-
-/// Where the files of a dataset live, and how complete ones are recognised.
-struct Layout {
-    root: PathBuf,
-    size: usize,
-    bits: u8,
-}
-
-impl Layout {
-    fn sharp(&self, i: u64) -> PathBuf {
-        self.root.join("sharp").join(dgmn_synth::file_name(i))
-    }
-
-    fn degraded(&self, i: u64) -> PathBuf {
-        self.root.join("degraded").join(dgmn_synth::file_name(i))
-    }
-
-    /// Sample images and manifests already in the directory (for the
-    /// identity check when `dataset.toml` is missing).
-    fn count_dataset_files(&self) -> Result<u64> {
-        let mut n = 0u64;
-        for (dir, ext) in [
-            (self.root.clone(), ".csv"),
-            (self.root.join("sharp"), ".png"),
-            (self.root.join("degraded"), ".png"),
-        ] {
-            let entries = match fs::read_dir(&dir) {
-                Ok(e) => e,
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-                Err(e) => return Err(e).with_context(|| format!("listing {}", dir.display())),
-            };
-            for entry in entries {
-                let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
-                if let Some(name) = entry.file_name().to_str()
-                    && !dgmn_io::is_temporary_name(name)
-                    && ((ext == ".png" && name.ends_with(".png"))
-                        || (ext == ".csv"
-                            && name.starts_with("manifest")
-                            && name.ends_with(".csv"))
-                        || (ext == ".csv" && name.starts_with("shard-") && name.ends_with(".tar")))
-                {
-                    n += 1;
-                }
-            }
-        }
-        Ok(n)
-    }
-
-    /// Remove the temporaries left by a killed or stopped writer of what `role` owns: a whole
-    /// run (or `--index`) owns every file, shard `K/M` its samples and its manifest part.
-    /// Only files under the locks this run holds are owned, so no live writer's temporary is
-    /// touched ([`lock::remove_stray`]).
-    fn remove_stray_temporaries(&self, role: Role, lock: &WriterLock) -> Result<()> {
-        let owns_sample = |target: &str| match role {
-            Role::Shard(s) => target
-                .strip_suffix(".png")
-                .and_then(|stem| stem.parse::<u64>().ok())
-                .is_some_and(|i| s.contains(i)),
-            Role::Whole | Role::Merge => true,
-        };
-        for sub in ["sharp", "degraded"] {
-            lock::remove_stray(&self.root.join(sub), lock.held(), owns_sample)?;
-        }
-        let part = match role {
-            Role::Shard(s) => Some(manifest::part_file_name(s)),
-            Role::Whole | Role::Merge => None,
-        };
-        lock::remove_stray(&self.root, lock.held(), |target| match &part {
-            Some(p) => target == p,
-            None => target != "dataset.toml" && target != scale::LAYOUT_FILE,
-        })?;
-        Ok(())
-    }
-
-    /// Whether sample `i` may be kept: both files pass
-    /// [`dgmn_synth::verify::check_sample_png`] (every byte read, every chunk
-    /// CRC checked).
-    fn is_complete(&self, i: u64) -> bool {
-        self.file_ok(&self.degraded(i)) && self.file_ok(&self.sharp(i))
-    }
-
-    fn file_ok(&self, path: &Path) -> bool {
-        match fs::read(path) {
-            Ok(bytes) => dgmn_synth::verify::check_sample_png(
-                &path.display().to_string(),
-                &bytes,
-                self.size,
-                self.bits,
-            )
-            .is_ok(),
-            Err(_) => false,
-        }
-    }
-}
-
-/// `dgmn synth --merge DATASET`.
-fn merge(dir: &Path) -> Result<()> {
-    let info_path = dir.join("dataset.toml");
-    let text = fs::read_to_string(&info_path).with_context(|| {
-        format!(
-            "cannot read {} (is {} a dataset made by `dgmn synth`?)",
-            info_path.display(),
-            dir.display()
-        )
-    })?;
-    let info = DatasetInfo::from_toml(&text)
-        .with_context(|| format!("{} is malformed", info_path.display()))?;
-    let lock = WriterLock::acquire(dir, Role::Merge)?;
-    lock::remove_stray(dir, lock.held(), |t| t == MANIFEST_FILE)?;
-    let identity = dataset_identity(dir)?;
-    let texts = read_parts(dir, &identity)?;
-    let count = info.config.count;
-    let merged = manifest::merge_parts(&texts, count)?;
-    let incomplete = match scale::merge_incomplete(dir, &info, &merged)? {
-        Some(v) => v,
-        None => {
-            let layout = Layout {
-                root: dir.to_path_buf(),
-                size: info.config.size,
-                bits: info.bit_depth,
-            };
-            (0..count)
-                .into_par_iter()
-                .filter(|&i| !layout.is_complete(i))
-                .map(|i| format!("sample {i}"))
-                .collect()
-        }
-    };
-    if !incomplete.is_empty() {
-        bail!(
-            "{} listed in the manifests {} missing or incomplete (first: {}); rerun their shards",
-            if incomplete.len() == 1 {
-                "1 item".to_string()
-            } else {
-                format!("{} items", incomplete.len())
-            },
-            if incomplete.len() == 1 { "is" } else { "are" },
-            incomplete[0]
-        );
-    }
-    let out = dir.join(MANIFEST_FILE);
-    dgmn_io::write_atomic(&out, merged.as_bytes())?;
-    check_written(dir, [out.clone()])?;
-    crate::note!(
-        "merged {} parts into {} ({count} samples)",
-        texts.len(),
-        out.display()
-    );
-    Ok(())
-}
-
-/// The manifest parts of `dir` (`(path, CSV text)`, their identity lines removed), every shard
-/// of one count present, each of the dataset `identity`; a part of another dataset is
-/// refused by name.
-fn read_parts(dir: &Path, identity: &str) -> Result<Vec<(String, String)>> {
-    let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
-    for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
-        let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
-        if let Some(s) = entry
-            .file_name()
-            .to_str()
-            .and_then(manifest::parse_part_file_name)
-        {
-            parts.push((s, entry.path()));
-        }
-    }
-    if parts.is_empty() {
-        bail!(
-            "no manifest parts (manifest.part-K-of-M.csv) in {}",
-            dir.display()
-        );
-    }
-    parts.sort_by_key(|(s, _)| (s.m(), s.k()));
-    let m = parts[0].0.m();
-    if let Some((s, _)) = parts.iter().find(|(s, _)| s.m() != m) {
-        bail!(
-            "manifest parts of different shard counts in {} ({}/{m} and {s}); \
-             remove the stale ones",
-            dir.display(),
-            parts[0].0.k()
-        );
-    }
-    let missing: Vec<String> = (1..=m)
-        .filter(|k| !parts.iter().any(|(s, _)| s.k() == *k))
-        .map(|k| format!("{k}/{m}"))
-        .collect();
-    if !missing.is_empty() {
-        bail!(
-            "shards {} have not written their manifest parts yet",
-            missing.join(", ")
-        );
-    }
-    let mut texts = Vec::new();
-    for (_, p) in &parts {
-        let t = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-        let (first, rest) = t.split_once('\n').unwrap_or((t.as_str(), ""));
-        match first.strip_prefix(IDENTITY_PREFIX) {
-            Some(id) if id.trim() == identity => {}
-            Some(id) => bail!(
-                "{} belongs to another dataset (identity {}, while {}'s dataset.toml and \
-                 layout.toml give {identity}: another seed or other settings); it is not merged. \
-                 Remove it and rerun its shard with this dataset's settings",
-                p.display(),
-                id.trim(),
-                dir.display()
-            ),
-            None => bail!(
-                "{} records no dataset identity (a part of another dataset, or written by an \
-                 older dgmn); rerun its shard to write it again, then merge",
-                p.display()
-            ),
-        }
-        texts.push((p.display().to_string(), rest.to_string()));
-    }
-    Ok(texts)
 }

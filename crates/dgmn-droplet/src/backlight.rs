@@ -10,6 +10,7 @@
 //! under the droplet with bounded curvature, which a local smoother cannot do across a hole the
 //! size of the droplet.
 
+use crate::linalg::{self, Pivot};
 use crate::{DropletError, Result};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
@@ -126,35 +127,8 @@ pub fn monomials(degree: u8) -> Vec<(u32, u32)> {
     out
 }
 
-/// Solve the symmetric positive (semi-)definite system `A x = b` by Gaussian elimination with
-/// partial pivoting; `None` when it is singular.
-pub(crate) fn solve_spd(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    for col in 0..n {
-        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col].abs() < 1e-12 {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for row in (0..n).rev() {
-        let mut s = b[row];
-        for k in row + 1..n {
-            s -= a[row][k] * x[k];
-        }
-        x[row] = s / a[row][row];
-    }
-    Some(x)
-}
+/// The singularity test of the backlight fits' normal equations ([`linalg::solve`]).
+pub(crate) const SINGULAR: Pivot = Pivot::Absolute(1e-12);
 
 fn median_abs_dev(mut r: Vec<f64>) -> f64 {
     if r.is_empty() {
@@ -275,7 +249,7 @@ pub fn fit_backlight(
                 ata[i][j] = ata[j][i];
             }
         }
-        let Some(x) = solve_spd(ata, atb) else {
+        let Some(x) = linalg::solve(ata, atb, SINGULAR) else {
             return Ok(flat(&pts));
         };
         coef = x;

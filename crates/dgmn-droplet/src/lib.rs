@@ -22,6 +22,7 @@
 
 pub mod backlight;
 pub mod frame;
+pub mod linalg;
 mod morph;
 mod random;
 mod render;

@@ -18,7 +18,8 @@
 //! for cones), wholly outside the bodies beyond the rim's reach is backlight only; no other
 //! shortcut is taken.
 
-use crate::backlight::monomials;
+use crate::backlight::{self, monomials};
+use crate::linalg;
 use crate::render::Prim;
 use crate::spot::{Ellipse, SpotModel};
 use crate::{DropletError, Result};
@@ -131,7 +132,7 @@ impl BacklightSpec {
                 }
             }
         }
-        let coef = crate::backlight::solve_spd(ata, atb).ok_or_else(|| {
+        let coef = linalg::solve(ata, atb, backlight::SINGULAR).ok_or_else(|| {
             DropletError::InvalidParameter {
                 name: "backlight",
                 detail: "the field is too small for its degree".into(),
@@ -186,8 +187,8 @@ impl BacklightSpec {
                 }
             }
         }
-        let coefficients =
-            crate::backlight::solve_spd(ata, atb).unwrap_or_else(|| self.coefficients.clone());
+        let coefficients = linalg::solve(ata, atb, backlight::SINGULAR)
+            .unwrap_or_else(|| self.coefficients.clone());
         BacklightSpec {
             level: self.level,
             origin,

@@ -1,6 +1,7 @@
 //! [`SceneStats`]: the scene of one crop holding a drop, by estimators that no fitting metric
 //! uses (the estimators are described in the [module docs](super)).
 
+use dgmn_droplet::linalg::{self, Pivot};
 use dgmn_droplet::{IdealFromReal, SegmentOptions, distance_to_mask, gaussian_smooth};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
@@ -245,37 +246,6 @@ fn second_difference_kurtosis(img: &Array2<f32>, flat: &Array2<bool>) -> Option<
     (m2 > 0.0).then(|| m4 / (m2 * m2) - 3.0)
 }
 
-/// Solves the small dense system `a x = b` by Gaussian elimination with partial pivoting;
-/// `None` when it is (nearly) singular.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    for col in 0..n {
-        let piv = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        let scale = a.iter().map(|r| r[col].abs()).fold(0.0, f64::max);
-        if a[piv][col].abs() <= 1e-12 * scale.max(1e-300) {
-            return None;
-        }
-        a.swap(col, piv);
-        b.swap(col, piv);
-        for row in col + 1..n {
-            let f = a[row][col] / a[col][col];
-            for k in col..n {
-                a[row][k] -= f * a[col][k];
-            }
-            b[row] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for row in (0..n).rev() {
-        let mut acc = b[row];
-        for k in row + 1..n {
-            acc -= a[row][k] * x[k];
-        }
-        x[row] = acc / a[row][row];
-    }
-    Some(x)
-}
-
 /// The backlight: a degree-2 polynomial in `u = (col − w/2)/(w/2)`, `v = (row − h/2)/(h/2)`
 /// fitted by least squares to the pixels of `region`, refitted once without the residuals
 /// beyond 3 robust σ (dust, a neighbour's blurred tail); `None` with fewer than
@@ -311,7 +281,7 @@ fn fit_backlight(img: &Array2<f32>, region: &Array2<bool>) -> Option<Array2<f32>
                 }
             }
         }
-        let s = solve(a, b)?;
+        let s = linalg::solve(a, b, Pivot::Relative(1e-12))?;
         Some([s[0], s[1], s[2], s[3], s[4], s[5]])
     };
     let eval = |k: &[f64; 6], r: usize, c: usize| {

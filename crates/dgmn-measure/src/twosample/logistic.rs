@@ -288,6 +288,9 @@ fn newton(x: &[Vec<f64>], y: &[bool], d: usize, opts: &LogisticRegression) -> Lo
 /// Solves `(H + ridge I) s = g` for the symmetric `dim × dim` matrix `H` (its lower triangle in
 /// column-major order is read) by Cholesky (faer's, single-threaded) into `s`, with `work` as
 /// scratch for the factor; `false` if the matrix is not numerically positive definite.
+/// Not [`dgmn_droplet::linalg::solve`] (Gaussian elimination, which solves indefinite systems
+/// too): the Newton loop needs the positive-definiteness test for its ridge, and reuses its
+/// column-major buffers on every iteration.
 fn solve_spd(
     h: &[f64],
     dim: usize,

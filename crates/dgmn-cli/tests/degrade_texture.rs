@@ -2,23 +2,11 @@
 //! photograph records the camera's coding), so that a fit's `params.toml` reproduces its
 //! `synthetic.png`; `--noise none` leaves the texture out with the noise.
 
+mod common;
+
+use common::{dgmn, ok};
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn dgmn() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dgmn"))
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "failed: {}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 fn read(p: &Path) -> ndarray::Array2<f32> {
     ndarray_npy::read_npy(p).unwrap()

@@ -39,6 +39,31 @@ def test_identical_to_cli(cli, tmp_path, params_file, model, noise, seed):
     assert same(r.render(sharp, seed=seed), want)
 
 
+def test_recorded_texture_is_applied_like_the_cli(cli, tmp_path, params_file):
+    """A params.toml with a JPEG texture (what a fit of a JPEG photograph writes): the Python
+    degrade codes with it as `dgmn degrade` does, and `noise="none"` leaves it out."""
+    table = ", ".join(str(v) for v in [16, 11, 10, 16, 24, 40, 51, 61] * 8)
+    coded = tmp_path / "coded.toml"
+    coded.write_text(
+        params_file.read_text()
+        + f'\n[texture]\nkind = "jpeg"\ntable = [{table}]\ngrid_offset = [0, 0]\n'
+    )
+    dgmn.write_image(tmp_path / "i.npy", ideal())
+    out = tmp_path / "c.npy"
+    cli("degrade", "--ideal", tmp_path / "i.npy", "--params", coded, "--seed", 3, "--out", out)
+    want = np.load(out)
+    got = dgmn.degrade(ideal(), Params.load(coded), seed=3)
+    assert same(got, want)
+    # Coded: 8-bit levels; the same file without its texture is not.
+    assert np.all(np.abs(got * 255 - np.round(got * 255)) < 1e-3)
+    white = dgmn.degrade(ideal(), Params.load(params_file), seed=3)
+    assert np.any(np.abs(white * 255 - np.round(white * 255)) > 1e-2)
+    assert same(
+        dgmn.degrade(ideal(), Params.load(coded), noise="none"),
+        dgmn.degrade(ideal(), Params.load(params_file), noise="none"),
+    )
+
+
 def test_cli_options_motion_wavelength_sigma(cli, tmp_path, params_file):
     img = ideal(64)
     dgmn.write_image(tmp_path / "i.npy", img)

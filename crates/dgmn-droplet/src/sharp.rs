@@ -436,10 +436,23 @@ impl SharpScene {
     /// # Errors
     /// As [`SharpScene::validate`]; a buffer of another shape.
     pub fn render_into(&self, out: &mut Array2<f32>) -> Result<()> {
-        self.render_impl(out, true)
+        self.render_impl(out, true, 1.0)
     }
 
-    fn render_impl(&self, out: &mut Array2<f32>, tiles: bool) -> Result<()> {
+    /// Render the light that reaches the sensor into `out`: the scene of
+    /// [`SharpScene::render_into`] without its clip at 1 (values `≥ 0`). A saturated spot is
+    /// brighter than the sensor can record, and a camera blurs that light before its sensor
+    /// clips it: degrading this image, then clipping, gives the photograph's wide clipped core,
+    /// where degrading the clipped image lowers the core's edges below the clip. Equal to
+    /// `render_into` wherever that is below 1.
+    ///
+    /// # Errors
+    /// As [`SharpScene::render_into`].
+    pub fn render_radiance_into(&self, out: &mut Array2<f32>) -> Result<()> {
+        self.render_impl(out, true, f32::INFINITY)
+    }
+
+    fn render_impl(&self, out: &mut Array2<f32>, tiles: bool, max: f32) -> Result<()> {
         self.validate()?;
         if out.dim() != (self.height, self.width) {
             return Err(DropletError::ShapeMismatch {
@@ -517,7 +530,7 @@ impl SharpScene {
                         let (fx, fy) = (x as f64, y as f64);
                         let b = backlight.at(y, x);
                         if outside {
-                            out[[y, x]] = b.clamp(0.0, 1.0);
+                            out[[y, x]] = b.clamp(0.0, max);
                             continue;
                         }
                         let mut d = f64::INFINITY;
@@ -545,7 +558,7 @@ impl SharpScene {
                         let cov = (0.5 - d).clamp(0.0, 1.0) as f32;
                         let outside_tau = 1.0 + rim_at(&self.rim, d as f32);
                         let tau = outside_tau * (1.0 - cov) + inside_tau * cov;
-                        out[[y, x]] = (b * tau).clamp(0.0, 1.0);
+                        out[[y, x]] = (b * tau).clamp(0.0, max);
                     }
                 }
             }
@@ -817,10 +830,30 @@ mod tests {
             }
             let mut a = Array2::zeros((120, 160));
             let mut b = Array2::zeros((120, 160));
-            s.render_impl(&mut a, true).unwrap();
-            s.render_impl(&mut b, false).unwrap();
+            s.render_impl(&mut a, true, 1.0).unwrap();
+            s.render_impl(&mut b, false, 1.0).unwrap();
             assert_eq!(a, b, "case {k}");
         }
+    }
+
+    /// The light before the sensor is the clipped scene wherever that is below 1, and goes
+    /// above 1 where a bright spot does (a spot of level 2.4 on a backlight of 0.6).
+    #[test]
+    fn radiance_is_the_scene_before_its_clip() {
+        let mut s = scene();
+        if let Some(m) = s.spot.as_mut() {
+            m.level = 2.4;
+        }
+        let (mut clipped, mut light) = (Array2::zeros((120, 160)), Array2::zeros((120, 160)));
+        s.render_into(&mut clipped).unwrap();
+        s.render_radiance_into(&mut light).unwrap();
+        let mut above = 0;
+        for (&c, &l) in clipped.iter().zip(light.iter()) {
+            assert_eq!(c, l.min(1.0));
+            above += usize::from(l > 1.0);
+        }
+        assert!(above > 20, "{above} pixels above 1");
+        assert!(light.iter().all(|&v| v >= 0.0 && v.is_finite()));
     }
 
     /// The bodies that describe a mask render back to nearly that mask: procedural drops with

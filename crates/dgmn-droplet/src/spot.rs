@@ -37,11 +37,13 @@
 //! outline: the spot is the connected region above half-way between `τ_d` and the 99th
 //! percentile, nearest the centre; its second moments give the ellipse (semi-axes `2√λ` of a
 //! uniform ellipse) and the offset. The profile (medians in 0.1-wide bins of ρ) is fitted by
-//! least squares over a grid of the ellipse's scale `c`, `β` and `level`, where bins at the
-//! photograph's clipping level (within 2 % of the brightest) only bound the model from below.
-//! The half-maximum radius is then corrected for the camera's blur in quadrature (a Gaussian
-//! blur of σ = W/2.563 for the 10–90 % edge width `W` widens it by its half width at half
-//! maximum, 1.177 σ).
+//! least squares over a grid of the ellipse's scale `c`, `β` and `level`. The model is the
+//! sharp spot: before it is compared it is blurred as the photograph was (a Gaussian of
+//! σ = W/2.563 for the 10–90 % edge width `W`, in units of ρ, across a fine grid of ρ mirrored
+//! at 0) and clipped where the photograph clips (bins within 2 % of the brightest only bound
+//! the model from below; the sensor clips after the optics blur). So a saturated core is fitted
+//! with a sharp level above the clip whose blurred shoulders are the photograph's, rather than a
+//! level at the clip that the camera's blur would lower again.
 
 use crate::morph::{components, dilate, erode};
 use ndarray::Array2;
@@ -239,7 +241,7 @@ pub struct SpotMeasurement {
     pub drop: Ellipse,
     /// The half-maximum spot region's ellipse.
     pub spot: Ellipse,
-    /// The fitted half-maximum mean radius before the camera's blur was removed, px.
+    /// The mean radius of the photograph's (blurred) half-maximum region, px.
     pub apparent_radius_px: f64,
     /// The blur σ removed, px.
     pub blur_sigma_px: f64,
@@ -400,11 +402,41 @@ pub fn measure_spot(
     let clip = f64::from(vals[vals.len() - 1]);
     let saturated = prof.iter().filter(|p| p.1 >= 0.98 * clip).count() >= 2;
     let td = f64::from(tau_d);
+    // The photograph's profile is the sharp spot seen through the camera's blur (and the
+    // smoothing): the model is blurred the same way before it is compared, a Gaussian of the
+    // blur's σ in units of ρ across a fine grid of ρ (mirrored at ρ = 0), and then clipped
+    // where the photograph clips (the sensor clips after the optics blur).
+    let blur_sigma_px = edge_width_px.max(0.0) / 2.563;
+    let blur_rho = blur_sigma_px / spot_ellipse.mean_radius().max(1e-9);
+    const STEP: f64 = 0.02;
+    let grid: Vec<f64> = (0..150).map(|j| (j as f64 + 0.5) * STEP).collect();
+    let weights: Vec<Vec<f64>> = prof
+        .iter()
+        .map(|&(rho, _)| {
+            let w: Vec<f64> = grid
+                .iter()
+                .map(|&g| {
+                    if blur_rho < 1e-6 {
+                        return f64::from(u8::from((g - rho).abs() < 0.5 * STEP));
+                    }
+                    let k = |d: f64| (-0.5 * (d / blur_rho).powi(2)).exp();
+                    k(g - rho) + k(g + rho)
+                })
+                .collect();
+            let sum: f64 = w.iter().sum::<f64>().max(1e-12);
+            w.into_iter().map(|v| v / sum).collect()
+        })
+        .collect();
     let fit = |c: f64, beta: f64, lvl: f64| -> f64 {
+        let model: Vec<f64> = grid
+            .iter()
+            .map(|&g| td + (lvl - td) * (-std::f64::consts::LN_2 * (g / c).powf(beta)).exp())
+            .collect();
         let e: f64 = prof
             .iter()
-            .map(|&(rho, t)| {
-                let p = td + (lvl - td) * (-std::f64::consts::LN_2 * (rho / c).powf(beta)).exp();
+            .zip(&weights)
+            .map(|(&(_, t), w)| {
+                let p: f64 = w.iter().zip(&model).map(|(a, b)| a * b).sum();
                 let p = if saturated { p.min(clip) } else { p };
                 (p - t).powi(2)
             })
@@ -427,12 +459,9 @@ pub fn measure_spot(
         }
     }
     let (c, beta, level) = (best_s.1, best_s.2, best_s.3 as f32);
-    let blur_sigma_px = edge_width_px.max(0.0) / 2.563;
-    let apparent = spot_ellipse.mean_radius() * c;
-    let intrinsic = (apparent.powi(2) - (1.177 * blur_sigma_px).powi(2))
-        .max((0.5 * apparent).powi(2))
-        .sqrt();
-    let k = c * intrinsic / apparent.max(1e-9);
+    // The fit is of the sharp spot already: its scale `c` is the sharp half-maximum's.
+    let apparent = spot_ellipse.mean_radius();
+    let k = c;
     let (ra, rb) = (ra * k, rb * k);
     let spot_ellipse = Ellipse {
         a: (spot_ellipse.a * k).max(0.5),

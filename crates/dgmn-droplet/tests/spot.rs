@@ -21,6 +21,10 @@ fn truth() -> SpotModel {
 }
 
 fn photo(blur: f64, noise: f32, seed: u64) -> Array2<f32> {
+    photo_of(truth(), blur, noise, seed)
+}
+
+fn photo_of(spot: SpotModel, blur: f64, noise: f32, seed: u64) -> Array2<f32> {
     let scene = SharpScene {
         height: 240,
         width: 240,
@@ -41,10 +45,12 @@ fn photo(blur: f64, noise: f32, seed: u64) -> Array2<f32> {
             },
             spot: true,
         }],
-        spot: Some(truth()),
+        spot: Some(spot),
         rim: Vec::new(),
     };
-    let sharp = scene.render().unwrap();
+    // The light before the sensor: the camera blurs it, then clips.
+    let mut sharp = Array2::zeros((240, 240));
+    scene.render_radiance_into(&mut sharp).unwrap();
     let blurred = gaussian_smooth(&sharp, blur);
     let mut s = seed;
     blurred.mapv(|v| {
@@ -124,4 +130,30 @@ fn the_ideal_holds_no_photograph_pixels() {
     let (model, copy) = (check(SpotMode::Model), check(SpotMode::Copy));
     assert!(model < 1e-5, "model-painted ideal off the model by {model}");
     assert!(copy > 0.01, "the copied spot is the photograph's: {copy}");
+}
+
+/// A small saturated spot (sharp level 2.5 of a backlight of 0.6: 1.5, blurred by σ 3.5 px,
+/// then clipped at 1): the fit blurs its model as the camera did, so it finds the sharp level
+/// and size (2.17 and 0.202 against 2.5 and 0.2; fitting the blurred profile as the sharp one
+/// gave 2.00 and 0.190, and fails the level bound).
+#[test]
+fn a_saturated_spot_is_fitted_through_the_blur() {
+    let t = SpotModel {
+        level: 2.5,
+        shape: 2.0,
+        ratio_major: 0.2,
+        ratio_minor: 0.16,
+        ..truth()
+    };
+    let img = photo_of(t, 3.5, 0.006, 9);
+    assert!(
+        img.iter().filter(|&&v| v >= 1.0).count() > 40,
+        "the core is not clipped"
+    );
+    let r = ideal_from_real(&img, &SegmentOptions::default()).unwrap();
+    let m = r.spot.unwrap().model.unwrap();
+    assert!(m.saturated, "{m:?}");
+    let m = m.model;
+    assert!((m.level / t.level - 1.0).abs() < 0.15, "{m:?}");
+    assert!((m.ratio_major / t.ratio_major - 1.0).abs() < 0.15, "{m:?}");
 }

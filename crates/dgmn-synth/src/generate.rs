@@ -15,6 +15,11 @@ pub struct Generator {
     model: dgmn_degrade::Model,
     noise: Vec<Option<dgmn_degrade::NoiseModel>>,
     sharp: Array2<f32>,
+    /// A camera scene's light before the sensor's clip (the degradation's input; the sharp
+    /// image is it clipped at 1). Unused for procedural droplets.
+    radiance: Array2<f32>,
+    /// Whether `radiance` holds the current sample's scene.
+    radiance_valid: bool,
     degraded: Array2<f32>,
 }
 
@@ -31,6 +36,8 @@ impl Generator {
             model: c.model,
             noise: c.centres.iter().map(|c| c.noise).collect(),
             sharp: Array2::zeros((c.size, c.size)),
+            radiance: Array2::zeros((c.size, c.size)),
+            radiance_valid: false,
             degraded: Array2::zeros((c.size, c.size)),
         })
     }
@@ -56,12 +63,25 @@ impl Generator {
 
     /// Only the sharp image (for timing the stages).
     ///
+    /// A camera scene is rendered as the light reaching the sensor
+    /// ([`dgmn_droplet::SharpScene::render_radiance_into`]): the degradation blurs that light
+    /// and the sensor clips after it, as in the camera (a saturated spot keeps its wide clipped
+    /// core); the sharp image is the same light clipped at 1.
+    ///
     /// # Errors
     /// As [`Generator::generate`].
     pub fn render_sharp(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
+        self.radiance_valid = false;
         match &plan.scene {
             PlanScene::Droplet(d) => render_ideal_into(d, &mut self.sharp),
-            PlanScene::Camera { scene, .. } => scene.render_into(&mut self.sharp),
+            PlanScene::Camera { scene, .. } => {
+                scene.render_radiance_into(&mut self.radiance).map(|()| {
+                    ndarray::Zip::from(&mut self.sharp)
+                        .and(&self.radiance)
+                        .for_each(|s, &r| *s = r.min(1.0));
+                    self.radiance_valid = true;
+                })
+            }
         }
         .map_err(|e| SynthError::Generate(format!("sample {}: ideal: {e}", plan.index)))?;
         Ok(&self.sharp)
@@ -78,13 +98,13 @@ impl Generator {
         plan: &SamplePlan,
     ) -> Result<(&Array2<f32>, &Array2<f32>), SynthError> {
         self.render_sharp(plan)?;
+        let source = if self.radiance_valid {
+            self.radiance.view()
+        } else {
+            self.sharp.view()
+        };
         self.renderer
-            .render_noise_free(
-                self.sharp.view(),
-                &plan.params,
-                self.model,
-                &mut self.degraded,
-            )
+            .render_noise_free(source, &plan.params, self.model, &mut self.degraded)
             .map_err(|e| in_sample(plan.index, e))?;
         Ok((&self.sharp, &self.degraded))
     }
@@ -94,9 +114,14 @@ impl Generator {
     /// # Errors
     /// As [`Generator::generate`].
     pub fn render_degraded(&mut self, plan: &SamplePlan) -> Result<&Array2<f32>, SynthError> {
+        let source = if self.radiance_valid {
+            self.radiance.view()
+        } else {
+            self.sharp.view()
+        };
         self.renderer
             .render_with_noise(
-                self.sharp.view(),
+                source,
                 &plan.params,
                 self.model,
                 self.noise.get(plan.fit).copied().flatten(),

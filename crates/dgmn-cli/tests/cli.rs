@@ -102,6 +102,11 @@ fn fit_writes_every_output_and_its_params_drive_degrade() {
         "dgmn degrade --params params.toml does not reproduce synthetic.png"
     );
 
+    // The measured noise was calibrated after the fit; fit.toml records the noise the fit ran
+    // with and that a rerun calibrates too.
+    assert!(report["camera"]["noise_calibration"]["error_after"].is_number());
+    let fit_toml = fs::read_to_string(out.join("fit.toml")).unwrap();
+    assert!(fit_toml.contains("calibrate_noise = true"), "{fit_toml}");
     // Same seed, same result; and a rerun from the fit's own fit.toml gives the same fit.
     let out2 = dir.path().join("fit2");
     ok(&dgmn()

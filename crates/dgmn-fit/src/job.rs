@@ -561,22 +561,25 @@ pub fn run(prep: &mut PreparedFit, observer: &mut dyn Observer) -> Result<FitRes
 }
 
 /// After the kept pass: calibrate a measured Poisson–Gaussian noise in closed loop
-/// ([`crate::calibrate`]) and, when that improved the match of the noise level functions,
+/// ([`crate::calibrate`]; [`FitSettings::calibrate_noise`]) and, when that improved the match
+/// of the noise level functions,
 /// render with the calibrated noise from here on (`params.toml`, `synthetic.png`, the camera
 /// model). The fitted parameters and the optimizer's score are left as they are; the score with
 /// the calibrated noise is in the calibration record.
 fn finish(prep: &mut PreparedFit, result: FitResult) -> Result<FitResult, FitError> {
     let measured = matches!(prep.settings.noise, NoiseSetting::Named(c) if c != NoiseChoice::Paper);
-    if !measured {
+    let wanted = prep.settings.calibrate_noise.unwrap_or(measured);
+    if !wanted {
         return Ok(result);
     }
+    // A rerun from the resolved settings (the noise before the calibration) calibrates too.
+    prep.resolved.calibrate_noise = Some(true);
     let Some((noise, cal)) = calibrate_noise(prep, &result.params)? else {
         return Ok(result);
     };
     if cal.after != cal.before {
         prep.noise = noise;
         prep.options.noise = Some(noise);
-        prep.resolved.noise = NoiseSetting::Explicit(noise);
         prep.problem = FitProblem::with_options(
             &prep.ideal,
             &prep.real,

@@ -154,6 +154,13 @@ pub struct FitSettings {
     /// is not its droplet's outline where the droplet is thinner than the blur (tails,
     /// satellites); the sharpened photograph's is closer.
     pub refine_ideal: bool,
+    /// Calibrate a Poisson–Gaussian sensor noise against the photograph after the fit, in
+    /// closed loop ([`crate::calibrate`]). Unset (the default): when the noise is measured.
+    /// `true`: also for an explicit noise model — a fit's resolved `fit.toml` records the
+    /// noise the fit ran with, before its calibration, and `true`, so that a rerun from it
+    /// calibrates the same way and gives the same fit; `false`: never.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calibrate_noise: Option<bool>,
 }
 
 impl Default for FitSettings {
@@ -178,6 +185,7 @@ impl Default for FitSettings {
             frame: FrameOptions::default(),
             ideal: SegmentOptions::default(),
             refine_ideal: true,
+            calibrate_noise: None,
         }
     }
 }

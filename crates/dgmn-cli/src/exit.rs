@@ -157,6 +157,9 @@ pub fn is_resumable(e: &anyhow::Error) -> bool {
                 c.downcast_ref::<dgmn_io::IoError>(),
                 Some(dgmn_io::IoError::Io { source, .. }) if transient(source)
             )
+            || c.downcast_ref::<dgmn_synth::WriteError>()
+                .and_then(dgmn_synth::WriteError::os_error)
+                .is_some_and(transient)
     })
 }
 
@@ -252,6 +255,14 @@ mod tests {
             detail: "bad".into(),
         };
         assert!(!is_resumable(&anyhow::Error::from(corrupt)));
+        let tar_full = dgmn_synth::WriteError::Partial {
+            kept: "1 new tar shards were finished and are kept".into(),
+            source: Box::new(
+                dgmn_synth::WriteError::Os(std::io::Error::from_raw_os_error(28))
+                    .context("writing shard-000001.tar"),
+            ),
+        };
+        assert!(is_resumable(&anyhow::Error::from(tar_full)));
         assert!(!is_resumable(&anyhow::anyhow!("kd = 20 must be odd")));
     }
 }

@@ -1,65 +1,29 @@
 //! `dgmn synth`: generate a paired (sharp, degraded) dataset on disk.
 //!
-//! The sample content comes from `dgmn-synth` (no I/O there); this module
-//! owns the directories, the atomic writes, resume, shards, the manifest
-//! files, `--merge` and the progress bar.
-//!
-//! Layout of `DATASET/`:
-//!
-//! ```text
-//! dataset.toml                 generator settings and version (checked on every rerun)
-//! sharp/000123.png             the ideal image of sample 123
-//! degraded/000123.png          its DGMN degradation
-//! manifest.csv                 one row per sample (whole runs, or after --merge)
-//! manifest.part-K-of-M.csv     the rows of shard K of M, after a `# dgmn-synth dataset ID` line
-//! .lock, .lock-shard-K-of-M    one writer per dataset or shard (`lock`), no data
-//! ```
-//!
-//! Writers: a whole run, `--index` and `--merge` hold `.lock` exclusively, a shard holds it
-//! shared and its `.lock-shard-K-of-M` exclusively; a second writer is refused at once.
-//! `dataset.toml`, `layout.toml` and the folders are created or checked under `.lock-setup`,
-//! so shards may start together in any order. Before reporting success a run checks that the
-//! files it reports exist. A manifest part carries the dataset's identity (a hash of
-//! `dataset.toml` and `layout.toml`); `--merge` refuses a part of another dataset.
-//!
-//! Identity: a rerun checks `dataset.toml` against its settings and
-//! refuses other settings; samples without a `dataset.toml` are refused
-//! (`dgmn_synth::DatasetInfo::check_identity`).
-//!
-//! Resume rule: a sample is complete when both of its PNGs exist under their
-//! final names and each passes `dgmn_synth::verify::check_sample_png`: every
-//! byte is read and every chunk CRC checked, the header is the dataset's size
-//! and bit depth. Files are written by `dgmn_io::write_atomic` (a hidden
-//! `.<name>.<pid>-<n>.tmp` in the same directory, then a rename), so a killed
-//! job leaves at most stray temporaries, which a rerun of the shard that owns
-//! them removes (its locks keep every live writer of them away). `SIGINT`, `SIGTERM` and
-//! `SIGHUP` stop the run after the samples being written (`crate::signals`). Manifest rows are rebuilt from the deterministic
-//! plan, never accumulated, so a resumed run writes the same manifest as an
-//! uninterrupted one.
+//! The dataset writer is `dgmn_synth::writer` (the layout, `dataset.toml` and `layout.toml`,
+//! locks, resume, WebDataset tar shards, manifests and `--merge`); this module parses the
+//! arguments into its `WriteOptions` (`config.rs`), shows its progress as a bar, prints its
+//! summary and maps its errors to the exit codes: a stop (`SIGINT`, `SIGTERM`, `SIGHUP`,
+//! `crate::signals`) is `exit::Interrupted`, an `--index` outside the dataset of the droplet
+//! PNG path is a usage error, and "rerun the same command to go on" is added to what a failed
+//! run kept only when a rerun can get past the error (`exit::is_resumable`).
 
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use dgmn_io::BitDepth;
-use dgmn_synth::manifest::{self, MANIFEST_FILE};
+use dgmn_synth::CropMode;
 use dgmn_synth::shard::Shard;
-use dgmn_synth::{DatasetInfo, Generator, Planner};
+use dgmn_synth::writer::{
+    self, Format, Note, Observer, Png, SampleSource, Unit, WriteError, WriteOptions,
+};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 
 use crate::exit::{Interrupted, usage};
 
 mod config;
-mod layout;
-mod lock;
-mod merge;
-mod scale;
 
 use config::{build_config, parse_png_compression};
-use layout::{Buffers, Layout, Png, prepare_dataset};
-use lock::{Role, WriterLock};
-use merge::{dataset_identity, merge, part_preamble};
 
 /// Arguments of `dgmn synth`.
 #[derive(Debug, clap::Args)]
@@ -165,7 +129,14 @@ pub struct Args {
 /// Run `dgmn synth`.
 pub fn run(args: Args) -> Result<()> {
     if let Some(dir) = &args.merge {
-        return merge(dir);
+        let summary = writer::merge(dir, &Cli::new(true)).map_err(cli_error)?;
+        crate::note!(
+            "merged {} parts into {} ({} samples)",
+            summary.parts,
+            summary.manifest.display(),
+            summary.count
+        );
+        return Ok(());
     }
     // Before any thread is started (100000 threads took minutes, then overflowed a stack).
     crate::limits::check_threads("--threads", args.threads)?;
@@ -200,163 +171,89 @@ pub fn run(args: Args) -> Result<()> {
         depth: bit_depth,
         compression: parse_png_compression(&args.png_compression)?,
     };
-    if scale::wanted(&args) {
-        return scale::run(&args, &out, shard, png, &stop);
+    // A folder source or tar shards (a `layout.toml`); any --format but png goes this way.
+    let scaled = args.sharp_dir.is_some() || args.format != "png";
+    let format = match args.format.as_str() {
+        "png" => Format::Png,
+        "webdataset" | "wds" => Format::WebDataset {
+            shard_size: args.shard_size,
+        },
+        other => bail!("--format must be png or webdataset, got {other:?}"),
+    };
+    if format != Format::Png && args.shard_size == 0 {
+        bail!("--shard-size must be at least 1 sample per tar shard");
     }
     let config = build_config(&args)?;
-    let planner = Planner::new(config)?;
-    if let Some(i) = args.index
-        && i >= planner.config().count
-    {
-        return Err(usage(format!(
-            "--index {i} is outside the dataset (--count {} gives indices 0..{})",
-            planner.config().count,
-            planner.config().count
-        )));
-    }
-    // Plan one renderer before touching the directory: kernels too large
-    // for the image or for memory are refused here, not in the workers.
-    Generator::new(&planner)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
-    let info = DatasetInfo::new(planner.config().clone(), args.bit_depth);
-    let layout = Layout {
-        root: out.clone(),
-        size: planner.config().size,
-        bits: args.bit_depth,
-    };
-    let role = role_of(shard, args.index);
-    let lock = WriterLock::acquire(&out, role)?;
-    lock::setup(&out, role, || {
-        remove_stray_shared(&out, &lock)?;
-        scale::check_default_layout(&out)?;
-        prepare_dataset(&layout, &info, true)
-    })?;
-    let identity = dataset_identity(&out)?;
-
-    let count = planner.config().count;
-    let single = args.index;
-    layout.remove_stray_temporaries(role, &lock)?;
-    let wanted = match single {
-        Some(_) => 1,
-        None => shard.len(count),
-    };
-    let todo: Vec<u64> = match single {
-        Some(i) => vec![i],
-        None => pool.install(|| {
-            let owned: Vec<u64> = shard.indices(count).collect();
-            owned
-                .par_iter()
-                .copied()
-                .filter(|&i| !layout.is_complete(i))
-                .collect()
-        }),
-    };
-    let skipped = wanted - todo.len() as u64;
-
-    let bar = progress_bar(todo.len() as u64, args.quiet || single.is_some());
-    if skipped > 0 {
-        crate::note!(
-            "resuming: {skipped} of {wanted} samples already complete (every byte of their \
-             files checked)"
-        );
-    }
-    let t0 = Instant::now();
-    let outcome = pool.install(|| {
-        dgmn_synth::run_samples(
-            &planner,
-            &todo,
-            &stop,
-            Buffers::default,
-            |buf, plan, sharp, degraded| -> Result<()> {
-                buf.write(&layout, plan.index, sharp, degraded, png)?;
-                bar.inc(1);
-                Ok(())
-            },
-        )
-    });
-    bar.finish_and_clear();
-    let elapsed = t0.elapsed().as_secs_f64();
-    let report = match outcome {
-        Ok(r) => r,
-        Err(f) => {
-            return Err(kept(
-                f.error,
-                format!(
-                    "{} new samples were finished and are kept ({skipped} were already complete)",
-                    f.written
-                ),
-            ));
+    let source = match &args.sharp_dir {
+        None => SampleSource::Droplets,
+        Some(dir) => {
+            let crop: CropMode = args.crop.parse()?;
+            SampleSource::Folder {
+                dir: dir.clone(),
+                crop,
+            }
         }
     };
-    let done = report.written;
-    if report.stopped {
-        return Err(Interrupted::new(format!(
-            "{done} new samples written in this run ({} of {wanted} complete, {} to go); rerun \
-             the same command to resume (complete samples are kept)",
-            skipped + done,
-            wanted - skipped - done
-        ))
-        .into());
-    }
-
-    if let Some(i) = single {
-        check_written(&out, [layout.sharp(i), layout.degraded(i)])?;
-        let plan = planner.plan(i)?;
-        crate::outln!("{}", planner.manifest_header())?;
-        crate::outln!("{}", planner.manifest_row(&plan))?;
-        crate::note!(
-            "sample {i} written to {} and {}",
-            layout.sharp(i).display(),
-            layout.degraded(i).display()
-        );
+    let options = WriteOptions {
+        out: out.clone(),
+        config,
+        source,
+        format,
+        shard,
+        index: args.index,
+        png,
+        threads: args.threads,
+    };
+    let observer = Cli::new(args.quiet || args.index.is_some());
+    let summary = match writer::write(&options, &stop, &observer) {
+        Ok(s) => s,
+        Err(WriteError::IndexOutside { index, count }) if !scaled => {
+            return Err(usage(WriteError::IndexOutside { index, count }));
+        }
+        Err(e) => return Err(cli_error(e)),
+    };
+    if let Some(i) = args.index {
+        let (header, row) = summary.row.as_ref().expect("--index returns its row");
+        crate::outln!("{header}")?;
+        crate::outln!("{row}")?;
+        if !scaled {
+            crate::note!(
+                "sample {i} written to {} and {}",
+                summary.files[0].display(),
+                summary.files[1].display()
+            );
+        }
         return Ok(());
     }
-
-    let manifest_path = if shard.is_whole() {
-        out.join(MANIFEST_FILE)
+    let manifest_path = summary
+        .manifest
+        .as_ref()
+        .expect("a run without --index writes a manifest");
+    let (done, skipped, elapsed) = (summary.written, summary.skipped, summary.elapsed);
+    if scaled {
+        crate::note!(
+            "{} samples in {} ({done} {} written in {elapsed:.2} s, {skipped} already complete); \
+             manifest: {}",
+            summary.samples,
+            out.display(),
+            summary.unit,
+            manifest_path.display()
+        );
     } else {
-        out.join(manifest::part_file_name(shard))
-    };
-    // Streamed: a large dataset's manifest is not built in memory.
-    let mut file = dgmn_io::AtomicFile::create(&manifest_path)?;
-    let mut text = part_preamble(shard, &identity);
-    text.push_str(&planner.manifest_header());
-    text.push('\n');
-    for i in shard.indices(count) {
-        text.push_str(&planner.manifest_row(&planner.plan(i)?));
-        text.push('\n');
-        if text.len() > 1 << 20 {
-            file.write_all(text.as_bytes())?;
-            text.clear();
-        }
+        let rate = if elapsed > 0.0 {
+            done as f64 / elapsed
+        } else {
+            0.0
+        };
+        crate::note!(
+            "{} samples in {} ({done} new in {elapsed:.2} s, {rate:.0} pairs/s with {} threads, \
+             {skipped} already complete); manifest: {}",
+            summary.samples,
+            out.display(),
+            summary.threads,
+            manifest_path.display()
+        );
     }
-    file.write_all(text.as_bytes())?;
-    file.commit()?;
-    check_written(
-        &out,
-        [out.join("dataset.toml"), manifest_path.clone()]
-            .into_iter()
-            .chain(
-                shard
-                    .indices(count)
-                    .flat_map(|i| [layout.sharp(i), layout.degraded(i)]),
-            ),
-    )?;
-    let rate = if elapsed > 0.0 {
-        done as f64 / elapsed
-    } else {
-        0.0
-    };
-    crate::note!(
-        "{wanted} samples in {} ({done} new in {elapsed:.2} s, {rate:.0} pairs/s with {} threads, \
-         {skipped} already complete); manifest: {}",
-        out.display(),
-        pool.current_num_threads(),
-        manifest_path.display()
-    );
     if !shard.is_whole() {
         crate::note!(
             "when all {} shards are done: dgmn synth --merge {}",
@@ -367,69 +264,65 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn progress_bar(len: u64, hidden: bool) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        Some(len),
-        if hidden {
+/// The writer's error for `main`: a stop is [`Interrupted`] (exit 128 + the signal); what a
+/// failed run kept is said, with "rerun the same command to go on" only when a rerun can get
+/// past the error (`exit::is_resumable`): bad input fails on every rerun.
+fn cli_error(e: WriteError) -> anyhow::Error {
+    match e {
+        WriteError::Stopped(s) => Interrupted::new(s.to_string()).into(),
+        WriteError::Partial { kept, source } => {
+            let e = anyhow::Error::from(*source);
+            if crate::exit::is_resumable(&e) {
+                e.context(format!("{kept}; rerun the same command to go on"))
+            } else {
+                e.context(kept)
+            }
+        }
+        e => e.into(),
+    }
+}
+
+/// The progress bar and the notes of a run.
+struct Cli {
+    bar: ProgressBar,
+    hidden: bool,
+}
+
+impl Cli {
+    fn new(hidden: bool) -> Self {
+        Cli {
+            bar: ProgressBar::hidden(),
+            hidden,
+        }
+    }
+}
+
+impl Observer for Cli {
+    fn start(&self, total: u64, _unit: Unit) {
+        self.bar.reset();
+        self.bar.set_length(total);
+        self.bar.set_draw_target(if self.hidden {
             ProgressDrawTarget::hidden()
         } else {
             ProgressDrawTarget::stderr()
-        },
-    );
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} pairs  {per_sec}  elapsed {elapsed}  left {eta}",
-        )
-        .expect("valid template"),
-    );
-    bar
-}
-
-/// The locks a run of `shard` (or of sample `index`) takes.
-fn role_of(shard: Shard, index: Option<u64>) -> Role {
-    if index.is_some() || shard.is_whole() {
-        Role::Whole
-    } else {
-        Role::Shard(shard)
-    }
-}
-
-/// Remove stray temporaries of the shared files (`dataset.toml`, `layout.toml`); called with
-/// the setup lock held, which every writer of them holds.
-fn remove_stray_shared(out: &Path, lock: &WriterLock) -> Result<()> {
-    lock::remove_stray(out, lock.held(), |t| {
-        t == "dataset.toml" || t == scale::LAYOUT_FILE
-    })?;
-    Ok(())
-}
-
-/// `e` with what the run kept; "rerun the same command to go on" only when a rerun can get
-/// past `e` (`exit::is_resumable`): bad input fails on every rerun.
-pub(crate) fn kept(e: anyhow::Error, what: String) -> anyhow::Error {
-    if crate::exit::is_resumable(&e) {
-        e.context(format!("{what}; rerun the same command to go on"))
-    } else {
-        e.context(what)
-    }
-}
-
-/// Refuse to report success when a file this run reports is not there (the directory was
-/// removed or moved while the run wrote it).
-fn check_written(out: &Path, files: impl IntoIterator<Item = PathBuf>) -> Result<()> {
-    let mut missing = files.into_iter().filter(|p| !p.is_file());
-    if let Some(first) = missing.next() {
-        let more = missing.count();
-        bail!(
-            "{} lost files while this run wrote it: {} {}is missing (was the directory removed \
-             or moved?); rerun the same command to write them again",
-            out.display(),
-            first.display(),
-            if more > 0 {
-                format!("and {more} more ")
-            } else {
-                String::new()
-            }
+        });
+        self.bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} pairs  {per_sec}  elapsed {elapsed}  left {eta}",
+            )
+            .expect("valid template"),
         );
     }
-    Ok(())
+
+    fn advance(&self) {
+        self.bar.inc(1);
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+
+    fn note(&self, note: &Note) {
+        crate::note!("{note}");
+    }
 }

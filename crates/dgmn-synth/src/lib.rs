@@ -10,13 +10,14 @@
 //! depend on the number of threads, on sharding ([`shard`]) or on the order
 //! of generation, and any one can be regenerated bit-identically.
 //!
-//! This crate does no file I/O but in [`files`] (reading the camera and fit directories a
-//! dataset is drawn from, for the CLI and Python alike); it decides, and the command line (`dgmn
-//! synth`) reads and writes: the directories, atomic writes, resume and
-//! merging of manifests ([`manifest`]) are the CLI's, while the rules are
-//! here: which samples a rerun may keep ([`verify`]), whether a directory
-//! holds this dataset ([`DatasetInfo::check_identity`]), and how a parallel
-//! run stops and counts what it finished ([`run`]).
+//! File I/O lives in two modules: [`files`] reads the camera and fit directories a dataset
+//! is drawn from, and [`writer`] writes datasets (the PNG folders or WebDataset tar shards,
+//! `dataset.toml` and `layout.toml`, one writer per dataset or shard, resume, manifests and
+//! their merge), for the CLI (`dgmn synth`) and Python alike; the CLI only parses and prints.
+//! The rules the writer applies are here too: which samples a rerun may keep ([`verify`]),
+//! whether a directory holds this dataset ([`DatasetInfo::check_identity`]), how manifests
+//! are joined ([`manifest`]) and how a parallel run stops and counts what it finished
+//! ([`run`]).
 
 pub mod cluster;
 pub mod config;
@@ -31,6 +32,7 @@ pub mod run;
 pub mod seed;
 pub mod shard;
 pub mod verify;
+pub mod writer;
 
 pub use config::{
     Centre, DatasetInfo, Identity, MAX_COUNT, SynthConfig, parse_params, parse_ranges, parse_shapes,
@@ -42,6 +44,10 @@ pub use plan::{PlanScene, Planner, SamplePlan, file_name};
 pub use render::SampleRenderer;
 pub use run::{RunFailure, RunReport, run_samples};
 pub use shard::Shard;
+pub use writer::{
+    Format, MergeSummary, Observer, SampleSource, WriteError, WriteOptions, WriteSummary, merge,
+    write,
+};
 
 /// Errors of dataset planning and generation.
 #[derive(Debug, thiserror::Error)]

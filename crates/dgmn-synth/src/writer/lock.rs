@@ -11,7 +11,7 @@
 //!   the shared files (`dataset.toml`, `layout.toml`, the folders), so shards that start
 //!   together create them once and check them in turn.
 //!
-//! A writer refused by a held lock fails at once (exit 1) naming the directory. The lock
+//! A writer refused by a held lock fails at once ([`WriteError::Refused`]) naming the directory. The lock
 //! files stay (removing a lock file races with the next writer); they hold no data.
 //!
 //! A temporary (`.<name>.<pid>-<n>.tmp`) belongs to the writer that holds the lock of its
@@ -23,9 +23,10 @@ use std::fs;
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-use dgmn_synth::shard::Shard;
 use fd_lock::RwLock;
+
+use super::error::{Context, Result, WriteError, refused};
+use crate::shard::Shard;
 
 /// The lock file of the dataset.
 const DATASET_LOCK: &str = ".lock";
@@ -74,7 +75,7 @@ fn open_lock_file(path: &Path) -> Result<fs::File> {
         .create(true)
         .truncate(false)
         .open(path)
-        .with_context(|| format!("cannot create the lock file {}", path.display()))
+        .ctx(|| format!("cannot create the lock file {}", path.display()))
 }
 
 /// Whether `e` says that the file system does not lock (rather than that the lock is held).
@@ -82,19 +83,20 @@ fn unsupported(e: &std::io::Error) -> bool {
     e.kind() != ErrorKind::WouldBlock
 }
 
-fn busy(dir: &Path, what: &str) -> anyhow::Error {
-    anyhow::anyhow!(
+fn busy(dir: &Path, what: &str) -> WriteError {
+    refused(format!(
         "another `dgmn synth` is writing {} ({what}); one writer per dataset or shard: wait \
          until it ends, or write another --out",
         dir.display()
-    )
+    ))
 }
 
 impl WriterLock {
     /// Take the locks of `role` on dataset `dir` (created if missing), refusing at once if
-    /// another writer holds them.
+    /// another writer holds them. Where the file system cannot lock, [`WriterLock::held`] is
+    /// false (the caller warns).
     pub(super) fn acquire(dir: &Path, role: Role) -> Result<WriterLock> {
-        fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        fs::create_dir_all(dir).ctx(|| format!("cannot create {}", dir.display()))?;
         let mut guards = Vec::new();
         let mut held = true;
         let dataset: &'static mut RwLock<fs::File> = Box::leak(Box::new(RwLock::new(
@@ -141,13 +143,6 @@ impl WriterLock {
                 }
             }
         }
-        if !held {
-            crate::note!(
-                "warning: the file system of {} cannot lock files, so nothing keeps a second \
-                 `dgmn synth` from writing the same dataset or shard; run one writer per shard",
-                dir.display()
-            );
-        }
         Ok(WriterLock {
             held,
             _guards: guards,
@@ -175,8 +170,8 @@ pub(super) fn setup<T>(dir: &Path, role: Role, f: impl FnOnce() -> Result<T>) ->
 
 /// Refuse shard `s` while a shard of another count holds its lock.
 fn check_other_splits(dir: &Path, s: Shard) -> Result<()> {
-    for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
-        let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
+    for entry in fs::read_dir(dir).ctx(|| format!("listing {}", dir.display()))? {
+        let entry = entry.ctx(|| format!("listing {}", dir.display()))?;
         let Some(name) = entry.file_name().to_str().map(str::to_string) else {
             continue;
         };
@@ -195,12 +190,12 @@ fn check_other_splits(dir: &Path, s: Shard) -> Result<()> {
         };
         let mut probe = RwLock::new(f);
         if matches!(probe.try_write(), Err(e) if e.kind() == ErrorKind::WouldBlock) {
-            bail!(
+            return Err(refused(format!(
                 "shard {k}/{m} of {} is running, and shards of {m} and of {} would write the \
                  same samples; use the same shard count M for every shard of a dataset",
                 dir.display(),
                 s.m()
-            );
+            )));
         }
     }
     Ok(())
@@ -232,11 +227,11 @@ pub(super) fn remove_stray(dir: &Path, locked: bool, owns: impl Fn(&str) -> bool
     let entries = match fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == ErrorKind::NotFound => return Ok(0),
-        Err(e) => return Err(e).with_context(|| format!("listing {}", dir.display())),
+        Err(e) => return Err(e).ctx(|| format!("listing {}", dir.display())),
     };
     let mut removed = 0;
     for entry in entries {
-        let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
+        let entry = entry.ctx(|| format!("listing {}", dir.display()))?;
         let name = entry.file_name();
         let Some(name) = name.to_str() else { continue };
         let Some((target, pid)) = parse_temporary(name) else {
@@ -250,7 +245,7 @@ pub(super) fn remove_stray(dir: &Path, locked: bool, owns: impl Fn(&str) -> bool
             Ok(()) => removed += 1,
             Err(e) if e.kind() == ErrorKind::NotFound => {}
             Err(e) => {
-                return Err(e).with_context(|| format!("cannot remove the stray {}", p.display()));
+                return Err(e).ctx(|| format!("cannot remove the stray {}", p.display()));
             }
         }
     }

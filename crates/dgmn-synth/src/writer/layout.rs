@@ -4,23 +4,33 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use dgmn_io::{BitDepth, PngCompression};
-use dgmn_synth::manifest;
-use dgmn_synth::{DatasetInfo, Identity};
 use ndarray::Array2;
 
+use super::error::{Context, Result};
 use super::lock::{self, Role, WriterLock};
 use super::scale;
+use crate::manifest;
+use crate::{DatasetInfo, Identity};
 
 /// How the images of a dataset are encoded.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Png {
-    pub(super) depth: BitDepth,
-    pub(super) compression: PngCompression,
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Png {
+    /// The bit depth of both images (part of the dataset's identity).
+    pub depth: BitDepth,
+    /// The deflate setting (the pixels are the same whichever is chosen).
+    pub compression: PngCompression,
 }
 
 impl Png {
+    /// The bit depth as a number (8 or 16).
+    pub fn bits(&self) -> u8 {
+        match self.depth {
+            BitDepth::Eight => 8,
+            BitDepth::Sixteen => 16,
+        }
+    }
+
     /// One image's PNG bytes.
     pub(super) fn encode(&self, img: &Array2<f32>) -> Result<Vec<u8>> {
         let (mut samples, mut out) = (Vec::new(), Vec::new());
@@ -75,7 +85,7 @@ pub(super) fn prepare_dataset(
     let existing = match fs::read_to_string(&path) {
         Ok(t) => Some(t),
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+        Err(e) => return Err(e).ctx(|| format!("cannot read {}", path.display())),
     };
     let files = if existing.is_none() {
         layout.count_dataset_files()?
@@ -88,7 +98,7 @@ pub(super) fn prepare_dataset(
         dirs.extend([out.join("sharp"), out.join("degraded")]);
     }
     for d in dirs {
-        fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+        fs::create_dir_all(&d).ctx(|| format!("cannot create {}", d.display()))?;
     }
     if identity == Identity::New {
         dgmn_io::write_atomic(&path, info.to_toml()?.as_bytes())?;
@@ -104,12 +114,14 @@ pub(super) struct Layout {
 }
 
 impl Layout {
+    /// The sharp image of sample `i`.
     pub(super) fn sharp(&self, i: u64) -> PathBuf {
-        self.root.join("sharp").join(dgmn_synth::file_name(i))
+        self.root.join("sharp").join(crate::file_name(i))
     }
 
+    /// The degraded image of sample `i`.
     pub(super) fn degraded(&self, i: u64) -> PathBuf {
-        self.root.join("degraded").join(dgmn_synth::file_name(i))
+        self.root.join("degraded").join(crate::file_name(i))
     }
 
     /// Sample images and manifests already in the directory (for the
@@ -124,10 +136,10 @@ impl Layout {
             let entries = match fs::read_dir(&dir) {
                 Ok(e) => e,
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
-                Err(e) => return Err(e).with_context(|| format!("listing {}", dir.display())),
+                Err(e) => return Err(e).ctx(|| format!("listing {}", dir.display())),
             };
             for entry in entries {
-                let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
+                let entry = entry.ctx(|| format!("listing {}", dir.display()))?;
                 if let Some(name) = entry.file_name().to_str()
                     && !dgmn_io::is_temporary_name(name)
                     && ((ext == ".png" && name.ends_with(".png"))
@@ -170,7 +182,7 @@ impl Layout {
     }
 
     /// Whether sample `i` may be kept: both files pass
-    /// [`dgmn_synth::verify::check_sample_png`] (every byte read, every chunk
+    /// [`crate::verify::check_sample_png`] (every byte read, every chunk
     /// CRC checked).
     pub(super) fn is_complete(&self, i: u64) -> bool {
         self.file_ok(&self.degraded(i)) && self.file_ok(&self.sharp(i))
@@ -178,7 +190,7 @@ impl Layout {
 
     fn file_ok(&self, path: &Path) -> bool {
         match fs::read(path) {
-            Ok(bytes) => dgmn_synth::verify::check_sample_png(
+            Ok(bytes) => crate::verify::check_sample_png(
                 &path.display().to_string(),
                 &bytes,
                 self.size,

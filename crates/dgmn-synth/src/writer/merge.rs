@@ -1,17 +1,17 @@
-//! Manifest parts and `dgmn synth --merge`: a part's identity line, the dataset identity it
+//! Manifest parts and their merge (`dgmn synth --merge`): a part's identity line, the dataset identity it
 //! is checked against, and the join of the parts into `manifest.csv`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-use dgmn_synth::DatasetInfo;
-use dgmn_synth::manifest::{self, MANIFEST_FILE};
-use dgmn_synth::shard::Shard;
 use rayon::prelude::*;
 
+use super::error::{Context, Result, refused};
 use super::lock::{self, Role, WriterLock};
-use super::{Layout, check_written, scale};
+use super::{Layout, MergeSummary, Observer, check_written, scale};
+use crate::DatasetInfo;
+use crate::manifest::{self, MANIFEST_FILE};
+use crate::shard::Shard;
 
 /// The first line of a manifest part: the identity of its dataset ([`dataset_identity`]),
 /// checked by `--merge`. Whole manifests have none.
@@ -39,7 +39,7 @@ pub(super) fn dataset_identity(dir: &Path) -> Result<String> {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound && name != "dataset.toml" => {
                 Vec::new()
             }
-            Err(e) => return Err(e).with_context(|| format!("cannot read {}", path.display())),
+            Err(e) => return Err(e).ctx(|| format!("cannot read {}", path.display())),
         };
         for b in bytes.iter().chain(b"\0") {
             h ^= u64::from(*b);
@@ -49,10 +49,11 @@ pub(super) fn dataset_identity(dir: &Path) -> Result<String> {
     Ok(format!("{h:016x}"))
 }
 
-/// `dgmn synth --merge DATASET`.
-pub(super) fn merge(dir: &Path) -> Result<()> {
+/// Join the manifest parts of the dataset in `dir` into `manifest.csv` (see
+/// [`merge`](super::merge)).
+pub(super) fn merge(dir: &Path, observer: &dyn Observer) -> Result<MergeSummary> {
     let info_path = dir.join("dataset.toml");
-    let text = fs::read_to_string(&info_path).with_context(|| {
+    let text = fs::read_to_string(&info_path).ctx(|| {
         format!(
             "cannot read {} (is {} a dataset made by `dgmn synth`?)",
             info_path.display(),
@@ -60,14 +61,16 @@ pub(super) fn merge(dir: &Path) -> Result<()> {
         )
     })?;
     let info = DatasetInfo::from_toml(&text)
-        .with_context(|| format!("{} is malformed", info_path.display()))?;
+        .map_err(super::WriteError::from)
+        .ctx(|| format!("{} is malformed", info_path.display()))?;
     let lock = WriterLock::acquire(dir, Role::Merge)?;
+    super::warn_unlocked(&lock, dir, observer);
     lock::remove_stray(dir, lock.held(), |t| t == MANIFEST_FILE)?;
     let identity = dataset_identity(dir)?;
     let texts = read_parts(dir, &identity)?;
     let count = info.config.count;
     let merged = manifest::merge_parts(&texts, count)?;
-    let incomplete = match scale::merge_incomplete(dir, &info, &merged)? {
+    let incomplete = match super::webdataset::merge_incomplete(dir, &info, &merged)? {
         Some(v) => v,
         None => {
             let layout = Layout {
@@ -83,7 +86,7 @@ pub(super) fn merge(dir: &Path) -> Result<()> {
         }
     };
     if !incomplete.is_empty() {
-        bail!(
+        return Err(refused(format!(
             "{} listed in the manifests {} missing or incomplete (first: {}); rerun their shards",
             if incomplete.len() == 1 {
                 "1 item".to_string()
@@ -92,17 +95,16 @@ pub(super) fn merge(dir: &Path) -> Result<()> {
             },
             if incomplete.len() == 1 { "is" } else { "are" },
             incomplete[0]
-        );
+        )));
     }
     let out = dir.join(MANIFEST_FILE);
     dgmn_io::write_atomic(&out, merged.as_bytes())?;
     check_written(dir, [out.clone()])?;
-    crate::note!(
-        "merged {} parts into {} ({count} samples)",
-        texts.len(),
-        out.display()
-    );
-    Ok(())
+    Ok(MergeSummary {
+        parts: texts.len(),
+        manifest: out,
+        count,
+    })
 }
 
 /// The manifest parts of `dir` (`(path, CSV text)`, their identity lines removed), every shard
@@ -110,8 +112,8 @@ pub(super) fn merge(dir: &Path) -> Result<()> {
 /// refused by name.
 fn read_parts(dir: &Path, identity: &str) -> Result<Vec<(String, String)>> {
     let mut parts: Vec<(Shard, PathBuf)> = Vec::new();
-    for entry in fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
-        let entry = entry.with_context(|| format!("listing {}", dir.display()))?;
+    for entry in fs::read_dir(dir).ctx(|| format!("listing {}", dir.display()))? {
+        let entry = entry.ctx(|| format!("listing {}", dir.display()))?;
         if let Some(s) = entry
             .file_name()
             .to_str()
@@ -121,50 +123,54 @@ fn read_parts(dir: &Path, identity: &str) -> Result<Vec<(String, String)>> {
         }
     }
     if parts.is_empty() {
-        bail!(
+        return Err(refused(format!(
             "no manifest parts (manifest.part-K-of-M.csv) in {}",
             dir.display()
-        );
+        )));
     }
     parts.sort_by_key(|(s, _)| (s.m(), s.k()));
     let m = parts[0].0.m();
     if let Some((s, _)) = parts.iter().find(|(s, _)| s.m() != m) {
-        bail!(
+        return Err(refused(format!(
             "manifest parts of different shard counts in {} ({}/{m} and {s}); \
              remove the stale ones",
             dir.display(),
             parts[0].0.k()
-        );
+        )));
     }
     let missing: Vec<String> = (1..=m)
         .filter(|k| !parts.iter().any(|(s, _)| s.k() == *k))
         .map(|k| format!("{k}/{m}"))
         .collect();
     if !missing.is_empty() {
-        bail!(
+        return Err(refused(format!(
             "shards {} have not written their manifest parts yet",
             missing.join(", ")
-        );
+        )));
     }
     let mut texts = Vec::new();
     for (_, p) in &parts {
-        let t = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+        let t = fs::read_to_string(p).ctx(|| format!("cannot read {}", p.display()))?;
         let (first, rest) = t.split_once('\n').unwrap_or((t.as_str(), ""));
         match first.strip_prefix(IDENTITY_PREFIX) {
             Some(id) if id.trim() == identity => {}
-            Some(id) => bail!(
-                "{} belongs to another dataset (identity {}, while {}'s dataset.toml and \
+            Some(id) => {
+                return Err(refused(format!(
+                    "{} belongs to another dataset (identity {}, while {}'s dataset.toml and \
                  layout.toml give {identity}: another seed or other settings); it is not merged. \
                  Remove it and rerun its shard with this dataset's settings",
-                p.display(),
-                id.trim(),
-                dir.display()
-            ),
-            None => bail!(
-                "{} records no dataset identity (a part of another dataset, or written by an \
-                 older dgmn); rerun its shard to write it again, then merge",
-                p.display()
-            ),
+                    p.display(),
+                    id.trim(),
+                    dir.display()
+                )));
+            }
+            None => {
+                return Err(refused(format!(
+                    "{} records no dataset identity (a part of another dataset, or written by \
+                     an older dgmn); rerun its shard to write it again, then merge",
+                    p.display()
+                )));
+            }
         }
         texts.push((p.display().to_string(), rest.to_string()));
     }

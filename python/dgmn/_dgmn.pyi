@@ -205,6 +205,16 @@ class _SynthCore:
     def dataset_toml(self, bit_depth: int = 16) -> str: ...
     @property
     def size(self) -> int: ...
+    def write(
+        self,
+        out: _Path,
+        bit_depth: int = 16,
+        png_compression: str = "auto",
+        format: str = "png",
+        shard_size: int = 1000,
+        shard: Optional[Tuple[int, int]] = None,
+        threads: Optional[int] = None,
+    ) -> Dict[str, Any]: ...
 
 class _FolderCore:
     def __init__(

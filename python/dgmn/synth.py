@@ -25,7 +25,7 @@ import numpy as np
 from . import _dgmn
 from ._dgmn import DgmnError, Params
 
-__all__ = ["Pairs", "DegradeFolder", "SHAPES"]
+__all__ = ["Pairs", "DegradeFolder", "SHAPES", "write"]
 
 #: The droplet shapes of ``dgmn synth --shapes``.
 SHAPES: Tuple[str, ...] = ("round", "tail", "satellites")
@@ -329,3 +329,37 @@ class DegradeFolder(_PerProcess):
             f"dgmn.synth.DegradeFolder({self._settings['root']!r}, len={len(self)}, "
             f"images={len(self.sources)})"
         )
+
+
+def write(
+    pairs: Pairs,
+    out: PathLike,
+    *,
+    bit_depth: int = 16,
+    png_compression: str = "auto",
+    format: str = "png",
+    shard_size: int = 1000,
+    shard: Optional[Tuple[int, int]] = None,
+    threads: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Write the dataset of ``pairs`` to ``out`` as ``dgmn synth --out OUT`` does, with the
+    same writer (``dataset.toml``, ``sharp/`` and ``degraded/`` PNGs or WebDataset tar shards,
+    ``manifest.csv``; resumable: complete samples already there are kept).
+
+    ``bit_depth`` (8 or 16), ``png_compression`` (auto, fast, stored, best), ``format`` (png or
+    webdataset), ``shard_size``, ``shard=(K, M)`` and ``threads`` are ``--bit-depth``,
+    ``--png-compression``, ``--format``, ``--shard-size``, ``--shard K/M`` and ``--threads``.
+    Returns the summary: ``samples``, ``written``, ``skipped``, ``unit``, ``elapsed`` and
+    ``manifest`` (its path).
+    """
+    if not isinstance(pairs, Pairs):
+        raise DgmnError(f"write() takes a dgmn.synth.Pairs, got {type(pairs).__name__}")
+    return pairs._core().write(
+        os.fspath(out),
+        bit_depth=int(bit_depth),
+        png_compression=str(png_compression),
+        format=str(format),
+        shard_size=_nonneg("shard_size", shard_size),
+        shard=None if shard is None else (int(shard[0]), int(shard[1])),
+        threads=None if threads is None else int(threads),
+    )

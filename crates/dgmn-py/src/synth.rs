@@ -321,6 +321,78 @@ impl SynthCore {
     fn size(&self) -> usize {
         self.planner.config().size
     }
+
+    /// Write this dataset to `out` as `dgmn synth --out OUT` does (the same writer:
+    /// `dgmn_synth::writer::write`), with the GIL released; returns the summary as a dict.
+    #[pyo3(signature = (out, bit_depth=16, png_compression="auto", format="png", shard_size=1000, shard=None, threads=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn write<'py>(
+        &self,
+        py: Python<'py>,
+        out: PathBuf,
+        bit_depth: u8,
+        png_compression: &str,
+        format: &str,
+        shard_size: u64,
+        shard: Option<(u32, u32)>,
+        threads: Option<usize>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use dgmn_synth::writer::{Format, Png, Silent, WriteOptions};
+        let depth = match bit_depth {
+            8 => dgmn_io::BitDepth::Eight,
+            16 => dgmn_io::BitDepth::Sixteen,
+            b => return Err(err(format!("bit_depth={b}: only 8 and 16 are supported"))),
+        };
+        let compression = match png_compression {
+            "auto" => dgmn_io::PngCompression::Auto,
+            "fast" => dgmn_io::PngCompression::Fast,
+            "stored" => dgmn_io::PngCompression::Stored,
+            "best" => dgmn_io::PngCompression::Best,
+            other => {
+                return Err(err(format!(
+                    "png_compression={other:?}: auto, fast, stored or best"
+                )));
+            }
+        };
+        let format = match format {
+            "png" => Format::Png,
+            "webdataset" | "wds" => Format::WebDataset { shard_size },
+            other => return Err(err(format!("format={other:?}: png or webdataset"))),
+        };
+        let mut options = WriteOptions::new(out, self.planner.config().clone());
+        options.format = format;
+        options.png = Png { depth, compression };
+        options.threads = threads;
+        if let Some((k, m)) = shard {
+            options.shard = dgmn_synth::Shard::new(k, m).map_err(synth_err)?;
+        }
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let summary = detached(py, || {
+            dgmn_synth::write(&options, &stop, &Silent).map_err(write_err)
+        })?;
+        let d = PyDict::new(py);
+        d.set_item("samples", summary.samples)?;
+        d.set_item("written", summary.written)?;
+        d.set_item("skipped", summary.skipped)?;
+        d.set_item("unit", summary.unit.to_string())?;
+        d.set_item("elapsed", summary.elapsed)?;
+        d.set_item(
+            "manifest",
+            summary.manifest.map(|p| p.display().to_string()),
+        )?;
+        Ok(d)
+    }
+}
+
+/// A writer error: `OSError` for an operating-system failure (a full disk), `FileNotFoundError`
+/// for a missing file, `dgmn.DgmnError` for the rest (bad settings, a directory of another
+/// dataset, another writer), with the whole chain of the message.
+fn write_err(e: dgmn_synth::WriteError) -> PyErr {
+    match e {
+        dgmn_synth::WriteError::File(e) => io_err(e),
+        e if e.os_error().is_some() => pyo3::exceptions::PyOSError::new_err(e.chain_message()),
+        e => err(e.chain_message()),
+    }
 }
 
 /// Whether a folder dataset converts colour to gray or keeps the channels.

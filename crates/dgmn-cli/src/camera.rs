@@ -552,7 +552,7 @@ fn samples_panel(m: &CameraModel, fits: &Path, n: usize) -> Result<Vec<u8>> {
         if let Some((name, img)) = photos.get(r) {
             row.push(dgmn_plot::Tile {
                 image: img,
-                title: format!("photo {}", short_name(name, 24)),
+                title: format!("photo {}", short_name(name, 16)),
                 badge: None,
             });
         }
@@ -587,13 +587,31 @@ fn samples_panel(m: &CameraModel, fits: &Path, n: usize) -> Result<Vec<u8>> {
     Ok(dgmn_io::encode_rgb_png(rgb.width, rgb.height, &rgb.data)?)
 }
 
-/// `name` cut to at most `max` characters (an ellipsis marks the cut), so that a tile's
-/// title stays within its tile.
+/// `name` cut to at most `max` characters, keeping both ends (an ellipsis marks the cut), so
+/// that a tile's title stays within its tile.
 fn short_name(name: &str, max: usize) -> String {
-    if name.chars().count() <= max {
+    let n = name.chars().count();
+    if n <= max {
         name.to_string()
     } else {
-        let head: String = name.chars().take(max.saturating_sub(1)).collect();
-        format!("{head}…")
+        // Names of one camera's frames share their start: keep both ends.
+        let keep = max.saturating_sub(1);
+        let head: String = name.chars().take(keep / 2).collect();
+        let tail: String = name.chars().skip(n - (keep - keep / 2)).collect();
+        format!("{head}…{tail}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::short_name;
+
+    #[test]
+    fn short_names_keep_both_ends_within_the_limit() {
+        assert_eq!(short_name("X1.png", 19), "X1.png");
+        let n = "images_V1--86_V2-12_V3--30_w1-26_w2-10_w3-31_d1-7_d2-5.jpg";
+        let s = short_name(n, 19);
+        assert_eq!(s.chars().count(), 19);
+        assert_eq!(s, "images_V1…_d2-5.jpg");
     }
 }

@@ -580,15 +580,7 @@ fn finish(prep: &mut PreparedFit, result: FitResult) -> Result<FitResult, FitErr
     if cal.after != cal.before {
         prep.noise = noise;
         prep.options.noise = Some(noise);
-        prep.problem = FitProblem::with_options(
-            &prep.ideal,
-            &prep.real,
-            prep.model,
-            &prep.ranges,
-            prep.metric.as_ref(),
-            prep.settings.noise_seed,
-            prep.options.clone(),
-        )?;
+        prep.problem = problem_for(prep, &prep.ideal)?;
         if let Some(t) = prep.camera.texture.as_mut()
             && t.sensor_nlf.is_some()
         {
@@ -653,14 +645,20 @@ fn refined_problem(
         return Ok(None);
     };
     let ideal = quantise16(&scene2.ideal);
-    let problem = FitProblem::with_options(
-        &ideal,
+    let problem = problem_for(prep, &ideal)?;
+    Ok(Some((ideal, problem)))
+}
+
+/// The fit's problem on `ideal` with the fit's photograph, model, ranges, metric, noise seed
+/// and render options as they are now.
+fn problem_for(prep: &PreparedFit, ideal: &Array2<f32>) -> Result<FitProblem, FitError> {
+    FitProblem::with_options(
+        ideal,
         &prep.real,
         prep.model,
         &prep.ranges,
         prep.metric.as_ref(),
         prep.settings.noise_seed,
         prep.options.clone(),
-    )?;
-    Ok(Some((ideal, problem)))
+    )
 }

@@ -35,32 +35,10 @@ const INT_COLUMNS: [&str; 9] = [
 /// Manifest columns that are text.
 const TEXT_COLUMNS: [&str; 5] = ["shape", "source", "sharp", "degraded", "name"];
 
-/// Split one CSV line (RFC 4180 quoting, as `dgmn_synth::manifest::csv_field` writes it).
-fn split_csv(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', true) => quoted = false,
-            ('"', false) if cur.is_empty() => quoted = true,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
-}
-
 /// A manifest row as a dict (ints, floats, text; empty fields are None).
 fn row_dict<'py>(py: Python<'py>, header: &str, row: &str) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (k, v) in header.split(',').zip(split_csv(row)) {
+    for (k, v) in header.split(',').zip(dgmn_synth::manifest::split_csv(row)) {
         if v.is_empty() {
             d.set_item(k, py.None())?;
         } else if TEXT_COLUMNS.contains(&k) {

@@ -158,7 +158,7 @@ pub(super) fn remove_stray_tars(out: &Path, tars: &[u64], lock: &WriterLock) -> 
 /// The manifest row as a JSON object (numbers as numbers, empty as null).
 pub(super) fn row_json(header: &str, row: &str) -> Vec<u8> {
     let mut map = serde_json::Map::new();
-    for (k, v) in header.split(',').zip(split_csv(row)) {
+    for (k, v) in header.split(',').zip(crate::manifest::split_csv(row)) {
         let val = if v.is_empty() {
             serde_json::Value::Null
         } else if let Ok(u) = v.parse::<u64>() {
@@ -176,28 +176,6 @@ pub(super) fn row_json(header: &str, row: &str) -> Vec<u8> {
         map.insert(k.to_string(), val);
     }
     serde_json::to_vec(&serde_json::Value::Object(map)).unwrap_or_default()
-}
-
-/// Split one CSV line (RFC 4180 quotes, as the manifest writes them).
-fn split_csv(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', true) => quoted = false,
-            ('"', false) if cur.is_empty() => quoted = true,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out
 }
 
 fn append(b: &mut tar::Builder<impl Write>, name: &str, data: &[u8]) -> std::io::Result<()> {

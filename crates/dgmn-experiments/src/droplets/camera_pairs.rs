@@ -16,7 +16,13 @@
 //!      the measured noise, white);
 //!    * **train photos**: crops of the train photographs themselves, grouped by source — the
 //!      real-vs-real floor across sources: a perfect camera model is as hard to tell from the
-//!      test photographs as the train photographs are.
+//!      test photographs as the train photographs are;
+//!    * **camera, grouped by state**: the same camera samples, each in the group of the camera
+//!      state (the train photograph's record) it was drawn from. The floor's train crops come
+//!      in groups (a frame's crops are near copies), and grouped cross-validation is biased
+//!      below 0.5 for grouped sets of one distribution; samples that are each their own group
+//!      do not share that bias. Grouping the samples by their camera state compares like with
+//!      like: samples grouped so share the floor's bias.
 //!
 //! The targets (issue 23): for every feature set, the camera samples' AUC is at most the
 //! real-vs-real floor + 0.1; every statistic's sample median lies within the test photographs'
@@ -89,6 +95,10 @@ pub struct SplitResult {
     pub procedural: DatasetComparison,
     /// Train photographs against the test photographs.
     pub train_photos: DatasetComparison,
+    /// The camera samples grouped by the camera state (train record) they were drawn from,
+    /// against the test photographs (absent in results of older versions).
+    #[serde(default)]
+    pub camera_by_state: Option<DatasetComparison>,
 }
 
 /// The whole study.
@@ -194,8 +204,13 @@ fn eight_bit(img: &Array2<f32>) -> Array2<f32> {
     img.mapv(|v| (v.clamp(0.0, 1.0) * 255.0).round() / 255.0)
 }
 
-/// `n` degraded samples of `config`, 8-bit.
-fn samples_of(config: dgmn_synth::SynthConfig, tag: &str) -> Result<Vec<LabelledImage>> {
+/// `n` degraded samples of `config`, 8-bit; each its own group, or with `states`, in the group
+/// `state:NAME` of the centre (camera state) it was drawn around.
+fn samples_of(
+    config: dgmn_synth::SynthConfig,
+    tag: &str,
+    states: Option<&[String]>,
+) -> Result<Vec<LabelledImage>> {
     let planner = dgmn_synth::Planner::new(config).map_err(inv)?;
     let n = planner.config().count;
     let chunks: Vec<Vec<u64>> = (0..n)
@@ -211,7 +226,11 @@ fn samples_of(config: dgmn_synth::SynthConfig, tag: &str) -> Result<Vec<Labelled
                 .map(|&i| {
                     let plan = planner.plan(i).map_err(inv)?;
                     let (_, d) = g.generate(&plan).map_err(inv)?;
-                    Ok(LabelledImage::new(format!("{tag}-{i:04}"), eight_bit(d)))
+                    let mut img = LabelledImage::new(format!("{tag}-{i:04}"), eight_bit(d));
+                    img.group = states
+                        .and_then(|s| s.get(plan.fit))
+                        .map(|n| format!("state:{n}"));
+                    Ok(img)
                 })
                 .collect()
         })
@@ -329,7 +348,16 @@ pub fn run(
         cam_cfg.count = opts.samples as u64;
         cam_cfg.size = opts.size;
         cam_cfg.seed = opts.seed + s as u64;
-        let cam_samples = samples_of(cam_cfg, "camera")?;
+        let state_names: Vec<String> = train_records.iter().map(|r| r.name.clone()).collect();
+        let cam_by_state = samples_of(cam_cfg, "camera", Some(&state_names))?;
+        let cam_samples: Vec<LabelledImage> = cam_by_state
+            .iter()
+            .cloned()
+            .map(|mut x| {
+                x.group = None;
+                x
+            })
+            .collect();
         // The pipeline before camera models: `dgmn synth --fits --scene procedural`.
         let centres = train_records
             .iter()
@@ -348,7 +376,7 @@ pub fn run(
         proc_cfg.count = opts.samples as u64;
         proc_cfg.size = opts.size;
         proc_cfg.seed = opts.seed + s as u64;
-        let proc_samples = samples_of(proc_cfg, "procedural")?;
+        let proc_samples = samples_of(proc_cfg, "procedural", None)?;
         let compare = |samples: &[LabelledImage], what: &str| -> Result<DatasetComparison> {
             progress(&format!("split {}: comparing {what}", s + 1));
             compare_datasets(&test_photos, samples, &opts.compare).map_err(inv)
@@ -357,6 +385,10 @@ pub fn run(
             camera: compare(&cam_samples, "camera samples")?,
             procedural: compare(&proc_samples, "procedural samples")?,
             train_photos: compare(&train_crops, "train photographs")?,
+            camera_by_state: Some(compare(
+                &cam_by_state,
+                "camera samples grouped by camera state",
+            )?),
             train,
             test,
         });
@@ -423,9 +455,11 @@ pub fn markdown(r: &StudyResult) -> String {
     t.push_str(
         "\n### Classifiers: AUC against the test photographs (median over splits [min–max])\n\n\
          0.5 = cannot tell apart; the floor is the train photographs' own AUC against the test \
-         photographs (sources differ from each other); target: camera ≤ floor + 0.1.\n\n\
-         | features × classifier | camera samples | procedural (before) | floor: train photos | camera − floor | target met in splits | compare's own floor (test 2 × 2) |\n\
-         |---|---|---|---|---|---|---|\n",
+         photographs (sources differ from each other); target: camera ≤ floor + 0.1. *Grouped \
+         by state*: the same samples, grouped by the camera state (train photograph) each was \
+         drawn from, as the floor's crops are grouped by frame (like with like).\n\n\
+         | features × classifier | camera samples | procedural (before) | floor: train photos | camera − floor | target met in splits | camera, grouped by state | grouped − floor | target met (grouped) | compare's own floor (test 2 × 2) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     let range = |v: &[f64]| -> String {
         let m = median(v.to_vec());
@@ -463,6 +497,22 @@ pub fn markdown(r: &StudyResult) -> String {
                 .filter_map(|s| Some(auc_of(&s.camera, f, k)? - auc_of(&s.train_photos, f, k)?))
                 .collect();
             let met = diffs.iter().filter(|d| **d <= 0.1).count();
+            let grouped: Vec<f64> = r
+                .splits
+                .iter()
+                .filter_map(|s| auc_of(s.camera_by_state.as_ref()?, f, k))
+                .collect();
+            let gdiffs: Vec<f64> = r
+                .splits
+                .iter()
+                .filter_map(|s| {
+                    Some(
+                        auc_of(s.camera_by_state.as_ref()?, f, k)?
+                            - auc_of(&s.train_photos, f, k)?,
+                    )
+                })
+                .collect();
+            let gmet = gdiffs.iter().filter(|d| **d <= 0.1).count();
             let own: Vec<f64> = r
                 .splits
                 .iter()
@@ -475,7 +525,7 @@ pub fn markdown(r: &StudyResult) -> String {
                 })
                 .collect();
             t.push_str(&format!(
-                "| {} × {} | {} | {} | {} | {} | {met}/{} | {} |\n",
+                "| {} × {} | {} | {} | {} | {} | {met}/{} | {} | {} | {gmet}/{} | {} |\n",
                 f.name(),
                 k.name(),
                 range(&cam),
@@ -483,6 +533,9 @@ pub fn markdown(r: &StudyResult) -> String {
                 range(&flo),
                 range(&diffs),
                 diffs.len(),
+                range(&grouped),
+                range(&gdiffs),
+                gdiffs.len(),
                 range(&own)
             ));
         }

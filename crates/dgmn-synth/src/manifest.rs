@@ -114,26 +114,19 @@ pub fn merge_parts(parts: &[(String, String)], expected_count: u64) -> Result<St
     Ok(out)
 }
 
-/// Split one manifest line into its fields (RFC 4180 quotes, as [`csv_field`] writes them).
+/// Split one manifest line into its fields (RFC 4180 quotes, as [`csv_field`] writes them),
+/// read by the `csv` crate. A line that is not valid CSV (an unterminated quote is read to the
+/// line's end, as `csv` does) still gives its fields; an empty line gives one empty field.
 pub fn split_csv(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', true) => quoted = false,
-            ('"', false) if cur.is_empty() => quoted = true,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            (c, _) => cur.push(c),
-        }
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(line.as_bytes());
+    let mut record = csv::StringRecord::new();
+    match reader.read_record(&mut record) {
+        Ok(true) => record.iter().map(str::to_owned).collect(),
+        _ => vec![String::new()],
     }
-    out.push(cur);
-    out
 }
 
 #[cfg(test)]
@@ -193,5 +186,21 @@ mod tests {
         assert_eq!(csv_field("abc"), "abc");
         assert_eq!(csv_field("a,b"), "\"a,b\"");
         assert_eq!(csv_field("a\"b"), "\"a\"\"b\"");
+    }
+
+    #[test]
+    fn rows_written_by_csv_field_split_back() {
+        let fields = [
+            "12",
+            "a,b",
+            "say \"hi\"",
+            "",
+            "tail,\"x\",y",
+            "/path/with space.png",
+        ];
+        let line: Vec<String> = fields.iter().map(|f| csv_field(f)).collect();
+        assert_eq!(split_csv(&line.join(",")), fields);
+        assert_eq!(split_csv(""), [""]);
+        assert_eq!(split_csv("1,,3"), ["1", "", "3"]);
     }
 }

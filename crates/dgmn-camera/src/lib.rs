@@ -16,9 +16,11 @@
 
 pub mod model;
 pub mod record;
+pub mod spot_loop;
 
 pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
 pub use record::PhotoRecord;
+pub use spot_loop::{SpotCalibration, calibrate_spot};
 
 /// Errors of camera models.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -64,6 +64,11 @@ pub struct PhotoRecord {
     /// drop's centre.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub others: Vec<Body>,
+    /// How the spot was closed in loop on renders of this record
+    /// ([`crate::spot_loop::calibrate_spot`]); absent when it was not (no spot, a fit report
+    /// of an older version, or a record made before the loop existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spot_calibration: Option<crate::spot_loop::SpotCalibration>,
 }
 
 impl PhotoRecord {
@@ -258,8 +263,15 @@ impl PhotoRecord {
             },
             main_spot,
             others,
+            spot_calibration: None,
         };
         record.validate()?;
+        let mut record = record;
+        let bright: Option<dgmn_droplet::spot::BrightCounts> =
+            serde_json::from_value(report["scene"]["spot"]["model"]["bright"].clone()).ok();
+        if let Some(b) = bright {
+            record.spot_calibration = crate::spot_loop::calibrate_spot(&mut record, &b)?;
+        }
         Ok(record)
     }
 }

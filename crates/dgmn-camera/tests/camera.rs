@@ -255,3 +255,81 @@ fn drawn_scenes_follow_the_camera() {
     let img = a.0.render().unwrap();
     assert!(img.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
 }
+
+/// A render of `rec`'s own scene as the camera samples are rendered (its light degraded by its
+/// blur, noise and texture, then clipped), with noise seed `seed`, and its main drop.
+fn own_render(rec: &PhotoRecord, seed: u64) -> (ndarray::Array2<f32>, Ellipse) {
+    let mut m = CameraModel::from_records(vec![rec.clone()]).unwrap();
+    m.bandwidths = dgmn_camera::Bandwidths {
+        log_size: 0.0,
+        log_aspect: 0.0,
+        turn_deg: 0.0,
+        log_level: 0.0,
+    };
+    let (scene, info) = m.scene(0, seed, 256).unwrap();
+    let mut light = ndarray::Array2::zeros((256, 256));
+    scene.render_radiance_into(&mut light).unwrap();
+    let options = dgmn_degrade::RenderOptions {
+        noise: Some(rec.noise),
+        texture: rec.texture.clone(),
+        ..Default::default()
+    };
+    let img = dgmn_degrade::degrade(light.view(), &rec.params, rec.model, &options, Some(seed))
+        .unwrap()
+        .mapv(|v| v.clamp(0.0, 1.0));
+    let drop = Ellipse {
+        cx: info.cx,
+        cy: info.cy,
+        ..rec.main
+    };
+    (img, drop)
+}
+
+#[test]
+fn the_spot_loop_finds_the_spot_a_photo_shows() {
+    // The truth: a saturating spot (level 3 over a backlight of 0.58: its light peaks at
+    // 1.74); the "photograph" is a render of it with a noise seed the loop never uses.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    let td = f64::from(truth.transmission);
+    truth.spot = Some(SpotModel { level: 3.0, ..SPOT });
+    let (photo, drop) = own_render(&truth, 77);
+    let dark = truth.transmission * truth.backlight.level;
+    let counts = dgmn_droplet::spot::bright_counts(&photo, &drop, dark).unwrap();
+    assert!(
+        counts.clip_px > 50 && counts.half_px > counts.clip_px,
+        "{counts:?}"
+    );
+    // The fitted spot: too dim and too wide, as the fits' are.
+    let mut rec = truth.clone();
+    rec.spot = Some(SpotModel {
+        level: (td + (3.0 - td) / 1.35) as f32,
+        ratio_major: SPOT.ratio_major * 1.07,
+        ratio_minor: SPOT.ratio_minor * 1.07,
+        ..SPOT
+    });
+    let cal = dgmn_camera::calibrate_spot(&mut rec, &counts)
+        .unwrap()
+        .expect("a spot to calibrate");
+    assert!(
+        cal.error_after < cal.error_before / 3.0,
+        "the loop did not close: {cal:?}"
+    );
+    for (k, photo_n) in [counts.half_px, counts.clip_px].into_iter().enumerate() {
+        let r = cal.after[k] / photo_n as f64;
+        assert!((0.85..1.15).contains(&r), "count {k}: {r} ({cal:?})");
+    }
+    let kept = rec.spot.unwrap();
+    assert!(kept.level > 2.6 && kept.level < 3.5, "{kept:?} ({cal:?})");
+    assert_eq!(
+        rec.spot_calibration, None,
+        "calibrate_spot returns the record, from_fit keeps it"
+    );
+    // Without a spot in the photograph the record is left as fitted.
+    let mut none = truth.clone();
+    let tiny = dgmn_droplet::spot::BrightCounts {
+        half_px: 3,
+        ..counts
+    };
+    assert_eq!(dgmn_camera::calibrate_spot(&mut none, &tiny).unwrap(), None);
+    assert_eq!(none, truth);
+}

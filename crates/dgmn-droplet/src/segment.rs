@@ -646,9 +646,16 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
             .map_collect(|&v, &bb| v / bb.max(1e-6));
         let bodies = crate::spot::drop_bodies(&mask, opts.min_area_px.max(30));
         if let Some((e0, m0)) = bodies.first()
-            && let Some(meas) =
+            && let Some(mut meas) =
                 crate::spot::measure_spot(&ratio, m0, e0, transmission, f64::from(edge_width))
         {
+            // The photograph's bright pixels in the drop, for a closed loop on renders of the
+            // model (dgmn-camera): the dark level is τ_d times the backlight at the drop.
+            let (cr, cc) = (
+                (e0.cy.round().max(0.0) as usize).min(h - 1),
+                (e0.cx.round().max(0.0) as usize).min(w - 1),
+            );
+            meas.bright = crate::spot::bright_counts(img, e0, transmission * b[[cr, cc]]);
             let m = meas.model;
             for (e, body) in bodies {
                 let has_spot = ndarray::Zip::from(&body)

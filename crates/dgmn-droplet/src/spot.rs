@@ -254,6 +254,68 @@ pub struct SpotMeasurement {
     /// The measured radial profile: `(ρ, median transmission)` in 0.1-wide bins of the
     /// normalised elliptical radius of the half-maximum moment ellipse.
     pub profile: Vec<(f64, f64)>,
+    /// The photograph's bright pixels inside the drop ([`bright_counts`]): what a render of
+    /// the model must show for its spot to be the photograph's (absent in older reports).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bright: Option<BrightCounts>,
+}
+
+/// The pixel value a spot's pixel counts as clipped at (the sensor's white, less the noise's
+/// reach below it in an 8-bit file: 0.97 ≈ 247/255).
+pub const BRIGHT_CLIP_LEVEL: f32 = 0.97;
+
+/// How many pixels of a drop are bright: inside the drop's ellipse, at least
+/// [`BRIGHT_CLIP_LEVEL`] (the clipped core of its spot) and at least `half_level` (the spot
+/// above half its height: half-way from the drop's dark level to the spot's 99th percentile or
+/// the clip level, whichever is lower). Counted in pixel values, so that a render can be
+/// counted the same way ([`count_bright`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BrightCounts {
+    /// The half-height level, pixel value.
+    pub half_level: f32,
+    /// Pixels at or above `half_level`.
+    pub half_px: usize,
+    /// Pixels at or above [`BRIGHT_CLIP_LEVEL`].
+    pub clip_px: usize,
+    /// Pixels inside the drop's ellipse.
+    pub drop_px: usize,
+}
+
+/// The pixels of `img` inside `drop` at or above each of `levels`, and the pixels inside.
+pub fn count_bright(img: &Array2<f32>, drop: &Ellipse, levels: [f32; 2]) -> ([usize; 2], usize) {
+    let (mut n, mut inside) = ([0usize; 2], 0usize);
+    for ((r, c), &v) in img.indexed_iter() {
+        if drop.rho(c as f64, r as f64) <= 1.0 {
+            inside += 1;
+            for (k, l) in levels.iter().enumerate() {
+                n[k] += usize::from(v >= *l);
+            }
+        }
+    }
+    (n, inside)
+}
+
+/// The [`BrightCounts`] of a photograph `img` (pixel values) in `drop`, whose dark level is
+/// `dark` (pixel value). `None` when the drop holds no pixel.
+pub fn bright_counts(img: &Array2<f32>, drop: &Ellipse, dark: f32) -> Option<BrightCounts> {
+    let mut vals: Vec<f32> = img
+        .indexed_iter()
+        .filter(|((r, c), _)| drop.rho(*c as f64, *r as f64) <= 1.0)
+        .map(|(_, v)| *v)
+        .collect();
+    if vals.is_empty() {
+        return None;
+    }
+    vals.sort_by(f32::total_cmp);
+    let p99 = vals[((vals.len() - 1) as f64 * 0.99).round() as usize];
+    let half_level = dark + 0.5 * (p99.min(BRIGHT_CLIP_LEVEL) - dark);
+    let ([half_px, clip_px], drop_px) = count_bright(img, drop, [half_level, BRIGHT_CLIP_LEVEL]);
+    Some(BrightCounts {
+        half_level,
+        half_px,
+        clip_px,
+        drop_px,
+    })
 }
 
 /// The drop bodies of a mask: the mask opened (eroded, then dilated, square) by a radius of a
@@ -486,6 +548,7 @@ pub fn measure_spot(
         area_px: best.1.area,
         profile_rms: best_s.0,
         profile: prof,
+        bright: None,
     })
 }
 

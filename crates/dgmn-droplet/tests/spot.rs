@@ -85,6 +85,32 @@ fn the_spot_model_is_recovered() {
         assert!((m.level / t.level - 1.0).abs() < 0.1, "blur {blur}: {m:?}");
         assert!((m.shape - t.shape).abs() <= 1.0, "blur {blur}: {m:?}");
         assert_eq!(s.bodies, 1);
+        // The photograph's bright pixels in the drop, counted independently here.
+        let meas = s.model.as_ref().unwrap();
+        let b = meas.bright.expect("bright counts");
+        let e = meas.drop;
+        let inside = |r: usize, c: usize| {
+            let (u, v) = e.local(c as f64, r as f64);
+            (u / e.a).powi(2) + (v / e.b).powi(2) <= 1.0
+        };
+        let (mut n_half, mut n_clip, mut n_in) = (0, 0, 0);
+        for ((r, c), &v) in img.indexed_iter() {
+            if inside(r, c) {
+                n_in += 1;
+                n_half += usize::from(v >= b.half_level);
+                n_clip += usize::from(v >= 0.97);
+            }
+        }
+        assert_eq!(
+            (b.half_px, b.clip_px, b.drop_px),
+            (n_half, n_clip, n_in),
+            "{b:?}"
+        );
+        assert!(
+            b.half_px > 100 && b.half_px > b.clip_px,
+            "blur {blur}: {b:?}"
+        );
+        assert!(b.half_level > 0.1 && b.half_level < 0.97, "{b:?}");
     }
 }
 

@@ -507,8 +507,7 @@ pub fn markdown(r: &StudyResult) -> String {
                 .iter()
                 .filter_map(|s| {
                     Some(
-                        auc_of(s.camera_by_state.as_ref()?, f, k)?
-                            - auc_of(&s.train_photos, f, k)?,
+                        auc_of(s.camera_by_state.as_ref()?, f, k)? - auc_of(&s.train_photos, f, k)?,
                     )
                 })
                 .collect();

@@ -1,0 +1,160 @@
+//! The bright spot, closed in loop on renders of the record (what `dgmn synth --camera` draws).
+//!
+//! The fit measures the spot's profile in bins of the elliptical radius and fits the sharp
+//! model through a Gaussian of the camera's blur ([`dgmn_droplet::spot`]). The bins average
+//! over a spot that is neither exactly that ellipse nor centred on it, so the measured profile
+//! is softer than the spot, and a render of the model — blurred by the fitted PSF, whose tails
+//! the Gaussian lacks — is softer still: on the InkJetDroplet frames the fits' own renders had
+//! 35–60 % of the photographs' clipped spot pixels and twice their pixels just below the clip.
+//!
+//! The loop renders the record's own scene as the camera samples are rendered (the scene of
+//! [`CameraModel::scene`] with no spread in size, shape or level; its light unclipped, degraded
+//! by the record's blur, sensor noise and texture, then clipped), counts the pixels inside the
+//! main drop that reach the photograph's two levels ([`BrightCounts`]: the clip and the spot's
+//! half height), and chooses on a grid the spot's level scale `s_l` (on `level − τ_d`) and
+//! size scale `s_r` (on both ratios) whose counts are nearest the photograph's: the sum of
+//! `ln((n_render + 1) / (n_photo + 1))²` over the two levels, averaged over
+//! [`SPOT_LOOP_SEEDS`] noise seeds. The grid contains `(1, 1)`, so the loop never keeps a
+//! spot whose counts are further from the photograph's than the fit's.
+
+use dgmn_degrade::RenderOptions;
+use dgmn_droplet::spot::{BRIGHT_CLIP_LEVEL, BrightCounts, Ellipse, count_bright};
+use serde::{Deserialize, Serialize};
+
+use crate::model::Bandwidths;
+use crate::{CameraError, CameraModel, PhotoRecord};
+
+/// Level scales tried (on `level − τ_d`).
+pub const LEVEL_SCALES: [f64; 10] = [0.9, 1.0, 1.1, 1.2, 1.35, 1.5, 1.7, 1.9, 2.2, 2.5];
+/// Size scales tried (on both semi-axis ratios).
+pub const SIZE_SCALES: [f64; 7] = [0.8, 0.87, 0.93, 1.0, 1.07, 1.14, 1.22];
+/// Noise seeds per grid point.
+pub const SPOT_LOOP_SEEDS: u64 = 2;
+/// Photographs with fewer pixels at the half level than this are left as fitted.
+pub const MIN_HALF_PX: usize = 12;
+
+/// What the loop did (`camera.toml`, each record's `spot_calibration`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpotCalibration {
+    /// The photograph's counts.
+    pub photo: BrightCounts,
+    /// The render's `[half_px, clip_px]` with the fitted spot.
+    pub before: [f64; 2],
+    /// The same with the kept spot.
+    pub after: [f64; 2],
+    /// The level scale kept.
+    pub level_scale: f64,
+    /// The size scale kept.
+    pub size_scale: f64,
+    /// The loop's error with the fitted spot and with the kept one.
+    pub error_before: f64,
+    /// See `error_before`.
+    pub error_after: f64,
+}
+
+/// The render's mean `[half_px, clip_px]` of `rec` (its own scene, see the module docs).
+fn render_counts(rec: &PhotoRecord, levels: [f32; 2]) -> Result<[f64; 2], CameraError> {
+    let side = rec.roi[2].max(rec.roi[3]).max(64);
+    let mut model = CameraModel::from_records(vec![rec.clone()])?;
+    model.bandwidths = Bandwidths {
+        log_size: 0.0,
+        log_aspect: 0.0,
+        turn_deg: 0.0,
+        log_level: 0.0,
+    };
+    let err = |e: String| CameraError::Record {
+        name: rec.name.clone(),
+        reason: format!("spot loop: {e}"),
+    };
+    let options = RenderOptions {
+        noise: Some(rec.noise),
+        texture: rec.texture.clone(),
+        ..RenderOptions::default()
+    };
+    let mut sum = [0.0f64; 2];
+    for k in 0..SPOT_LOOP_SEEDS {
+        let (scene, info) = model.scene(0, 0x5907_1009 + k, side)?;
+        let mut light = ndarray::Array2::zeros((side, side));
+        scene
+            .render_radiance_into(&mut light)
+            .map_err(|e| err(e.to_string()))?;
+        let img = dgmn_degrade::degrade(
+            light.view(),
+            &rec.params,
+            rec.model,
+            &options,
+            Some(0x5907_1009 + k),
+        )
+        .map_err(|e| err(e.to_string()))?
+        .mapv(|v| v.clamp(0.0, 1.0));
+        let drop = Ellipse {
+            cx: info.cx,
+            cy: info.cy,
+            ..rec.main
+        };
+        let (n, _) = count_bright(&img, &drop, levels);
+        sum[0] += n[0] as f64;
+        sum[1] += n[1] as f64;
+    }
+    Ok(sum.map(|s| s / SPOT_LOOP_SEEDS as f64))
+}
+
+fn loop_error(render: [f64; 2], photo: &BrightCounts) -> f64 {
+    let e = |r: f64, p: usize| ((r + 1.0) / (p as f64 + 1.0)).ln().powi(2);
+    e(render[0], photo.half_px) + e(render[1], photo.clip_px)
+}
+
+/// Close the loop on `rec`'s spot against the photograph's `photo` counts (see the module
+/// docs): `rec.spot` is replaced by the best spot of the grid and the calibration returned;
+/// `None` (and `rec` unchanged) without a spot or with too small a spot in the photograph.
+///
+/// # Errors
+/// A record that cannot be rendered.
+pub fn calibrate_spot(
+    rec: &mut PhotoRecord,
+    photo: &BrightCounts,
+) -> Result<Option<SpotCalibration>, CameraError> {
+    let Some(fitted) = rec.spot else {
+        return Ok(None);
+    };
+    if !rec.main_spot || photo.half_px < MIN_HALF_PX {
+        return Ok(None);
+    }
+    let levels = [photo.half_level, BRIGHT_CLIP_LEVEL];
+    let td = f64::from(rec.transmission);
+    let mut trial = rec.clone();
+    let mut best: Option<(f64, f64, f64, [f64; 2])> = None;
+    let mut before = [0.0; 2];
+    for &sl in &LEVEL_SCALES {
+        for &sr in &SIZE_SCALES {
+            let mut m = fitted;
+            m.level = (td + (f64::from(fitted.level) - td) * sl) as f32;
+            m.ratio_major = (fitted.ratio_major * sr).clamp(0.01, 0.99);
+            m.ratio_minor = (fitted.ratio_minor * sr).clamp(0.01, 0.99);
+            trial.spot = Some(m);
+            let counts = render_counts(&trial, levels)?;
+            let e = loop_error(counts, photo);
+            if sl == 1.0 && sr == 1.0 {
+                before = counts;
+            }
+            if best.is_none_or(|b| e < b.0) {
+                best = Some((e, sl, sr, counts));
+            }
+        }
+    }
+    let (error_after, level_scale, size_scale, after) = best.expect("a non-empty grid");
+    let mut m = fitted;
+    m.level = (td + (f64::from(fitted.level) - td) * level_scale) as f32;
+    m.ratio_major = (fitted.ratio_major * size_scale).clamp(0.01, 0.99);
+    m.ratio_minor = (fitted.ratio_minor * size_scale).clamp(0.01, 0.99);
+    rec.spot = Some(m);
+    Ok(Some(SpotCalibration {
+        photo: *photo,
+        before,
+        after,
+        level_scale,
+        size_scale,
+        error_before: loop_error(before, photo),
+        error_after,
+    }))
+}

@@ -41,3 +41,27 @@ def test_write_refuses_bad_settings_and_other_datasets(tmp_path, params_file):
     other = Pairs(Params.load(params_file), count=4, seed=8, size=48)
     with pytest.raises(DgmnError, match="seed"):
         write(other, tmp_path / "b")
+
+
+def test_ctrl_c_stops_a_write_keeps_what_it_finished_and_a_rerun_resumes(tmp_path, params_file):
+    import os
+    import signal
+    import threading
+
+    pairs = Pairs(Params.load(params_file), count=20000, seed=7, size=48)
+    out = tmp_path / "d"
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as stopped:
+            write(pairs, out, threads=1)
+    finally:
+        timer.cancel()
+    kept = len(list((out / "degraded").glob("*.png")))
+    assert 0 < kept < 20000, kept
+    assert "rerun" in str(stopped.value), str(stopped.value)
+    # No temporary left behind; the same call resumes and keeps every finished sample.
+    assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))
+    again = write(pairs, out)
+    assert again["samples"] == 20000 and again["skipped"] >= kept, (again, kept)
+    assert len(list((out / "degraded").glob("*.png"))) == 20000

@@ -302,6 +302,8 @@ impl SynthCore {
 
     /// Write this dataset to `out` as `dgmn synth --out OUT` does (the same writer:
     /// `dgmn_synth::writer::write`), with the GIL released; returns the summary as a dict.
+    /// Ctrl-C stops it as it stops `dgmn synth`: what is finished is kept, `KeyboardInterrupt`
+    /// says what, and calling it again resumes.
     #[pyo3(signature = (out, bit_depth=16, png_compression="auto", format="png", shard_size=1000, shard=None, threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn write<'py>(
@@ -315,7 +317,7 @@ impl SynthCore {
         shard: Option<(u32, u32)>,
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use dgmn_synth::writer::{Format, Png, Silent, WriteOptions};
+        use dgmn_synth::writer::{Format, Png, WriteOptions};
         let depth = match bit_depth {
             8 => dgmn_io::BitDepth::Eight,
             16 => dgmn_io::BitDepth::Sixteen,
@@ -344,10 +346,7 @@ impl SynthCore {
         if let Some((k, m)) = shard {
             options.shard = dgmn_synth::Shard::new(k, m).map_err(synth_err)?;
         }
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        let summary = detached(py, || {
-            dgmn_synth::write(&options, &stop, &Silent).map_err(write_err)
-        })?;
+        let summary = write_interruptible(py, &options)?;
         let d = PyDict::new(py);
         d.set_item("samples", summary.samples)?;
         d.set_item("written", summary.written)?;
@@ -360,6 +359,53 @@ impl SynthCore {
         )?;
         Ok(d)
     }
+}
+
+/// Run the writer on a thread of its own while this (the calling, usually the main) thread,
+/// with the GIL released, wakes every 50 ms to let Python check its signals: Ctrl-C (or any
+/// signal whose handler raises) raises the writer's stop flag, the writer finishes or removes
+/// what it was writing, and the exception is raised with the writer's account of what it kept
+/// (a rerun resumes). Signals are only delivered to Python's main thread, which is why the
+/// writer does not run on it.
+fn write_interruptible(
+    py: Python<'_>,
+    options: &dgmn_synth::writer::WriteOptions,
+) -> PyResult<dgmn_synth::writer::WriteSummary> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::{Duration, Instant};
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let handle = s.spawn(|| dgmn_synth::write(options, &stop, &dgmn_synth::writer::Silent));
+        let mut interrupt: Option<PyErr> = None;
+        while !handle.is_finished() {
+            py.detach(|| {
+                let t = Instant::now();
+                while !handle.is_finished() && t.elapsed() < Duration::from_millis(50) {
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+            });
+            if interrupt.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                stop.store(true, Ordering::SeqCst);
+                interrupt = Some(e);
+            }
+        }
+        let result = handle.join().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "internal error in dgmn (a bug, please report it): the dataset writer panicked",
+            )
+        })?;
+        match (interrupt, result) {
+            (Some(e), Err(w)) if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) => {
+                Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                    w.chain_message(),
+                ))
+            }
+            (Some(e), _) => Err(e),
+            (None, r) => r.map_err(write_err),
+        }
+    })
 }
 
 /// A writer error: `OSError` for an operating-system failure (a full disk), `FileNotFoundError`

@@ -17,8 +17,10 @@
 //! [`SPOT_LOOP_SEEDS`] noise seeds. The grid contains `(1, 1)`, so the loop never keeps a
 //! spot whose counts are further from the photograph's than the fit's.
 
-use dgmn_degrade::RenderOptions;
+use dgmn_degrade::{RenderOptions, Renderer};
+use dgmn_droplet::SpotModel;
 use dgmn_droplet::spot::{BRIGHT_CLIP_LEVEL, BrightCounts, Ellipse, count_bright};
+use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
 use crate::model::Bandwidths;
@@ -52,51 +54,99 @@ pub struct SpotCalibration {
     pub error_after: f64,
 }
 
-/// The render's mean `[half_px, clip_px]` of `rec` (its own scene, see the module docs).
-fn render_counts(rec: &PhotoRecord, levels: [f32; 2]) -> Result<[f64; 2], CameraError> {
-    let side = rec.roi[2].max(rec.roi[3]).max(64);
-    let mut model = CameraModel::from_records(vec![rec.clone()])?;
-    model.bandwidths = Bandwidths {
-        log_size: 0.0,
-        log_aspect: 0.0,
-        turn_deg: 0.0,
-        log_level: 0.0,
-    };
-    let err = |e: String| CameraError::Record {
+/// The record's own scenes (one per noise seed, drawn once) and one renderer planned once for
+/// its blur: a trial spot only changes the scenes' spot and the renderer's ideal.
+struct OwnRenders {
+    scenes: Vec<(dgmn_droplet::SharpScene, Ellipse, u64)>,
+    renderer: Renderer,
+    scratch: dgmn_degrade::RenderScratch,
+    light: Array2<f32>,
+    out: Array2<f32>,
+}
+
+impl OwnRenders {
+    fn new(rec: &PhotoRecord) -> Result<Self, CameraError> {
+        let side = rec.roi[2].max(rec.roi[3]).max(64);
+        let mut model = CameraModel::from_records(vec![rec.clone()])?;
+        model.bandwidths = Bandwidths {
+            log_size: 0.0,
+            log_aspect: 0.0,
+            turn_deg: 0.0,
+            log_level: 0.0,
+        };
+        let scenes = (0..SPOT_LOOP_SEEDS)
+            .map(|k| {
+                let seed = 0x5907_1009 + k;
+                let (scene, info) = model.scene(0, seed, side)?;
+                let drop = Ellipse {
+                    cx: info.cx,
+                    cy: info.cy,
+                    ..rec.main
+                };
+                Ok((scene, drop, seed))
+            })
+            .collect::<Result<Vec<_>, CameraError>>()?;
+        let options = RenderOptions {
+            noise: Some(rec.noise),
+            texture: rec.texture.clone(),
+            ..RenderOptions::default()
+        };
+        let light = Array2::zeros((side, side));
+        let renderer = Renderer::new(
+            light.view(),
+            &dgmn_degrade::planning_ranges(&rec.params, rec.model),
+            options,
+        )
+        .map_err(|e| loop_err(rec, e))?;
+        let scratch = renderer.scratch();
+        Ok(Self {
+            scenes,
+            renderer,
+            scratch,
+            out: light.clone(),
+            light,
+        })
+    }
+
+    /// The mean `[half_px, clip_px]` of renders with `spot` (see the module docs).
+    fn counts(
+        &mut self,
+        rec: &PhotoRecord,
+        spot: SpotModel,
+        levels: [f32; 2],
+    ) -> Result<[f64; 2], CameraError> {
+        let mut sum = [0.0f64; 2];
+        for (scene, drop, seed) in &mut self.scenes {
+            scene.spot = Some(spot);
+            scene
+                .render_radiance_into(&mut self.light)
+                .map_err(|e| loop_err(rec, e))?;
+            self.renderer
+                .set_ideal(self.light.view(), &mut self.scratch)
+                .and_then(|()| {
+                    self.renderer.render(
+                        &rec.params,
+                        rec.model,
+                        Some(*seed),
+                        &mut self.scratch,
+                        &mut self.out,
+                    )
+                })
+                .map_err(|e| loop_err(rec, e))?;
+            // Counted at levels ≤ 1, so values above the clip need no clamping.
+            let (n, _) = count_bright(&self.out, drop, levels);
+            sum[0] += n[0] as f64;
+            sum[1] += n[1] as f64;
+        }
+        Ok(sum.map(|s| s / SPOT_LOOP_SEEDS as f64))
+    }
+}
+
+fn loop_err(rec: &PhotoRecord, e: impl std::fmt::Display) -> CameraError {
+    CameraError::Record {
         name: rec.name.clone(),
         reason: format!("spot loop: {e}"),
-    };
-    let options = RenderOptions {
-        noise: Some(rec.noise),
-        texture: rec.texture.clone(),
-        ..RenderOptions::default()
-    };
-    let mut sum = [0.0f64; 2];
-    for k in 0..SPOT_LOOP_SEEDS {
-        let (scene, info) = model.scene(0, 0x5907_1009 + k, side)?;
-        let mut light = ndarray::Array2::zeros((side, side));
-        scene
-            .render_radiance_into(&mut light)
-            .map_err(|e| err(e.to_string()))?;
-        let img = dgmn_degrade::degrade(
-            light.view(),
-            &rec.params,
-            rec.model,
-            &options,
-            Some(0x5907_1009 + k),
-        )
-        .map_err(|e| err(e.to_string()))?
-        .mapv(|v| v.clamp(0.0, 1.0));
-        let drop = Ellipse {
-            cx: info.cx,
-            cy: info.cy,
-            ..rec.main
-        };
-        let (n, _) = count_bright(&img, &drop, levels);
-        sum[0] += n[0] as f64;
-        sum[1] += n[1] as f64;
     }
-    Ok(sum.map(|s| s / SPOT_LOOP_SEEDS as f64))
 }
 
 fn loop_error(render: [f64; 2], photo: &BrightCounts) -> f64 {
@@ -122,32 +172,29 @@ pub fn calibrate_spot(
     }
     let levels = [photo.half_level, BRIGHT_CLIP_LEVEL];
     let td = f64::from(rec.transmission);
-    let mut trial = rec.clone();
-    let mut best: Option<(f64, f64, f64, [f64; 2])> = None;
-    let mut before = [0.0; 2];
+    let scaled = |sl: f64, sr: f64| SpotModel {
+        level: (td + (f64::from(fitted.level) - td) * sl) as f32,
+        ratio_major: (fitted.ratio_major * sr).clamp(0.01, 0.99),
+        ratio_minor: (fitted.ratio_minor * sr).clamp(0.01, 0.99),
+        ..fitted
+    };
+    let mut renders = OwnRenders::new(rec)?;
+    let before = renders.counts(rec, fitted, levels)?;
+    let mut best = (loop_error(before, photo), 1.0, 1.0, before);
     for &sl in &LEVEL_SCALES {
         for &sr in &SIZE_SCALES {
-            let mut m = fitted;
-            m.level = (td + (f64::from(fitted.level) - td) * sl) as f32;
-            m.ratio_major = (fitted.ratio_major * sr).clamp(0.01, 0.99);
-            m.ratio_minor = (fitted.ratio_minor * sr).clamp(0.01, 0.99);
-            trial.spot = Some(m);
-            let counts = render_counts(&trial, levels)?;
-            let e = loop_error(counts, photo);
             if sl == 1.0 && sr == 1.0 {
-                before = counts;
+                continue;
             }
-            if best.is_none_or(|b| e < b.0) {
-                best = Some((e, sl, sr, counts));
+            let counts = renders.counts(rec, scaled(sl, sr), levels)?;
+            let e = loop_error(counts, photo);
+            if e < best.0 {
+                best = (e, sl, sr, counts);
             }
         }
     }
-    let (error_after, level_scale, size_scale, after) = best.expect("a non-empty grid");
-    let mut m = fitted;
-    m.level = (td + (f64::from(fitted.level) - td) * level_scale) as f32;
-    m.ratio_major = (fitted.ratio_major * size_scale).clamp(0.01, 0.99);
-    m.ratio_minor = (fitted.ratio_minor * size_scale).clamp(0.01, 0.99);
-    rec.spot = Some(m);
+    let (error_after, level_scale, size_scale, after) = best;
+    rec.spot = Some(scaled(level_scale, size_scale));
     Ok(Some(SpotCalibration {
         photo: *photo,
         before,

@@ -347,17 +347,7 @@ pub(super) fn write(
             } else {
                 if stop.load(Ordering::SeqCst) {
                     observer.finish();
-                    return Err(stopped(
-                        done,
-                        done + skipped,
-                        tars.len() as u64,
-                        format!(
-                            "{done} new tar shards written in this run ({} of {} complete); \
-                             rerun the same command to resume (complete shards are kept)",
-                            done + skipped,
-                            tars.len()
-                        ),
-                    ));
+                    return Err(tars_stopped(done, skipped, tars.len() as u64, ""));
                 }
                 let written =
                     pool.install(|| write_tar(out, t, range.clone(), &source, &gens, png, stop));
@@ -365,17 +355,11 @@ pub(super) fn write(
                     Ok(true) => {}
                     Ok(false) => {
                         observer.finish();
-                        return Err(stopped(
+                        return Err(tars_stopped(
                             done,
-                            done + skipped,
+                            skipped,
                             tars.len() as u64,
-                            format!(
-                                "{done} new tar shards written in this run ({} of {} complete; \
-                                 the one being written was left out, its temporary removed); \
-                                 rerun the same command to resume (complete shards are kept)",
-                                done + skipped,
-                                tars.len()
-                            ),
+                            "; the one being written was left out, its temporary removed",
                         ));
                     }
                     Err(e) => {
@@ -522,4 +506,19 @@ pub(super) fn write(
     check_written(out, reported)?;
     summary.manifest = Some(manifest_path);
     Ok(summary)
+}
+
+/// A WebDataset run stopped after writing `done` tar shards, with `skipped` kept from before,
+/// of `total`; `detail` goes inside the count's parentheses.
+fn tars_stopped(done: u64, skipped: u64, total: u64, detail: &str) -> WriteError {
+    stopped(
+        done,
+        done + skipped,
+        total,
+        format!(
+            "{done} new tar shards written in this run ({} of {total} complete{detail}); rerun \
+             the same command to resume (complete shards are kept)",
+            done + skipped
+        ),
+    )
 }

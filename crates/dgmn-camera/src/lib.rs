@@ -14,10 +14,12 @@
 //! Pure: records are made from arrays and texts, the model is TOML text; the command line
 //! reads and writes the files.
 
+pub mod core_loop;
 pub mod model;
 pub mod record;
 pub mod spot_loop;
 
+pub use core_loop::{TransmissionCalibration, calibrate_transmission};
 pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
 pub use record::PhotoRecord;
 pub use spot_loop::{SpotCalibration, calibrate_spot};

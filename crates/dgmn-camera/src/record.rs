@@ -69,6 +69,11 @@ pub struct PhotoRecord {
     /// of an older version, or a record made before the loop existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spot_calibration: Option<crate::spot_loop::SpotCalibration>,
+    /// How the drops' transmission was closed in loop on renders of this record
+    /// ([`crate::core_loop::calibrate_transmission`]); absent when it was not (a drop without
+    /// an interior, a fit report of an older version).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transmission_calibration: Option<crate::core_loop::TransmissionCalibration>,
 }
 
 impl PhotoRecord {
@@ -264,9 +269,17 @@ impl PhotoRecord {
             main_spot,
             others,
             spot_calibration: None,
+            transmission_calibration: None,
         };
         record.validate()?;
         let mut record = record;
+        // The interior first: the spot loop scales the spot on `level − τ_d`.
+        let core: Option<dgmn_droplet::CoreLevel> =
+            serde_json::from_value(report["scene"]["core"].clone()).ok();
+        if let Some(c) = core {
+            record.transmission_calibration =
+                crate::core_loop::calibrate_transmission(&mut record, &c)?;
+        }
         let bright: Option<dgmn_droplet::spot::BrightCounts> =
             serde_json::from_value(report["scene"]["spot"]["model"]["bright"].clone()).ok();
         if let Some(b) = bright {

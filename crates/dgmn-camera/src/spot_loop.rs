@@ -56,7 +56,7 @@ pub struct SpotCalibration {
 
 /// The record's own scenes (one per noise seed, drawn once) and one renderer planned once for
 /// its blur: a trial spot only changes the scenes' spot and the renderer's ideal.
-struct OwnRenders {
+pub(crate) struct OwnRenders {
     scenes: Vec<(dgmn_droplet::SharpScene, Ellipse, u64)>,
     renderer: Renderer,
     scratch: dgmn_degrade::RenderScratch,
@@ -65,7 +65,7 @@ struct OwnRenders {
 }
 
 impl OwnRenders {
-    fn new(rec: &PhotoRecord) -> Result<Self, CameraError> {
+    pub(crate) fn new(rec: &PhotoRecord) -> Result<Self, CameraError> {
         let side = rec.roi[2].max(rec.roi[3]).max(64);
         let mut model = CameraModel::from_records(vec![rec.clone()])?;
         model.bandwidths = Bandwidths {
@@ -108,6 +108,48 @@ impl OwnRenders {
         })
     }
 
+    /// Render every scene with the drops' transmission `tau_d` and call `f` on the render (its
+    /// pixel values unclipped) and the main drop's ellipse in it.
+    pub(crate) fn for_each(
+        &mut self,
+        rec: &PhotoRecord,
+        tau_d: f32,
+        mut f: impl FnMut(&Array2<f32>, &Ellipse),
+    ) -> Result<(), CameraError> {
+        for (scene, drop, seed) in &mut self.scenes {
+            scene.transmission = tau_d;
+            Self::render_one(
+                scene,
+                *seed,
+                rec,
+                &mut self.renderer,
+                &mut self.scratch,
+                &mut self.light,
+                &mut self.out,
+            )?;
+            f(&self.out, drop);
+        }
+        Ok(())
+    }
+
+    fn render_one(
+        scene: &dgmn_droplet::SharpScene,
+        seed: u64,
+        rec: &PhotoRecord,
+        renderer: &mut Renderer,
+        scratch: &mut dgmn_degrade::RenderScratch,
+        light: &mut Array2<f32>,
+        out: &mut Array2<f32>,
+    ) -> Result<(), CameraError> {
+        scene
+            .render_radiance_into(light)
+            .map_err(|e| loop_err(rec, e))?;
+        renderer
+            .set_ideal(light.view(), scratch)
+            .and_then(|()| renderer.render(&rec.params, rec.model, Some(seed), scratch, out))
+            .map_err(|e| loop_err(rec, e))
+    }
+
     /// The mean `[half_px, clip_px]` of renders with `spot` (see the module docs).
     fn counts(
         &mut self,
@@ -118,21 +160,15 @@ impl OwnRenders {
         let mut sum = [0.0f64; 2];
         for (scene, drop, seed) in &mut self.scenes {
             scene.spot = Some(spot);
-            scene
-                .render_radiance_into(&mut self.light)
-                .map_err(|e| loop_err(rec, e))?;
-            self.renderer
-                .set_ideal(self.light.view(), &mut self.scratch)
-                .and_then(|()| {
-                    self.renderer.render(
-                        &rec.params,
-                        rec.model,
-                        Some(*seed),
-                        &mut self.scratch,
-                        &mut self.out,
-                    )
-                })
-                .map_err(|e| loop_err(rec, e))?;
+            Self::render_one(
+                scene,
+                *seed,
+                rec,
+                &mut self.renderer,
+                &mut self.scratch,
+                &mut self.light,
+                &mut self.out,
+            )?;
             // Counted at levels ≤ 1, so values above the clip need no clamping.
             let (n, _) = count_bright(&self.out, drop, levels);
             sum[0] += n[0] as f64;

@@ -333,3 +333,60 @@ fn the_spot_loop_finds_the_spot_a_photo_shows() {
     assert_eq!(dgmn_camera::calibrate_spot(&mut none, &tiny).unwrap(), None);
     assert_eq!(none, truth);
 }
+
+#[test]
+fn the_core_loop_finds_the_drop_level_a_photo_shows() {
+    // The truth: a drop of transmission 0.08 with a spot; the "photograph" is a render of it
+    // with a noise seed the loop never uses, and its interior is measured as a fit does.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    truth.transmission = 0.08;
+    truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
+    // The blur of an InkJetDroplet frame's fit (the paper's Table-3 centre is far wider).
+    truth.params = DgmnParams {
+        na: 0.137,
+        kd: 17,
+        ks: 2.35,
+        gk: 33,
+        gs: 1.95,
+        kv: 1.7,
+        theta: 114.5,
+    };
+    truth.ranges = ParamRanges::table3().including(&truth.params);
+    let (photo, drop) = own_render(&truth, 77);
+    let core = dgmn_droplet::core_level(&photo, &drop).expect("an interior");
+    // An independent reading: the interior is the drop's level under the backlight at its
+    // centre (the spot ends well inside ρ = 0.6), within the noise and the 8-bit steps.
+    let expect = 0.08 * truth.backlight.level;
+    assert!(
+        (core.level / expect - 1.0).abs() < 0.05,
+        "{core:?} against {expect}"
+    );
+    // The fitted level: 15 % dark, as the 5 % quantile of a noisy core is.
+    for start in [0.068f32, 0.095] {
+        let mut rec = truth.clone();
+        rec.transmission = start;
+        let cal = dgmn_camera::calibrate_transmission(&mut rec, &core)
+            .unwrap()
+            .expect("an interior to calibrate");
+        assert!(
+            (rec.transmission / 0.08 - 1.0).abs() < 0.03,
+            "from {start}: kept {} ({cal:?})",
+            rec.transmission
+        );
+        assert!(
+            (cal.after / core.level - 1.0).abs() < 0.02,
+            "the renders' interior {} against the photograph's {} ({cal:?})",
+            cal.after,
+            core.level
+        );
+        assert_eq!(cal.kept, rec.transmission);
+    }
+    // A photograph without an interior leaves the record as fitted.
+    let mut small = truth.clone();
+    let none = dgmn_droplet::CoreLevel { px: 3, ..core };
+    assert_eq!(
+        dgmn_camera::calibrate_transmission(&mut small, &none).unwrap(),
+        None
+    );
+    assert_eq!(small, truth);
+}

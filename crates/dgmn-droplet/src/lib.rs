@@ -46,7 +46,9 @@ pub use segment::{
 };
 pub use sharp::{BacklightSpec, Body, FoundBody, SharpScene, describe_mask};
 pub use spec::{BrightSpot, DropletSpec, Satellite, Shape};
-pub use spot::{Ellipse, SpotMeasurement, SpotModel, drop_bodies, measure_spot};
+pub use spot::{
+    CoreLevel, Ellipse, SpotMeasurement, SpotModel, core_level, drop_bodies, measure_spot,
+};
 
 /// Errors of this crate.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -181,6 +181,9 @@ pub struct IdealFromReal {
     pub backlight: BacklightField,
     /// The droplet's transmission `τ_d`: its level relative to the backlight.
     pub transmission: f32,
+    /// The dark interior of the largest drop body in the photograph (`None` for a drop too
+    /// small to have one, and for the paper's flat ideal).
+    pub core: Option<crate::spot::CoreLevel>,
     /// The bright spot, if the options keep one and the photograph has one.
     pub spot: Option<SpotInfo>,
     /// The rim ring, if the options keep one and the photograph has one.
@@ -561,6 +564,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
                 degree: 0,
             },
             transmission: droplet / background,
+            core: None,
             spot: None,
             rim: None,
             edge_width_px: f32::NAN,
@@ -604,6 +608,13 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let transmission = quantile(collect_dark(&core_region, Some(b)), opts.droplet_quantile)
         .ok_or_else(|| DropletError::NoDroplet("the mask holds no dark pixel".into()))?;
 
+    // The drop bodies (ligaments and necks cut off), largest first, and the dark interior of
+    // the largest, for a closed loop on the drop's transmission (dgmn-camera).
+    let bodies = crate::spot::drop_bodies(&mask, opts.min_area_px.max(30));
+    let core = bodies
+        .first()
+        .and_then(|(e, _)| crate::spot::core_level(img, e));
+
     // The spot: mask pixels brighter than the threshold, away from the outline.
     let spot_region = ndarray::Zip::from(&mask)
         .and(&dark)
@@ -644,7 +655,6 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         let ratio = ndarray::Zip::from(&smooth)
             .and(b)
             .map_collect(|&v, &bb| v / bb.max(1e-6));
-        let bodies = crate::spot::drop_bodies(&mask, opts.min_area_px.max(30));
         if let Some((e0, m0)) = bodies.first()
             && let Some(mut meas) =
                 crate::spot::measure_spot(&ratio, m0, e0, transmission, f64::from(edge_width))
@@ -657,7 +667,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
             );
             meas.bright = crate::spot::bright_counts(img, e0, transmission * b[[cr, cc]]);
             let m = meas.model;
-            for (e, body) in bodies {
+            for (e, body) in bodies.iter().cloned() {
                 let has_spot = ndarray::Zip::from(&body)
                     .and(&spot_region)
                     .fold(0usize, |n, &bm, &sr| n + usize::from(bm && sr))
@@ -763,6 +773,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         filled_px,
         backlight,
         transmission,
+        core,
         spot,
         rim,
         edge_width_px: edge_width,

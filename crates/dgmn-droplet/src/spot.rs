@@ -318,6 +318,69 @@ pub fn bright_counts(img: &Array2<f32>, drop: &Ellipse, dark: f32) -> Option<Bri
     })
 }
 
+/// The annulus of a drop's normalised elliptical radius ρ in which [`core_level`] measures its
+/// dark interior: inside the spot's reach (ρ ≥ 0.6: the spots of the InkJetDroplet frames end
+/// by ρ ≈ 0.45) and short of the outline's blur (ρ ≤ 0.85: 7 px inside a drop of 50 px radius,
+/// more than one 10–90 % edge width of those frames).
+pub const CORE_RHO: [f64; 2] = [0.6, 0.85];
+
+/// Fewer annulus pixels than this give no [`CoreLevel`] (a drop too small to have an interior).
+pub const CORE_MIN_PX: usize = 30;
+
+/// The dark interior of a drop in pixel values: the 10–90 % trimmed mean of the pixels whose
+/// normalised elliptical radius lies in [`CORE_RHO`] (robust as a median, and smooth in the
+/// drop's level where a median of 8-bit values moves in steps of 1/255). Measured the same way on a photograph and on a
+/// render ([`core_level`]), it closes the drop's transmission in loop (`dgmn-camera`): the
+/// fit's `τ_d` is a low quantile of the smoothed core, right for a small blurred drop, dark by
+/// 5–15 % for a large sharp one.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CoreLevel {
+    /// The annulus, `[ρ_in, ρ_out]`.
+    pub rho: [f64; 2],
+    /// The 10–90 % trimmed mean of its pixel values.
+    pub level: f32,
+    /// Its pixels.
+    pub px: usize,
+}
+
+/// The [`CoreLevel`] of `img` (pixel values) in `drop` over [`CORE_RHO`]; `None` with fewer
+/// than [`CORE_MIN_PX`] pixels in the annulus.
+pub fn core_level(img: &Array2<f32>, drop: &Ellipse) -> Option<CoreLevel> {
+    let [r0, r1] = CORE_RHO;
+    let (h, w) = img.dim();
+    // Only the drop's bounding box can hold annulus pixels.
+    let reach = drop.a.max(drop.b) * r1 + 1.0;
+    let (c0, c1) = (
+        (drop.cx - reach).floor().max(0.0) as usize,
+        ((drop.cx + reach).ceil().max(0.0) as usize).min(w),
+    );
+    let (y0, y1) = (
+        (drop.cy - reach).floor().max(0.0) as usize,
+        ((drop.cy + reach).ceil().max(0.0) as usize).min(h),
+    );
+    let mut vals = Vec::new();
+    for r in y0..y1 {
+        for c in c0..c1 {
+            let rho = drop.rho(c as f64, r as f64);
+            if (r0..=r1).contains(&rho) {
+                vals.push(img[[r, c]]);
+            }
+        }
+    }
+    if vals.len() < CORE_MIN_PX {
+        return None;
+    }
+    let px = vals.len();
+    vals.sort_by(f32::total_cmp);
+    let (lo, hi) = (px / 10, px - px / 10);
+    let level = (vals[lo..hi].iter().map(|&v| f64::from(v)).sum::<f64>() / (hi - lo) as f64) as f32;
+    Some(CoreLevel {
+        rho: CORE_RHO,
+        level,
+        px,
+    })
+}
+
 /// The drop bodies of a mask: the mask opened (eroded, then dilated, square) by a radius of a
 /// fifth of each component's equivalent radius (at least 2 px), which cuts ligaments and necks
 /// thinner than the drops they join, then the ellipses of the pieces of at least `min_area`

@@ -155,6 +155,9 @@ pub struct SceneReport {
     pub backlight_degree: u8,
     /// `max B / min B − 1` of the backlight field.
     pub backlight_unevenness: f64,
+    /// The photograph's dark drop interior (absent in older reports and for a drop too small).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub core: Option<dgmn_droplet::CoreLevel>,
     /// The bright spot kept, if any.
     pub spot: Option<SpotInfo>,
     /// The rim ring kept, if any.
@@ -625,6 +628,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         transmission: s.transmission,
         backlight_degree: s.backlight.degree,
         backlight_unevenness: s.backlight.unevenness(),
+        core: s.core,
         spot: s.spot.clone(),
         rim: s.rim.clone(),
         components: s.components.clone(),

@@ -14,6 +14,13 @@
 //! Pure: records are made from arrays and texts, the model is TOML text; the command line
 //! reads and writes the files.
 
+/// The revision of what [`PhotoRecord::from_fit`] makes of a fit (and of what a fit's report
+/// records for it). A cached record of another revision is stale: `dgmn camera` and the
+/// studies refit its photograph. Bump it whenever a record's content changes for the same
+/// photograph: 1 the first records, 2 the spot closed in loop, 3 the drops' transmission
+/// closed in loop.
+pub const RECORD_REVISION: u32 = 3;
+
 pub mod core_loop;
 pub mod model;
 pub mod record;

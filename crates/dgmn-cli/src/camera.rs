@@ -2,8 +2,9 @@
 //!
 //! Every photograph (a whole frame or a crop) is fitted as `dgmn fit` fits it, in parallel;
 //! each fit is written to `CAM/fits/<stem>/` with a `record.json` that marks it complete (the
-//! photograph's size and CRC-32 and the fit settings are in it: a rerun reuses a fit whose
-//! photograph and settings did not change, and redoes the others). A photograph that cannot
+//! photograph's size and CRC-32, the fit settings and `dgmn_camera::RECORD_REVISION` are in it:
+//! a rerun reuses a fit whose photograph and settings did not change and whose record this
+//! version would make the same way, and redoes the others). A photograph that cannot
 //! be fitted is named and skipped. Then `CAM/camera.toml` (the camera model of
 //! `dgmn_camera`), `CAM/report.md` (what was measured, photograph by photograph, and the
 //! camera's distributions) and `CAM/samples.png` (each photograph's window beside samples
@@ -66,6 +67,9 @@ struct RecordFile {
     photo_bytes: u64,
     photo_crc32: u32,
     settings: String,
+    /// [`dgmn_camera::RECORD_REVISION`] of the version that made it (0: before revisions).
+    #[serde(default)]
+    revision: u32,
     record: PhotoRecord,
 }
 
@@ -325,6 +329,7 @@ fn fit_one(
         && old.photo_crc32 == crc
         && old.photo_bytes == p.bytes.len() as u64
         && old.settings == settings_text
+        && old.revision == dgmn_camera::RECORD_REVISION
         && old.record.validate().is_ok()
     {
         if let Ok(mut n) = reused.lock() {
@@ -392,6 +397,7 @@ fn fit_one(
         photo: p.path.display().to_string(),
         photo_bytes: p.bytes.len() as u64,
         photo_crc32: crc,
+        revision: dgmn_camera::RECORD_REVISION,
         settings: settings_text.to_string(),
         record: record.clone(),
     };

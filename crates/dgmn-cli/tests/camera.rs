@@ -62,6 +62,14 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
     fs::copy(fixture("X5.png"), photos.join("X3.png")).unwrap();
     let t = code(&camera(&photos, &cam, &cfg, &[]), 0);
     assert!(t.contains("1 fitted now, 1 reused"), "{t}");
+    // A record made by a version whose records differ (another revision) is refitted.
+    let rec = cam.join("fits/X1/record.json");
+    let text = fs::read_to_string(&rec).unwrap();
+    let rev = format!("\"revision\": {}", dgmn_camera::RECORD_REVISION);
+    assert!(text.contains(&rev), "{text}");
+    fs::write(&rec, text.replace(&rev, "\"revision\": 0")).unwrap();
+    let t = code(&camera(&photos, &cam, &cfg, &[]), 0);
+    assert!(t.contains("1 fitted now, 1 reused"), "{t}");
     // A dataset of the camera; --index i regenerates sample i bit for bit.
     let ds = tmp.path().join("ds");
     let synth = |out: &Path, cam: &Path, extra: &[&str]| {

@@ -4,8 +4,9 @@
 //! For a set of photographs of one camera (whole frames, or crops with a source each):
 //!
 //! 1. every photograph is fitted once with the defaults of `dgmn fit` and turned into its
-//!    camera record (cached in `OUT/fits/<stem>/record.json` with the photograph's CRC-32 and
-//!    the settings, as `dgmn camera` caches them);
+//!    camera record (cached in `OUT/fits/<stem>/record.json` with the photograph's CRC-32,
+//!    the settings and `dgmn_camera::RECORD_REVISION`, as `dgmn camera` caches them: a record
+//!    of another revision is refitted);
 //! 2. for each split (seeded partitions of the sources into *train* and *test* halves), the
 //!    camera model is made from the train records only, and three sets of 8-bit images are
 //!    compared with the **test** photographs by `dgmn_measure::dataset::compare_datasets`
@@ -118,6 +119,9 @@ pub struct StudyResult {
 struct Cached {
     photo_crc32: u32,
     settings: String,
+    /// `dgmn_camera::RECORD_REVISION` of the version that made it (0: before revisions).
+    #[serde(default)]
+    revision: u32,
     record: PhotoRecord,
 }
 
@@ -141,6 +145,7 @@ fn record_of(photo: &StudyPhoto, cache: &Path, settings: &FitSettings) -> Result
         && let Ok(c) = serde_json::from_str::<Cached>(&text)
         && c.photo_crc32 == crc
         && c.settings == settings_text
+        && c.revision == dgmn_camera::RECORD_REVISION
     {
         return Ok(c.record);
     }
@@ -192,6 +197,7 @@ fn record_of(photo: &StudyPhoto, cache: &Path, settings: &FitSettings) -> Result
     let c = Cached {
         photo_crc32: crc,
         settings: settings_text,
+        revision: dgmn_camera::RECORD_REVISION,
         record: record.clone(),
     };
     dgmn_io::write_atomic(&path, serde_json::to_string(&c).map_err(inv)?.as_bytes())

@@ -18,17 +18,19 @@
 /// records for it). A cached record of another revision is stale: `dgmn camera` and the
 /// studies refit its photograph. Bump it whenever a record's content changes for the same
 /// photograph: 1 the first records, 2 the spot closed in loop, 3 the drops' transmission
-/// closed in loop.
-pub const RECORD_REVISION: u32 = 3;
+/// closed in loop, 4 the profile across the outline closed in loop.
+pub const RECORD_REVISION: u32 = 4;
 
 pub mod core_loop;
 pub mod model;
 pub mod record;
+pub mod rim_loop;
 pub mod spot_loop;
 
 pub use core_loop::{TransmissionCalibration, calibrate_transmission};
 pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
 pub use record::PhotoRecord;
+pub use rim_loop::{RimCalibration, calibrate_rim};
 pub use spot_loop::{SpotCalibration, calibrate_spot};
 
 /// Errors of camera models.

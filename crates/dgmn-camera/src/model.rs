@@ -440,6 +440,7 @@ impl CameraModel {
             bodies,
             spot: rec.spot,
             rim: rec.rim.clone(),
+            inner_rim: rec.inner_rim.clone(),
         };
         scene
             .validate()

@@ -53,6 +53,10 @@ pub struct PhotoRecord {
     /// The rim ring's profile (empty when it shows none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub rim: Vec<(f32, f32)>,
+    /// The inner rim's profile (`dgmn_droplet::SharpScene::inner_rim`; empty: none, as in
+    /// records made before [`crate::rim_loop`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inner_rim: Vec<(f32, f32)>,
     /// The flight direction, degrees, when the frame told it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flight_deg: Option<f64>,
@@ -74,6 +78,10 @@ pub struct PhotoRecord {
     /// an interior, a fit report of an older version).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transmission_calibration: Option<crate::core_loop::TransmissionCalibration>,
+    /// How the profile across the outline was closed in loop
+    /// ([`crate::rim_loop::calibrate_rim`]); absent when it was not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rim_calibration: Option<crate::rim_loop::RimCalibration>,
 }
 
 impl PhotoRecord {
@@ -270,6 +278,8 @@ impl PhotoRecord {
             others,
             spot_calibration: None,
             transmission_calibration: None,
+            rim_calibration: None,
+            inner_rim: Vec::new(),
         };
         record.validate()?;
         let mut record = record;
@@ -279,6 +289,12 @@ impl PhotoRecord {
         if let Some(c) = core {
             record.transmission_calibration =
                 crate::core_loop::calibrate_transmission(&mut record, &c)?;
+        }
+        // Then the outline: its inner rim and the rim ring near it.
+        let edge: Option<dgmn_droplet::EdgeProfile> =
+            serde_json::from_value(report["scene"]["edge"].clone()).ok();
+        if let Some(e) = edge {
+            record.rim_calibration = crate::rim_loop::calibrate_rim(&mut record, &e)?;
         }
         let bright: Option<dgmn_droplet::spot::BrightCounts> =
             serde_json::from_value(report["scene"]["spot"]["model"]["bright"].clone()).ok();

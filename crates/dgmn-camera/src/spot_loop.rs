@@ -108,6 +108,11 @@ impl OwnRenders {
         })
     }
 
+    /// The record's scenes, one per noise seed.
+    pub(crate) fn scenes(&self) -> impl Iterator<Item = &dgmn_droplet::SharpScene> {
+        self.scenes.iter().map(|(s, _, _)| s)
+    }
+
     /// Render every scene with the drops' transmission `tau_d` and call `f` on the render (its
     /// pixel values unclipped) and the main drop's ellipse in it.
     pub(crate) fn for_each(
@@ -116,8 +121,19 @@ impl OwnRenders {
         tau_d: f32,
         mut f: impl FnMut(&Array2<f32>, &Ellipse),
     ) -> Result<(), CameraError> {
+        self.render_with(rec, |s| s.transmission = tau_d, |out, drop, _| f(out, drop))
+    }
+
+    /// Change every scene by `set`, render it and call `f` on the render (unclipped), the main
+    /// drop's ellipse and the scene.
+    pub(crate) fn render_with(
+        &mut self,
+        rec: &PhotoRecord,
+        set: impl Fn(&mut dgmn_droplet::SharpScene),
+        mut f: impl FnMut(&Array2<f32>, &Ellipse, &dgmn_droplet::SharpScene),
+    ) -> Result<(), CameraError> {
         for (scene, drop, seed) in &mut self.scenes {
-            scene.transmission = tau_d;
+            set(scene);
             Self::render_one(
                 scene,
                 *seed,
@@ -127,7 +143,7 @@ impl OwnRenders {
                 &mut self.light,
                 &mut self.out,
             )?;
-            f(&self.out, drop);
+            f(&self.out, drop, scene);
         }
         Ok(())
     }

@@ -59,6 +59,7 @@ fn fit_outputs(
         bodies,
         spot: Some(SPOT),
         rim: vec![(4.0, 0.0), (6.0, 0.02), (8.0, 0.0)],
+        inner_rim: Vec::new(),
     };
     let ideal = scene.render().unwrap();
     let pf = ParamsFile {
@@ -389,4 +390,89 @@ fn the_core_loop_finds_the_drop_level_a_photo_shows() {
         None
     );
     assert_eq!(small, truth);
+}
+
+#[test]
+fn the_rim_loop_finds_the_profile_a_photo_shows_across_the_outline() {
+    // The truth: light let through 2–5 px inside the outline, darker just inside it, and a
+    // halo 1–5 px outside, all within the blur; the "photograph" is a render of it with a
+    // noise seed the loop never uses, measured as a fit measures it.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
+    truth.params = DgmnParams {
+        na: 0.137,
+        kd: 17,
+        ks: 2.35,
+        gk: 33,
+        gs: 1.95,
+        kv: 1.7,
+        theta: 114.5,
+    };
+    truth.ranges = ParamRanges::table3().including(&truth.params);
+    truth.inner_rim = vec![
+        (0.5, -0.03),
+        (1.5, 0.0),
+        (3.0, 0.05),
+        (5.0, 0.03),
+        (7.5, 0.0),
+    ];
+    truth.rim = vec![(0.5, 0.0), (2.5, 0.05), (4.5, 0.03), (6.5, 0.0)];
+    let (photo, _) = own_render(&truth, 77);
+    let field = {
+        let mut m = CameraModel::from_records(vec![truth.clone()]).unwrap();
+        m.bandwidths = dgmn_camera::Bandwidths {
+            log_size: 0.0,
+            log_aspect: 0.0,
+            turn_deg: 0.0,
+            log_level: 0.0,
+        };
+        let (mut s, _) = m.scene(0, 77, 256).unwrap();
+        s.bodies.clear();
+        s.rim.clear();
+        s.render().unwrap()
+    };
+    let edge = dgmn_droplet::edge_profile(&photo, &field, 0.55).expect("a drop");
+    // The fitted record knows neither.
+    let mut rec = truth.clone();
+    rec.inner_rim = Vec::new();
+    rec.rim = Vec::new();
+    let cal = dgmn_camera::calibrate_rim(&mut rec, &edge)
+        .unwrap()
+        .expect("a profile to calibrate");
+    assert!(cal.step > 0, "{cal:?}");
+    assert!(
+        cal.rms_after < cal.rms_before / 3.0,
+        "the loop did not close: rms {} -> {}",
+        cal.rms_before,
+        cal.rms_after
+    );
+    // The kept sharp profile has the truth's shape: light 2–5 px inside, a halo outside.
+    let at = |t: &[(f32, f32)], d: f32| {
+        t.windows(2)
+            .find(|w| w[0].0 <= d && d <= w[1].0)
+            .map_or(0.0, |w| {
+                w[0].1 + (w[1].1 - w[0].1) * (d - w[0].0) / (w[1].0 - w[0].0)
+            })
+    };
+    let inner: f32 = [2.5, 3.5, 4.5]
+        .iter()
+        .map(|&d| at(&rec.inner_rim, d))
+        .sum::<f32>()
+        / 3.0;
+    let halo: f32 = [1.5, 2.5, 3.5]
+        .iter()
+        .map(|&d| at(&rec.rim, d))
+        .sum::<f32>()
+        / 3.0;
+    assert!(
+        (0.025..0.07).contains(&inner),
+        "inner rim 2.5–4.5 px: {inner} ({:?})",
+        rec.inner_rim
+    );
+    assert!(
+        (0.02..0.07).contains(&halo),
+        "halo 1.5–3.5 px: {halo} ({:?})",
+        rec.rim
+    );
+    assert!(rec.validate().is_ok());
 }

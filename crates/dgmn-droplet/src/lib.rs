@@ -21,6 +21,7 @@
 //! This crate is pure: no file I/O, no printing.
 
 pub mod backlight;
+pub mod edge;
 pub mod frame;
 pub mod linalg;
 mod morph;
@@ -33,6 +34,7 @@ mod spec;
 pub mod spot;
 
 pub use backlight::{Backlight, BacklightField, fit_backlight};
+pub use edge::{EdgeProfile, edge_profile};
 pub use frame::{
     FrameAnalysis, FrameObject, FrameOptions, ObjectKind, analyze_frame, fit_window,
     frame_backlight,

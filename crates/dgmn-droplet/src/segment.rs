@@ -184,6 +184,9 @@ pub struct IdealFromReal {
     /// The dark interior of the largest drop body in the photograph (`None` for a drop too
     /// small to have one, and for the paper's flat ideal).
     pub core: Option<crate::spot::CoreLevel>,
+    /// The profile across the main drop's outline in the photograph (`None` when no drop away
+    /// from the border is found, and for the paper's flat ideal).
+    pub edge: Option<crate::edge::EdgeProfile>,
     /// The bright spot, if the options keep one and the photograph has one.
     pub spot: Option<SpotInfo>,
     /// The rim ring, if the options keep one and the photograph has one.
@@ -565,6 +568,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
             },
             transmission: droplet / background,
             core: None,
+            edge: None,
             spot: None,
             rim: None,
             edge_width_px: f32::NAN,
@@ -614,6 +618,8 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
     let core = bodies
         .first()
         .and_then(|(e, _)| crate::spot::core_level(img, e));
+    // The profile across the main drop's outline, drawn at the threshold's transmission.
+    let edge = crate::edge::edge_profile(img, b, threshold / background.max(1e-6));
 
     // The spot: mask pixels brighter than the threshold, away from the outline.
     let spot_region = ndarray::Zip::from(&mask)
@@ -774,6 +780,7 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         backlight,
         transmission,
         core,
+        edge,
         spot,
         rim,
         edge_width_px: edge_width,

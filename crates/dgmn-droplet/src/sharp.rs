@@ -7,8 +7,10 @@
 //! * `B` a smooth backlight ([`BacklightSpec`]: a level times a polynomial in pixel offsets
 //!   from an origin, usually the main drop's centre);
 //! * `τ` the transmission: inside a body `τ_d`, raised in each drop body by the camera's bright
-//!   spot ([`crate::spot::SpotModel`]); outside, 1 plus the rim ring's excess at the distance
-//!   to the outline ([`SharpScene::rim`]); blended over the outline by the coverage
+//!   spot ([`crate::spot::SpotModel`]) and, near the outline, by the inner rim's excess at
+//!   the distance inside it ([`SharpScene::inner_rim`]); outside, 1 plus the rim ring's
+//!   excess at the distance to the outline ([`SharpScene::rim`]); blended over the outline by
+//!   the coverage
 //!   `clamp(0.5 − d, 0, 1)` of the signed distance `d` (as [`crate::render_ideal`] does).
 //!
 //! Bodies are ellipses (drops and satellites; their distance is the first-order
@@ -233,6 +235,10 @@ pub struct SharpScene {
     pub spot: Option<SpotModel>,
     /// The rim ring: `(distance outside the outline px, excess over the backlight)`, 0 beyond.
     pub rim: Vec<(f32, f32)>,
+    /// The inner rim: `(distance inside the outline px, excess transmission over τ_d)`, 0
+    /// beyond (the light a drop lets through just inside its outline; empty: none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inner_rim: Vec<(f32, f32)>,
 }
 
 /// An ellipse prepared for many evaluations: its rotation's cosine and sine computed once
@@ -421,12 +427,13 @@ impl SharpScene {
                 );
             }
         }
-        if self
-            .rim
-            .iter()
-            .any(|p| !(p.0.is_finite() && p.1.is_finite()))
-        {
-            return bad("rim", "a non-finite value".into());
+        for (name, rim) in [("rim", &self.rim), ("inner rim", &self.inner_rim)] {
+            if rim.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
+                return bad(name, "a non-finite value".into());
+            }
+            if rim.windows(2).any(|w| w[1].0 <= w[0].0) {
+                return bad(name, "its distances must increase".into());
+            }
         }
         Ok(())
     }
@@ -556,6 +563,7 @@ impl SharpScene {
                             d = d.min(cones[i].sdf(fx, fy));
                         }
                         let cov = (0.5 - d).clamp(0.0, 1.0) as f32;
+                        let inside_tau = inside_tau + rim_at(&self.inner_rim, (-d) as f32);
                         let outside_tau = 1.0 + rim_at(&self.rim, d as f32);
                         let tau = outside_tau * (1.0 - cov) + inside_tau * cov;
                         out[[y, x]] = (b * tau).clamp(0.0, max);

@@ -158,6 +158,9 @@ pub struct SceneReport {
     /// The photograph's dark drop interior (absent in older reports and for a drop too small).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub core: Option<dgmn_droplet::CoreLevel>,
+    /// The profile across the photograph's main drop outline (absent in older reports).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub edge: Option<dgmn_droplet::EdgeProfile>,
     /// The bright spot kept, if any.
     pub spot: Option<SpotInfo>,
     /// The rim ring kept, if any.
@@ -629,6 +632,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         backlight_degree: s.backlight.degree,
         backlight_unevenness: s.backlight.unevenness(),
         core: s.core,
+        edge: s.edge.clone(),
         spot: s.spot.clone(),
         rim: s.rim.clone(),
         components: s.components.clone(),

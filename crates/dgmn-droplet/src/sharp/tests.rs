@@ -37,6 +37,7 @@ pub(super) fn scene() -> SharpScene {
             shape: 2.5,
         }),
         rim: vec![(1.0, 0.0), (3.0, 0.03), (5.0, 0.0)],
+        inner_rim: Vec::new(),
     }
 }
 
@@ -139,6 +140,7 @@ fn described_masks_render_back() {
             bodies: found.iter().map(|f| f.body.clone()).collect(),
             spot: None,
             rim: Vec::new(),
+            inner_rim: Vec::new(),
         };
         let back = scene.mask();
         let (mut inter, mut uni) = (0usize, 0usize);

@@ -18,8 +18,9 @@
 /// records for it). A cached record of another revision is stale: `dgmn camera` and the
 /// studies refit its photograph. Bump it whenever a record's content changes for the same
 /// photograph: 1 the first records, 2 the spot closed in loop, 3 the drops' transmission
-/// closed in loop, 4 the profile across the outline closed in loop.
-pub const RECORD_REVISION: u32 = 4;
+/// closed in loop, 4 the profile across the outline closed in loop, 5 that profile by
+/// interquartile means.
+pub const RECORD_REVISION: u32 = 5;
 
 pub mod core_loop;
 pub mod model;

@@ -9,7 +9,7 @@
 //! off the photograph but found in loop.
 //!
 //! The fit's report records the photograph's profile across the main drop's outline
-//! ([`EdgeProfile`]: the mean `I/B` in 1-px bins of the signed distance, from 8 px inside to
+//! ([`EdgeProfile`]: the interquartile mean of `I/B` in 1-px bins of the signed distance, from 8 px inside to
 //! 12 px outside). The loop renders the record's own scene as the spot loop does, measures each
 //! render the same way (its own backlight, the same threshold ratio), and moves the scene's
 //! sharp profile by the difference — a Van Cittert iteration: the inner rim's excess over

@@ -2,10 +2,12 @@
 //!
 //! [`edge_profile`] thresholds the lightly smoothed transmission `I/B` (σ = 1 px) at a given
 //! ratio, fills the holes (the bright spot), keeps the largest object that does not touch the
-//! image's border (the main drop, not the nozzle), and averages the unsmoothed `I/B` in 1-px
-//! bins of the signed distance to that object's outline (negative inside; a pixel's distance
-//! is the Euclidean distance to the nearest pixel on the other side, less half a pixel), over
-//! `[EDGE_FROM, EDGE_TO)`. On the InkJetDroplet frames the profile shows what the blurred
+//! image's border (the main drop, not the nozzle), and takes the interquartile mean of the
+//! unsmoothed `I/B` in 1-px bins of the signed distance to that object's outline (negative
+//! inside; a pixel's distance is the Euclidean distance to the nearest pixel on the other
+//! side, less half a pixel), over `[EDGE_FROM, EDGE_TO)`: the ring's typical value, which a
+//! bright crescent on one side of a drop does not pull up as it pulls a mean (and which moves
+//! smoothly with the level, where a median of 8-bit values moves in steps). On the InkJetDroplet frames the profile shows what the blurred
 //! outline of a flat drop does not: light let through 1–4 px inside the outline (the
 //! transmission there is half again the interior's) and a thin bright halo 3–6 px outside.
 //! `dgmn-camera` closes the scene's inner rim and rim ring in loop on it.
@@ -22,14 +24,15 @@ pub const EDGE_TO: i32 = 12;
 /// Bins with fewer pixels than this are not measured.
 pub const EDGE_MIN_PX: usize = 20;
 
-/// The mean transmission in 1-px bins of the signed distance to the main drop's outline.
+/// The typical transmission in 1-px bins of the signed distance to the main drop's outline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EdgeProfile {
     /// The transmission ratio the outline was drawn at.
     pub threshold_ratio: f32,
     /// The first bin's lower edge, px ([`EDGE_FROM`]).
     pub from: i32,
-    /// Mean `I/B` per bin, from `from` on (`None`: fewer than [`EDGE_MIN_PX`] pixels).
+    /// The interquartile mean of `I/B` per bin, from `from` on (`None`: fewer than
+    /// [`EDGE_MIN_PX`] pixels).
     pub mean: Vec<Option<f32>>,
     /// Pixels per bin.
     pub px: Vec<usize>,
@@ -82,7 +85,7 @@ pub fn edge_profile(
     let d_out = distance_to(&mask);
     let d_in = distance_to(&mask.mapv(|m| !m));
     let bins = (EDGE_TO - EDGE_FROM) as usize;
-    let (mut sum, mut px) = (vec![0.0f64; bins], vec![0usize; bins]);
+    let mut vals: Vec<Vec<f32>> = vec![Vec::new(); bins];
     for r in 0..h {
         for c in 0..w {
             if near_other[[r, c]] <= (EDGE_TO + 2) as f32 {
@@ -95,16 +98,14 @@ pub fn edge_profile(
             };
             let k = (d - EDGE_FROM as f32).floor();
             if k >= 0.0 && (k as usize) < bins {
-                let k = k as usize;
-                sum[k] += f64::from(img[[r, c]] / field[[r, c]].max(1e-6));
-                px[k] += 1;
+                vals[k as usize].push(img[[r, c]] / field[[r, c]].max(1e-6));
             }
         }
     }
-    let mean = sum
-        .iter()
-        .zip(&px)
-        .map(|(&s, &n)| (n >= EDGE_MIN_PX).then(|| (s / n as f64) as f32))
+    let px: Vec<usize> = vals.iter().map(Vec::len).collect();
+    let mean = vals
+        .into_iter()
+        .map(|mut v| (v.len() >= EDGE_MIN_PX).then(|| interquartile_mean(&mut v)))
         .collect();
     Some(EdgeProfile {
         threshold_ratio,
@@ -112,4 +113,12 @@ pub fn edge_profile(
         mean,
         px,
     })
+}
+
+/// The mean of the values between the 25th and the 75th percentiles.
+fn interquartile_mean(v: &mut [f32]) -> f32 {
+    v.sort_by(f32::total_cmp);
+    let (lo, hi) = (v.len() / 4, v.len() - v.len() / 4);
+    let s: f64 = v[lo..hi].iter().map(|&x| f64::from(x)).sum();
+    (s / (hi - lo) as f64) as f32
 }

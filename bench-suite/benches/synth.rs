@@ -215,6 +215,7 @@ fn camera_scene(c: &mut Criterion) {
             shape: 3.0,
         }),
         rim: vec![(0.5, 0.0), (2.0, 0.06), (4.0, 0.02), (6.0, 0.0)],
+        inner_rim: Vec::new(),
     };
     let mut out = Array2::zeros((230, 230));
     let p = planner(params_example(), 0.1);

@@ -19,8 +19,9 @@
 /// studies refit its photograph. Bump it whenever a record's content changes for the same
 /// photograph: 1 the first records, 2 the spot closed in loop, 3 the drops' transmission
 /// closed in loop, 4 the profile across the outline closed in loop, 5 that profile by
-/// interquartile means, 6 the interior measured only clear of the outline's blur.
-pub const RECORD_REVISION: u32 = 6;
+/// interquartile means, 6 the interior gated by the photograph's edge width, 7 by the
+/// record's blur (`core_loop::BLUR_TOLERANCE`).
+pub const RECORD_REVISION: u32 = 7;
 
 pub mod core_loop;
 pub mod model;

@@ -119,7 +119,7 @@ fn render_profile(
             s.inner_rim = inner.clone();
             s.rim = rim.clone();
         },
-        |out, _, _| {
+        |out, _, _, _| {
             profiles.push(edge_profile(out, &fields[k], ratio));
             k += 1;
         },

@@ -113,24 +113,13 @@ impl OwnRenders {
         self.scenes.iter().map(|(s, _, _)| s)
     }
 
-    /// Render every scene with the drops' transmission `tau_d` and call `f` on the render (its
-    /// pixel values unclipped) and the main drop's ellipse in it.
-    pub(crate) fn for_each(
-        &mut self,
-        rec: &PhotoRecord,
-        tau_d: f32,
-        mut f: impl FnMut(&Array2<f32>, &Ellipse),
-    ) -> Result<(), CameraError> {
-        self.render_with(rec, |s| s.transmission = tau_d, |out, drop, _| f(out, drop))
-    }
-
-    /// Change every scene by `set`, render it and call `f` on the render (unclipped), the main
-    /// drop's ellipse and the scene.
+    /// Change every scene by `set`, render it and call `f` on the render (unclipped), the
+    /// scene's light before the camera, the main drop's ellipse and the scene.
     pub(crate) fn render_with(
         &mut self,
         rec: &PhotoRecord,
         set: impl Fn(&mut dgmn_droplet::SharpScene),
-        mut f: impl FnMut(&Array2<f32>, &Ellipse, &dgmn_droplet::SharpScene),
+        mut f: impl FnMut(&Array2<f32>, &Array2<f32>, &Ellipse, &dgmn_droplet::SharpScene),
     ) -> Result<(), CameraError> {
         for (scene, drop, seed) in &mut self.scenes {
             set(scene);
@@ -143,7 +132,7 @@ impl OwnRenders {
                 &mut self.light,
                 &mut self.out,
             )?;
-            f(&self.out, drop, scene);
+            f(&self.out, &self.light, drop, scene);
         }
         Ok(())
     }

@@ -476,3 +476,23 @@ fn the_rim_loop_finds_the_profile_a_photo_shows_across_the_outline() {
     );
     assert!(rec.validate().is_ok());
 }
+
+#[test]
+fn the_core_loop_leaves_a_drop_within_the_blur_as_fitted() {
+    // The paper's Table-3 centre blurs the outline over ~20 px: the annulus ρ 0.6–0.85 (7 px
+    // inside) lies within it, its level is the PSF's, and the fitted τ_d stands.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    truth.transmission = 0.08;
+    truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
+    truth.params = DgmnParams::default();
+    truth.ranges = ParamRanges::table3().including(&truth.params);
+    let (photo, drop) = own_render(&truth, 77);
+    let core = dgmn_droplet::core_level(&photo, &drop).expect("an interior");
+    let mut rec = truth.clone();
+    rec.transmission = 0.068;
+    assert_eq!(
+        dgmn_camera::calibrate_transmission(&mut rec, &core).unwrap(),
+        None
+    );
+    assert_eq!(rec.transmission, 0.068);
+}

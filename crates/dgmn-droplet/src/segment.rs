@@ -613,17 +613,10 @@ pub fn ideal_from_real(img: &Array2<f32>, opts: &SegmentOptions) -> Result<Ideal
         .ok_or_else(|| DropletError::NoDroplet("the mask holds no dark pixel".into()))?;
 
     // The drop bodies (ligaments and necks cut off), largest first, and the dark interior of
-    // the largest, for a closed loop on the drop's transmission (dgmn-camera) — only where the
-    // interior's annulus lies clear of the outline's blur (one 10–90 % edge width inside,
-    // where a Gaussian edge has risen less than 1 % of its step): within the blur its level is
-    // the PSF's as much as the drop's, and the 5 % quantile stands.
+    // the largest, for a closed loop on the drop's transmission (dgmn-camera).
     let bodies = crate::spot::drop_bodies(&mask, opts.min_area_px.max(30));
     let core = bodies
         .first()
-        .filter(|(e, _)| {
-            let clear = (1.0 - crate::spot::CORE_RHO[1]) * e.a.min(e.b);
-            edge_width.is_finite() && clear >= f64::from(edge_width)
-        })
         .and_then(|(e, _)| crate::spot::core_level(img, e));
     // The profile across the main drop's outline, drawn at the threshold's transmission.
     let edge = crate::edge::edge_profile(img, b, threshold / background.max(1e-6));

@@ -321,9 +321,8 @@ pub fn bright_counts(img: &Array2<f32>, drop: &Ellipse, dark: f32) -> Option<Bri
 /// The annulus of a drop's normalised elliptical radius ρ in which [`core_level`] measures its
 /// dark interior: beyond the spot's reach (ρ ≥ 0.6: the spots of the InkJetDroplet frames end
 /// by ρ ≈ 0.45) and short of the outline's blur (ρ ≤ 0.85: 7 px inside a drop of 50 px radius,
-/// 1.6 of the 10–90 % edge widths of those frames; `ideal_from_real` measures the interior
-/// only where the annulus's outer edge, along the minor axis, is at least one edge width
-/// inside the outline).
+/// 1.6 of the 10–90 % edge widths of those frames; `dgmn-camera` uses it only where the
+/// camera's blur leaves the annulus's level as the sharp scene's).
 pub const CORE_RHO: [f64; 2] = [0.6, 0.85];
 
 /// Fewer annulus pixels than this give no [`CoreLevel`] (a drop too small to have an interior).

@@ -184,24 +184,3 @@ fn a_saturated_spot_is_fitted_through_the_blur() {
     assert!((m.level / t.level - 1.0).abs() < 0.15, "{m:?}");
     assert!((m.ratio_major / t.ratio_major - 1.0).abs() < 0.15, "{m:?}");
 }
-
-#[test]
-fn the_interior_is_measured_only_clear_of_the_outline_s_blur() {
-    // A sharp drop (blur σ 1 px: edge width ≈ 2.6 px, the annulus's outer edge 7 px inside):
-    // its interior is τ_d (0.05) under the backlight (0.6 at the drop) within the noise.
-    let sharp = ideal_from_real(&photo(1.0, 0.004, 5), &SegmentOptions::default()).unwrap();
-    let core = sharp.core.expect("a sharp large drop has an interior");
-    assert!(
-        (core.level / (0.05 * 0.6) - 1.0).abs() < 0.1,
-        "{core:?} against {}",
-        0.05 * 0.6
-    );
-    // The same drop blurred by σ 4 px (edge width ≈ 10 px): its annulus lies in the blur.
-    let blurred = ideal_from_real(&photo(4.0, 0.004, 5), &SegmentOptions::default()).unwrap();
-    assert!(
-        blurred.core.is_none(),
-        "edge width {} px, {:?}",
-        blurred.edge_width_px,
-        blurred.core
-    );
-}

@@ -19,12 +19,12 @@
 //! step with the smallest RMS difference is kept; the fitted profile (no inner rim, the fitted
 //! ring) is step 0, so the loop never keeps a profile further from the photograph's.
 
-use dgmn_droplet::EdgeProfile;
 use dgmn_droplet::edge::edge_profile;
+use dgmn_droplet::{EdgeProfile, rim_at};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
-use crate::spot_loop::{OwnRenders, SPOT_LOOP_SEEDS};
+use crate::spot_loop::OwnRenders;
 use crate::{CameraError, PhotoRecord};
 
 /// The Van Cittert gain.
@@ -58,35 +58,29 @@ struct Profile {
     beyond: Vec<(f32, f32)>,
 }
 
+/// Table points at `0.5, 1.5, …` px for `values`.
+fn nodes(values: &[f32]) -> impl Iterator<Item = (f32, f32)> + '_ {
+    values.iter().enumerate().map(|(i, &v)| (i as f32 + 0.5, v))
+}
+
 impl Profile {
     fn inner_rim(&self) -> Vec<(f32, f32)> {
         if self.inner.iter().all(|&v| v == 0.0) {
             return Vec::new();
         }
-        let mut t: Vec<(f32, f32)> = self
-            .inner
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (i as f32 + 0.5, v))
-            .collect();
-        t.push((self.inner.len() as f32 + 0.5, 0.0));
-        t
+        let end = (self.inner.len() as f32 + 0.5, 0.0);
+        nodes(&self.inner).chain([end]).collect()
     }
 
     fn rim(&self) -> Vec<(f32, f32)> {
-        let mut t: Vec<(f32, f32)> = self
-            .outer
-            .iter()
-            .enumerate()
-            .map(|(i, &v)| (i as f32 + 0.5, v))
-            .collect();
-        t.extend(self.beyond.iter().copied());
-        t
+        nodes(&self.outer)
+            .chain(self.beyond.iter().copied())
+            .collect()
     }
 }
 
 /// Each scene's backlight alone (the field the renders are divided by).
-fn fields(renders: &OwnRenders) -> Vec<Array2<f32>> {
+fn fields(renders: &OwnRenders, rec: &PhotoRecord) -> Result<Vec<Array2<f32>>, CameraError> {
     renders
         .scenes()
         .map(|s| {
@@ -94,10 +88,12 @@ fn fields(renders: &OwnRenders) -> Vec<Array2<f32>> {
             b.bodies.clear();
             b.rim.clear();
             let mut out = Array2::zeros((s.height, s.width));
-            match b.render_radiance_into(&mut out) {
-                Ok(()) => out,
-                Err(_) => Array2::from_elem((s.height, s.width), s.backlight.level),
-            }
+            b.render_radiance_into(&mut out)
+                .map_err(|e| CameraError::Record {
+                    name: rec.name.clone(),
+                    reason: format!("rim loop: {e}"),
+                })?;
+            Ok(out)
         })
         .collect()
 }
@@ -134,7 +130,7 @@ fn render_profile(
             for p in &profiles {
                 s += p.as_ref()?.mean.get(i).copied().flatten()?;
             }
-            Some(s / SPOT_LOOP_SEEDS as f32)
+            Some(s / profiles.len() as f32)
         })
         .collect())
 }
@@ -171,22 +167,11 @@ pub fn calibrate_rim(
     }
     let n_in = (-from) as usize;
     let n_out = bins - n_in;
-    let rim_at = |d: f32| -> f32 {
-        let r = &rec.rim;
-        if r.is_empty() || d < r[0].0 || d > r[r.len() - 1].0 {
-            return 0.0;
-        }
-        let i = r.partition_point(|&(x, _)| x <= d).clamp(1, r.len() - 1);
-        let ((x0, y0), (x1, y1)) = (r[i - 1], r[i]);
-        if x1 <= x0 {
-            y0
-        } else {
-            y0 + (y1 - y0) * (d - x0) / (x1 - x0)
-        }
-    };
     let mut p = Profile {
         inner: vec![0.0; n_in],
-        outer: (0..n_out).map(|i| rim_at(i as f32 + 0.5)).collect(),
+        outer: (0..n_out)
+            .map(|i| rim_at(&rec.rim, i as f32 + 0.5))
+            .collect(),
         beyond: rec
             .rim
             .iter()
@@ -195,7 +180,7 @@ pub fn calibrate_rim(
             .collect(),
     };
     let mut renders = OwnRenders::new(rec)?;
-    let fields = fields(&renders);
+    let fields = fields(&renders, rec)?;
     let ratio = photo.threshold_ratio;
     let tau_d = rec.transmission;
     let before = render_profile(&mut renders, rec, &fields, ratio, &p)?;

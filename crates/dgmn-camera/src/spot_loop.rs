@@ -123,36 +123,24 @@ impl OwnRenders {
     ) -> Result<(), CameraError> {
         for (scene, drop, seed) in &mut self.scenes {
             set(scene);
-            Self::render_one(
-                scene,
-                *seed,
-                rec,
-                &mut self.renderer,
-                &mut self.scratch,
-                &mut self.light,
-                &mut self.out,
-            )?;
+            scene
+                .render_radiance_into(&mut self.light)
+                .map_err(|e| loop_err(rec, e))?;
+            self.renderer
+                .set_ideal(self.light.view(), &mut self.scratch)
+                .and_then(|()| {
+                    self.renderer.render(
+                        &rec.params,
+                        rec.model,
+                        Some(*seed),
+                        &mut self.scratch,
+                        &mut self.out,
+                    )
+                })
+                .map_err(|e| loop_err(rec, e))?;
             f(&self.out, &self.light, drop, scene);
         }
         Ok(())
-    }
-
-    fn render_one(
-        scene: &dgmn_droplet::SharpScene,
-        seed: u64,
-        rec: &PhotoRecord,
-        renderer: &mut Renderer,
-        scratch: &mut dgmn_degrade::RenderScratch,
-        light: &mut Array2<f32>,
-        out: &mut Array2<f32>,
-    ) -> Result<(), CameraError> {
-        scene
-            .render_radiance_into(light)
-            .map_err(|e| loop_err(rec, e))?;
-        renderer
-            .set_ideal(light.view(), scratch)
-            .and_then(|()| renderer.render(&rec.params, rec.model, Some(seed), scratch, out))
-            .map_err(|e| loop_err(rec, e))
     }
 
     /// The mean `[half_px, clip_px]` of renders with `spot` (see the module docs).
@@ -163,22 +151,16 @@ impl OwnRenders {
         levels: [f32; 2],
     ) -> Result<[f64; 2], CameraError> {
         let mut sum = [0.0f64; 2];
-        for (scene, drop, seed) in &mut self.scenes {
-            scene.spot = Some(spot);
-            Self::render_one(
-                scene,
-                *seed,
-                rec,
-                &mut self.renderer,
-                &mut self.scratch,
-                &mut self.light,
-                &mut self.out,
-            )?;
-            // Counted at levels ≤ 1, so values above the clip need no clamping.
-            let (n, _) = count_bright(&self.out, drop, levels);
-            sum[0] += n[0] as f64;
-            sum[1] += n[1] as f64;
-        }
+        self.render_with(
+            rec,
+            |s| s.spot = Some(spot),
+            |out, _, drop, _| {
+                // Counted at levels ≤ 1, so values above the clip need no clamping.
+                let (n, _) = count_bright(out, drop, levels);
+                sum[0] += n[0] as f64;
+                sum[1] += n[1] as f64;
+            },
+        )?;
         Ok(sum.map(|s| s / SPOT_LOOP_SEEDS as f64))
     }
 }

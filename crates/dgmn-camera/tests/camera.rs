@@ -335,15 +335,10 @@ fn the_spot_loop_finds_the_spot_a_photo_shows() {
     assert_eq!(none, truth);
 }
 
-#[test]
-fn the_core_loop_finds_the_drop_level_a_photo_shows() {
-    // The truth: a drop of transmission 0.08 with a spot; the "photograph" is a render of it
-    // with a noise seed the loop never uses, and its interior is measured as a fit does.
-    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
-    truth.transmission = 0.08;
-    truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
-    // The blur of an InkJetDroplet frame's fit (the paper's Table-3 centre is far wider).
-    truth.params = DgmnParams {
+/// Give `rec` the blur of an InkJetDroplet frame's fit (the paper's Table-3 centre is far
+/// wider).
+fn with_inkjet_blur(rec: &mut PhotoRecord) {
+    rec.params = DgmnParams {
         na: 0.137,
         kd: 17,
         ks: 2.35,
@@ -352,7 +347,17 @@ fn the_core_loop_finds_the_drop_level_a_photo_shows() {
         kv: 1.7,
         theta: 114.5,
     };
-    truth.ranges = ParamRanges::table3().including(&truth.params);
+    rec.ranges = ParamRanges::table3().including(&rec.params);
+}
+
+#[test]
+fn the_core_loop_finds_the_drop_level_a_photo_shows() {
+    // The truth: a drop of transmission 0.08 with a spot; the "photograph" is a render of it
+    // with a noise seed the loop never uses, and its interior is measured as a fit does.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    truth.transmission = 0.08;
+    truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
+    with_inkjet_blur(&mut truth);
     let (photo, drop) = own_render(&truth, 77);
     let core = dgmn_droplet::core_level(&photo, &drop).expect("an interior");
     // An independent reading: the interior is the drop's level under the backlight at its
@@ -399,16 +404,7 @@ fn the_rim_loop_finds_the_profile_a_photo_shows_across_the_outline() {
     // noise seed the loop never uses, measured as a fit measures it.
     let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
     truth.spot = Some(SpotModel { shape: 6.0, ..SPOT });
-    truth.params = DgmnParams {
-        na: 0.137,
-        kd: 17,
-        ks: 2.35,
-        gk: 33,
-        gs: 1.95,
-        kv: 1.7,
-        theta: 114.5,
-    };
-    truth.ranges = ParamRanges::table3().including(&truth.params);
+    with_inkjet_blur(&mut truth);
     truth.inner_rim = vec![
         (0.5, -0.03),
         (1.5, 0.0),
@@ -447,13 +443,7 @@ fn the_rim_loop_finds_the_profile_a_photo_shows_across_the_outline() {
         cal.rms_after
     );
     // The kept sharp profile has the truth's shape: light 2–5 px inside, a halo outside.
-    let at = |t: &[(f32, f32)], d: f32| {
-        t.windows(2)
-            .find(|w| w[0].0 <= d && d <= w[1].0)
-            .map_or(0.0, |w| {
-                w[0].1 + (w[1].1 - w[0].1) * (d - w[0].0) / (w[1].0 - w[0].0)
-            })
-    };
+    let at = dgmn_droplet::rim_at;
     let inner: f32 = [2.5, 3.5, 4.5]
         .iter()
         .map(|&d| at(&rec.inner_rim, d))

@@ -46,7 +46,7 @@ pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};
 pub use segment::{
     Component, IdealFromReal, SegmentOptions, gaussian_smooth, ideal_from_real, otsu_threshold,
 };
-pub use sharp::{BacklightSpec, Body, FoundBody, SharpScene, describe_mask};
+pub use sharp::{BacklightSpec, Body, FoundBody, SharpScene, describe_mask, rim_at};
 pub use spec::{BrightSpot, DropletSpec, Satellite, Shape};
 pub use spot::{
     CoreLevel, Ellipse, SpotMeasurement, SpotModel, core_level, drop_bodies, measure_spot,

@@ -354,7 +354,9 @@ impl BacklightGrid {
     }
 }
 
-fn rim_at(rim: &[(f32, f32)], d: f32) -> f32 {
+/// A rim table's value at distance `d` (px): linear between its points, 0 outside them (the
+/// reading of [`SharpScene::rim`] and [`SharpScene::inner_rim`]).
+pub fn rim_at(rim: &[(f32, f32)], d: f32) -> f32 {
     if rim.is_empty() || d < rim[0].0 || d > rim[rim.len() - 1].0 {
         return 0.0;
     }

@@ -20,17 +20,20 @@
 /// photograph: 1 the first records, 2 the spot closed in loop, 3 the drops' transmission
 /// closed in loop, 4 the profile across the outline closed in loop, 5 that profile by
 /// interquartile means, 6 the interior gated by the photograph's edge width, 7 by the
-/// record's blur (`core_loop::BLUR_TOLERANCE`).
-pub const RECORD_REVISION: u32 = 7;
+/// record's blur (`core_loop::BLUR_TOLERANCE`), 8 the noise's texture closed in loop
+/// (`noise_loop`).
+pub const RECORD_REVISION: u32 = 8;
 
 pub mod core_loop;
 pub mod model;
+pub mod noise_loop;
 pub mod record;
 pub mod rim_loop;
 pub mod spot_loop;
 
 pub use core_loop::{TransmissionCalibration, calibrate_transmission};
 pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
+pub use noise_loop::{NoiseTarget, TextureCalibration, calibrate_texture};
 pub use record::PhotoRecord;
 pub use rim_loop::{RimCalibration, calibrate_rim};
 pub use spot_loop::{SpotCalibration, calibrate_spot};

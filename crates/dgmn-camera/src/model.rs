@@ -192,8 +192,11 @@ pub struct SceneInfo {
 
 impl CameraModel {
     /// The model of `records` (at least one). Every record must share the degradation model
-    /// and the noise texture (one camera codes its images one way); records whose texture
-    /// differs are refused, naming them.
+    /// and the noise texture's coding (one camera codes its images one way,
+    /// [`NoiseTexture::same_codec`]); records whose coding differs are refused, naming them.
+    /// A JPEG camera's correlation before coding is one sensor's: the model's kernel is the
+    /// separable kernel of the records' median neighbour weights
+    /// ([`crate::noise_loop::pooled_pre_kernel`]).
     ///
     /// # Errors
     /// No records, an invalid record, records of different models or textures.
@@ -204,10 +207,10 @@ impl CameraModel {
         for r in &records {
             r.validate()?;
         }
-        let (model, texture) = (first.model, first.texture.at_grid_origin());
+        let (model, mut texture) = (first.model, first.texture.at_grid_origin());
         let odd: Vec<&str> = records
             .iter()
-            .filter(|r| r.model != model || !r.texture.same_coding(&texture))
+            .filter(|r| r.model != model || !r.texture.same_codec(&texture))
             .map(|r| r.name.as_str())
             .collect();
         if !odd.is_empty() {
@@ -220,6 +223,9 @@ impl CameraModel {
                 first.name,
                 odd.join(", ")
             )));
+        }
+        if let NoiseTexture::Jpeg { pre_kernel, .. } = &mut texture {
+            *pre_kernel = crate::noise_loop::pooled_pre_kernel(&records);
         }
         let ranges = records
             .iter()

@@ -82,6 +82,11 @@ pub struct PhotoRecord {
     /// ([`crate::rim_loop::calibrate_rim`]); absent when it was not.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rim_calibration: Option<crate::rim_loop::RimCalibration>,
+    /// How the noise's texture was closed in loop
+    /// ([`crate::noise_loop::calibrate_texture`]); absent when it was not (a texture that is
+    /// not JPEG coding, a fit report of an older version).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub texture_calibration: Option<crate::noise_loop::TextureCalibration>,
 }
 
 impl PhotoRecord {
@@ -279,11 +284,21 @@ impl PhotoRecord {
             spot_calibration: None,
             transmission_calibration: None,
             rim_calibration: None,
+            texture_calibration: None,
             inner_rim: Vec::new(),
         };
         record.validate()?;
         let mut record = record;
-        // The interior first: the spot loop scales the spot on `level − τ_d`.
+        // The noise's texture first: the scene's loops measure renders with the camera's noise.
+        let noise: Option<dgmn_measure::BackgroundNoise> =
+            serde_json::from_value(report["scene"]["noise"].clone()).ok();
+        if let Some(n) = noise {
+            record.texture_calibration = crate::noise_loop::calibrate_texture(
+                &mut record,
+                &crate::noise_loop::NoiseTarget::of(&n),
+            )?;
+        }
+        // The interior next: the spot loop scales the spot on `level − τ_d`.
         let core: Option<dgmn_droplet::CoreLevel> =
             serde_json::from_value(report["scene"]["core"].clone()).ok();
         if let Some(c) = core {

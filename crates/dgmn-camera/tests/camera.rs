@@ -486,3 +486,57 @@ fn the_core_loop_leaves_a_drop_within_the_blur_as_fitted() {
     );
     assert_eq!(rec.transmission, 0.068);
 }
+
+#[test]
+fn the_noise_loop_finds_the_texture_a_photo_shows() {
+    use dgmn_camera::{NoiseTarget, calibrate_texture};
+    use dgmn_degrade::texture::{ijg_luma_table, separable_pre_kernel};
+    // The truth: sensor noise correlated along columns more than along rows before the JPEG
+    // coding, and 10 % stronger than the fit's; the "photograph" is a render of it with a
+    // noise seed the loop never uses, measured on its background as a fit measures it.
+    let jpeg = |pre_kernel: Vec<f32>| NoiseTexture::Jpeg {
+        table: ijg_luma_table(75).to_vec(),
+        grid_offset: [0, 0],
+        pre_kernel,
+    };
+    let mut truth = record(40.0, 35.0, 0.58, false, 1.5, "p");
+    with_inkjet_blur(&mut truth);
+    truth.texture = jpeg(separable_pre_kernel(0.1, 0.3));
+    truth.noise = NoiseModel::PoissonGaussian {
+        a: 2e-4 * 1.21,
+        b: 1e-6 * 1.21,
+    };
+    let (photo, _) = own_render(&truth, 91);
+    let measured = dgmn_measure::background_noise(&photo).unwrap().unwrap();
+    let target = NoiseTarget::of(&measured);
+    // The fit's: white sensor noise at the fit's σ.
+    let mut rec = truth.clone();
+    rec.texture = jpeg(vec![]);
+    rec.noise = NoiseModel::PoissonGaussian { a: 2e-4, b: 1e-6 };
+    let cal = calibrate_texture(&mut rec, &target)
+        .unwrap()
+        .expect("a JPEG texture to calibrate");
+    assert!(
+        cal.error_after < cal.error_before / 10.0,
+        "the loop did not close: {cal:?}"
+    );
+    assert!(
+        (cal.after.horizontal - target.horizontal).abs() < 0.01
+            && (cal.after.vertical - target.vertical).abs() < 0.01
+            && (cal.after.sigma / target.sigma - 1.0).abs() < 0.02,
+        "{cal:?}"
+    );
+    let [tx, ty] = cal.pre_taps;
+    assert!(
+        (tx - 0.1).abs() < 0.1 && (ty - 0.3).abs() < 0.1 && ty > tx,
+        "kernel taps {tx}, {ty} against 0.1, 0.3 ({cal:?})"
+    );
+    assert!((cal.sigma_scale - 1.1).abs() < 0.06, "{cal:?}");
+    assert_eq!(rec.texture, jpeg(separable_pre_kernel(tx, ty)));
+    // White noise has no texture to match: the record is left as it is.
+    let mut white = truth.clone();
+    white.texture = NoiseTexture::White;
+    let before = white.clone();
+    assert_eq!(calibrate_texture(&mut white, &target).unwrap(), None);
+    assert_eq!(white, before);
+}

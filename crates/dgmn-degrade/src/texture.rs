@@ -75,6 +75,16 @@ impl NoiseTexture {
         self.at_grid_origin() == other.at_grid_origin()
     }
 
+    /// Whether two textures are one camera's coding: the same kind and, for JPEG coding, the
+    /// same table, whatever the block grid's offset and the sensor's correlation before the
+    /// coding (`pre_kernel`, which a camera model estimates from each photograph and pools).
+    pub fn same_codec(&self, other: &NoiseTexture) -> bool {
+        match (self, other) {
+            (NoiseTexture::Jpeg { table: a, .. }, NoiseTexture::Jpeg { table: b, .. }) => a == b,
+            _ => self.same_coding(other),
+        }
+    }
+
     /// The same texture with a JPEG block grid starting at the image's first pixel.
     pub fn at_grid_origin(&self) -> NoiseTexture {
         match self {
@@ -251,6 +261,29 @@ impl NoiseTexture {
         let taps: Vec<f32> = taps.iter().map(|t| (t / norm) as f32).collect();
         Ok(NoiseTexture::Kernel { size: side, taps })
     }
+}
+
+/// The 5 × 5 separable kernel `k(y, x) ∝ g(t_y, y)·g(t_x, x)` with `g(t, ·) = [t⁴, t, 1, t,
+/// t⁴]` (a sampled Gaussian whose neighbour weight is `t`: `t = e^{−1/(2σ²)}`), scaled to
+/// `Σ k² = 1`: a sensor's correlation before coding that may differ along rows and columns
+/// (demosaicing, crosstalk, a line-wise readout). `t_x = t_y = 0` is the identity (white
+/// noise); each `t` is clamped to `[0, 1]`.
+pub fn separable_pre_kernel(t_x: f64, t_y: f64) -> Vec<f32> {
+    let g = |t: f64| {
+        let t = if t.is_finite() {
+            t.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        [t.powi(4), t, 1.0, t, t.powi(4)]
+    };
+    let (gx, gy) = (g(t_x), g(t_y));
+    let taps: Vec<f64> = gy
+        .iter()
+        .flat_map(|&y| gx.iter().map(move |&x| x * y))
+        .collect();
+    let e = taps.iter().map(|t| t * t).sum::<f64>().sqrt();
+    taps.iter().map(|t| (t / e) as f32).collect()
 }
 
 /// The autocorrelation `Σ k(p) k(p + d)` of a kernel of odd side `size` at lags `|dy|, |dx| ≤

@@ -161,6 +161,10 @@ pub struct SceneReport {
     /// The profile across the photograph's main drop outline (absent in older reports).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub edge: Option<dgmn_droplet::EdgeProfile>,
+    /// The photograph's background noise far from the drops (absent in older reports and
+    /// where it cannot be measured): what `dgmn-camera`'s noise loop matches.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<dgmn_measure::BackgroundNoise>,
     /// The bright spot kept, if any.
     pub spot: Option<SpotInfo>,
     /// The rim ring kept, if any.
@@ -633,6 +637,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         backlight_unevenness: s.backlight.unevenness(),
         core: s.core,
         edge: s.edge.clone(),
+        noise: dgmn_measure::background_noise(&prep.real).ok().flatten(),
         spot: s.spot.clone(),
         rim: s.rim.clone(),
         components: s.components.clone(),

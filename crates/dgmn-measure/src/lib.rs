@@ -35,8 +35,8 @@ pub mod texture;
 pub mod twosample;
 
 pub use dataset::{
-    DatasetComparison, DatasetOptions, FeatureSet, LabelledImage, SceneStats, compare_datasets,
-    scene_stats,
+    BackgroundNoise, DatasetComparison, DatasetOptions, FeatureSet, LabelledImage, SceneStats,
+    background_noise, compare_datasets, scene_stats,
 };
 pub use edges::{
     BlurEllipse, EdgeFrame, EdgeOptions, EdgeProfile, EdgeStats, SectorWidth, edge_frame,

@@ -133,7 +133,8 @@ pub use crops::{
 };
 pub use features::{BLOCKS, FeatureSet, HISTOGRAM_BINS, RADIAL_PX, RING_PX};
 pub use scene::{
-    CORE_EROSION_PX, MIN_BACKGROUND_PX, SceneStats, UNEVENNESS_SIGMA, Unmeasured, scene_stats,
+    BackgroundNoise, CORE_EROSION_PX, MIN_BACKGROUND_PX, SceneStats, UNEVENNESS_SIGMA, Unmeasured,
+    background_noise, scene_stats,
 };
 
 pub use run::{FLOOR_STREAM, compare_datasets, compare_datasets_with, group_key};

@@ -149,6 +149,41 @@ pub(crate) struct Measurement {
     pub kurtosis: Option<f64>,
 }
 
+/// The background's noise far from the drops, as the dataset test measures it (the region of
+/// [`SceneStats::background`]: farther than `max(3 × edge width, 10)` px from every drop).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BackgroundNoise {
+    /// The noise σ (`estimate_noise` on the region).
+    pub sigma: f64,
+    /// `ρ(0, 1)`, between horizontal neighbours (`estimate_correlation` on the region).
+    pub horizontal: f64,
+    /// `ρ(1, 0)`, between vertical neighbours.
+    pub vertical: f64,
+    /// The mean of `ρ(0, 2)` and `ρ(2, 0)`.
+    pub lag2: f64,
+    /// The excess kurtosis of the lag-1 second differences over the region's flat pixels.
+    pub kurtosis: Option<f64>,
+}
+
+/// The background noise of `img` far from its drops ([`BackgroundNoise`]); `None` when the
+/// image shows no drop or too small a background, or its noise cannot be measured there.
+///
+/// # Errors
+/// An empty image or one with a non-finite value.
+pub fn background_noise(img: &Array2<f32>) -> Result<Option<BackgroundNoise>> {
+    let m = measure(img)?;
+    Ok(match (m.stats.noise_sigma, m.texture) {
+        (Some(sigma), Some(t)) => Some(BackgroundNoise {
+            sigma,
+            horizontal: t.horizontal,
+            vertical: t.vertical,
+            lag2: t.lag2,
+            kurtosis: m.kurtosis,
+        }),
+        _ => None,
+    })
+}
+
 /// The scene statistics of `img` (values in `[0, 1]`, a dark drop on a bright backlight).
 ///
 /// # Errors

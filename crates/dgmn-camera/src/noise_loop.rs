@@ -24,9 +24,10 @@
 //! takes Gauss–Newton steps with a forward-difference Jacobian, on common noise seeds
 //! ([`SPOT_LOOP_SEEDS`]) so that the response is smooth. The best point seen is kept, the
 //! fit's own among them: the loop never leaves a record further from its photograph, by the
-//! error `((Δρ_h)² + (Δρ_v)² + (Δ ln σ)²) / 0.01²`. On the eight InkJetDroplet frames it
-//! takes that error from 0.4–22 to 0.00–0.70 (taps 0.00–0.03 along rows, 0.01–0.04 along
-//! columns, σ scaled by 0.96–1.01).
+//! error `((Δρ_h)² + (Δρ_v)² + (Δ ln σ)²) / 0.01²`; it stops after [`NOISE_LOOP_STEPS`]
+//! steps or once that error is below [`NOISE_LOOP_TOLERANCE`]. On the eight InkJetDroplet
+//! frames it takes that error from 0.4–22 to 0.00–0.70 (at most four steps; taps 0.00–0.03
+//! along rows, 0.01–0.04 along columns, σ scaled by 0.95–1.01).
 //!
 //! Only JPEG textures take part: a kernel texture is made from the photograph's own
 //! autocorrelation, and white noise has none to match.
@@ -45,6 +46,9 @@ pub const NOISE_LOOP_STEPS: usize = 4;
 pub const NOISE_LOOP_SCALE: f64 = 0.01;
 /// The largest neighbour weight of the kernel before coding.
 pub const MAX_PRE_TAP: f64 = 0.8;
+/// The loop stops once its best error is below this: residuals of 0.005 in all (the
+/// frame-to-frame spread of the correlations is 0.01–0.02).
+pub const NOISE_LOOP_TOLERANCE: f64 = 0.25;
 
 /// The photograph's or a render's noise, as the loop compares them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -263,6 +267,9 @@ pub fn calibrate_texture(
     const DT: f64 = 0.04;
     const DLS: f64 = 0.03;
     for _ in 0..NOISE_LOOP_STEPS {
+        if best.0 < NOISE_LOOP_TOLERANCE {
+            break;
+        }
         let r0 = at.residual(photo);
         let mut jac = [[0.0; 3]; 3];
         for (k, h) in [DT, DT, DLS].into_iter().enumerate() {

@@ -22,22 +22,28 @@
 //! correlations and their noise σ are the photograph's. Each of the three responds to all
 //! three (coding removes more of a weaker noise and decorrelates what it keeps), so the loop
 //! takes Gauss–Newton steps with a forward-difference Jacobian, on common noise seeds
-//! ([`SPOT_LOOP_SEEDS`]) so that the response is smooth. The best point seen is kept, the
+//! (`spot_loop::SPOT_LOOP_SEEDS`) so that the response is smooth. The best point seen is kept, the
 //! fit's own among them: the loop never leaves a record further from its photograph, by the
 //! error `((Δρ_h)² + (Δρ_v)² + (Δ ln σ)²) / 0.01²`; it stops after [`NOISE_LOOP_STEPS`]
 //! steps or once that error is below [`NOISE_LOOP_TOLERANCE`]. On the eight InkJetDroplet
 //! frames it takes that error from 0.4–22 to 0.00–0.70 (at most four steps; taps 0.00–0.03
 //! along rows, 0.01–0.04 along columns, σ scaled by 0.95–1.01).
 //!
+//! The scenes are blurred once per record (`OwnRenders::blurred`); each trial only draws the
+//! noise and codes it (`dgmn_degrade::Renderer::add_noise`), where the first version rebuilt
+//! the renderer and blurred the scenes again for every trial.
+//!
 //! Only JPEG textures take part: a kernel texture is made from the photograph's own
 //! autocorrelation, and white noise has none to match.
 
 use dgmn_degrade::texture::separable_pre_kernel;
 use dgmn_degrade::{NoiseModel, NoiseTexture};
+use dgmn_droplet::spot::Ellipse;
 use dgmn_measure::{BackgroundNoise, background_noise};
+use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
-use crate::spot_loop::{OwnRenders, SPOT_LOOP_SEEDS};
+use crate::spot_loop::OwnRenders;
 use crate::{CameraError, PhotoRecord};
 
 /// Gauss–Newton steps of the loop.
@@ -62,7 +68,7 @@ pub struct NoiseTarget {
 }
 
 impl NoiseTarget {
-    /// The target of a background measurement.
+    /// The target of a background measurement (the fit report's `scene.noise`).
     pub fn of(n: &BackgroundNoise) -> Self {
         NoiseTarget {
             horizontal: n.horizontal,
@@ -71,6 +77,7 @@ impl NoiseTarget {
         }
     }
 
+    /// `(Δρ_h, Δρ_v, Δ ln σ)` against `photo`.
     fn residual(&self, photo: &NoiseTarget) -> [f64; 3] {
         [
             self.horizontal - photo.horizontal,
@@ -148,6 +155,7 @@ pub fn pooled_pre_kernel(records: &[PhotoRecord]) -> Vec<f32> {
     }
 }
 
+/// `noise` with its σ scaled by `s` (`a`, `b` of a Poisson–Gaussian noise by `s²`).
 fn scaled(noise: NoiseModel, s: f64) -> NoiseModel {
     let s2 = s * s;
     match noise {
@@ -167,43 +175,60 @@ fn scaled(noise: NoiseModel, s: f64) -> NoiseModel {
     }
 }
 
-/// `rec` with the pre-kernel `taps` and the sensor σ scaled by `s`.
-fn trial(rec: &PhotoRecord, taps: [f64; 2], s: f64) -> PhotoRecord {
-    let mut r = rec.clone();
-    if let NoiseTexture::Jpeg { pre_kernel, .. } = &mut r.texture {
-        *pre_kernel = if taps == [0.0, 0.0] {
-            Vec::new()
-        } else {
-            separable_pre_kernel(taps[0], taps[1])
-        };
+/// The pre-kernel of taps `[t_x, t_y]` (none at `(0, 0)`).
+fn pre_kernel_of(taps: [f64; 2]) -> Vec<f32> {
+    if taps == [0.0, 0.0] {
+        Vec::new()
+    } else {
+        separable_pre_kernel(taps[0], taps[1])
     }
-    r.noise = scaled(rec.noise, s);
-    r
 }
 
-/// The renders' mean noise for `rec`; `None` when a render's noise cannot be measured.
-fn measure(rec: &PhotoRecord) -> Result<Option<NoiseTarget>, CameraError> {
-    let mut renders = OwnRenders::new(rec)?;
-    let mut sum = [0.0f64; 3];
-    let mut all = true;
-    renders.render_with(
-        rec,
-        |_| {},
-        |out, _, _, _| match background_noise(&out.mapv(|v| v.clamp(0.0, 1.0))) {
-            Ok(Some(n)) if n.sigma > 0.0 => {
-                sum[0] += n.horizontal;
-                sum[1] += n.vertical;
-                sum[2] += n.sigma;
+/// The record's scenes blurred once, and its noise and coding tried on them.
+struct NoiseRenders {
+    renders: OwnRenders,
+    blurred: Vec<(Array2<f32>, Ellipse, u64)>,
+    /// The fitted texture, its kernel's taps and the fitted noise.
+    texture: NoiseTexture,
+    taps: [f64; 2],
+    base: NoiseModel,
+}
+
+impl NoiseRenders {
+    /// The renders' mean noise at `x = (t_x, t_y, ln s)`; `None` when a render's noise cannot
+    /// be measured.
+    fn measure(
+        &mut self,
+        rec: &PhotoRecord,
+        x: [f64; 3],
+    ) -> Result<Option<NoiseTarget>, CameraError> {
+        // At the fitted taps the fitted kernel itself (an isotropic one is not separable).
+        let mut texture = self.texture.clone();
+        if let NoiseTexture::Jpeg { pre_kernel, .. } = &mut texture
+            && [x[0], x[1]] != self.taps
+        {
+            *pre_kernel = pre_kernel_of([x[0], x[1]]);
+        }
+        let noise = scaled(self.base, x[2].exp());
+        let mut sum = [0.0f64; 3];
+        for (img, _, seed) in &self.blurred {
+            let out = self.renders.add_noise(rec, img, noise, &texture, *seed)?;
+            match background_noise(&out) {
+                Ok(Some(n)) if n.sigma > 0.0 => {
+                    sum[0] += n.horizontal;
+                    sum[1] += n.vertical;
+                    sum[2] += n.sigma;
+                }
+                _ => return Ok(None),
             }
-            _ => all = false,
-        },
-    )?;
-    let n = SPOT_LOOP_SEEDS as f64;
-    Ok(all.then(|| NoiseTarget {
-        horizontal: sum[0] / n,
-        vertical: sum[1] / n,
-        sigma: sum[2] / n,
-    }))
+        }
+        let n = self.blurred.len() as f64;
+        Ok(Some(NoiseTarget {
+            horizontal: sum[0] / n,
+            vertical: sum[1] / n,
+            sigma: sum[2] / n,
+        }))
+    }
 }
 
 /// Solve the 3 × 3 system `j · x = r` (Gaussian elimination with partial pivoting); `None`
@@ -250,18 +275,21 @@ pub fn calibrate_texture(
         return Ok(None);
     }
     let start_taps = fitted_taps(pre_kernel);
-    let Some(before) = measure(rec)? else {
+    let mut renders = OwnRenders::new(rec)?;
+    let blurred = renders.blurred(rec)?;
+    let mut nr = NoiseRenders {
+        renders,
+        blurred,
+        texture: rec.texture.clone(),
+        taps: start_taps,
+        base: rec.noise,
+    };
+    // x = (t_x, t_y, ln s); the fitted record is the start (its own kernel and σ).
+    let start = [start_taps[0], start_taps[1], 0.0];
+    let Some(before) = nr.measure(rec, start)? else {
         return Ok(None);
     };
     let error_before = before.error(photo);
-    // x = (t_x, t_y, ln s); the fitted record is the start (its own kernel and σ).
-    let start = [start_taps[0], start_taps[1], 0.0];
-    let eval = |x: [f64; 3]| -> Result<Option<NoiseTarget>, CameraError> {
-        if x == start {
-            return Ok(Some(before));
-        }
-        measure(&trial(rec, [x[0], x[1]], x[2].exp()))
-    };
     let mut best = (error_before, start, before);
     let (mut x, mut at) = (start, before);
     const DT: f64 = 0.04;
@@ -281,7 +309,7 @@ pub fn calibrate_texture(
                 h
             };
             xk[k] += h;
-            let Some(m) = eval(xk)? else {
+            let Some(m) = nr.measure(rec, xk)? else {
                 return Ok(None);
             };
             let rk = m.residual(photo);
@@ -301,7 +329,7 @@ pub fn calibrate_texture(
         next[0] = (x[0] + dx[0].clamp(-0.15, 0.15)).clamp(0.0, MAX_PRE_TAP);
         next[1] = (x[1] + dx[1].clamp(-0.15, 0.15)).clamp(0.0, MAX_PRE_TAP);
         next[2] = x[2] + dx[2].clamp(-0.15, 0.15);
-        let Some(m) = eval(next)? else {
+        let Some(m) = nr.measure(rec, next)? else {
             return Ok(None);
         };
         let e = m.error(photo);
@@ -312,7 +340,6 @@ pub fn calibrate_texture(
         at = m;
     }
     let (error_after, xb, after) = best;
-    *rec = trial(rec, [xb[0], xb[1]], xb[2].exp());
     if xb == start {
         // Nothing nearer: the fitted kernel and noise stand, bit for bit.
         return Ok(Some(TextureCalibration {
@@ -325,6 +352,12 @@ pub fn calibrate_texture(
             error_after: error_before,
         }));
     }
+    if let NoiseTexture::Jpeg { pre_kernel, .. } = &mut rec.texture
+        && [xb[0], xb[1]] != start_taps
+    {
+        *pre_kernel = pre_kernel_of([xb[0], xb[1]]);
+    }
+    rec.noise = scaled(rec.noise, xb[2].exp());
     Ok(Some(TextureCalibration {
         photo: *photo,
         before,

@@ -143,6 +143,54 @@ impl OwnRenders {
         Ok(())
     }
 
+    /// Each scene blurred by the record's PSF, before its noise (not clipped), with the main
+    /// drop's ellipse and the scene's noise seed: for loops that try several noises on the
+    /// same scenes ([`crate::noise_loop`]) with [`OwnRenders::add_noise`].
+    pub(crate) fn blurred(
+        &mut self,
+        rec: &PhotoRecord,
+    ) -> Result<Vec<(Array2<f32>, Ellipse, u64)>, CameraError> {
+        let mut out = Vec::with_capacity(self.scenes.len());
+        for (scene, drop, seed) in &self.scenes {
+            scene
+                .render_radiance_into(&mut self.light)
+                .map_err(|e| loop_err(rec, e))?;
+            let mut img = Array2::zeros(self.light.dim());
+            self.renderer
+                .set_ideal(self.light.view(), &mut self.scratch)
+                .and_then(|()| {
+                    self.renderer
+                        .blur_into(&rec.params, rec.model, &mut self.scratch, &mut img)
+                })
+                .map_err(|e| loop_err(rec, e))?;
+            out.push((img, *drop, *seed));
+        }
+        Ok(out)
+    }
+
+    /// `noise` with `texture`'s coding on a copy of a blurred image of
+    /// [`OwnRenders::blurred`], clipped to `[0, 1]`: what [`OwnRenders::render_with`] renders
+    /// for a record with that noise and texture.
+    pub(crate) fn add_noise(
+        &mut self,
+        rec: &PhotoRecord,
+        blurred: &Array2<f32>,
+        noise: dgmn_degrade::NoiseModel,
+        texture: &dgmn_degrade::NoiseTexture,
+        seed: u64,
+    ) -> Result<Array2<f32>, CameraError> {
+        if &self.renderer.options().texture != texture {
+            self.renderer
+                .set_texture(texture.clone(), &mut self.scratch)
+                .map_err(|e| loop_err(rec, e))?;
+        }
+        let mut out = blurred.clone();
+        self.renderer
+            .add_noise(noise, seed, &mut self.scratch, &mut out)
+            .map_err(|e| loop_err(rec, e))?;
+        Ok(out)
+    }
+
     /// The mean `[half_px, clip_px]` of renders with `spot` (see the module docs).
     fn counts(
         &mut self,

@@ -421,8 +421,56 @@ impl Renderer {
     ) -> Result<()> {
         self.blur_into(params, model, scratch, out)?;
         match noise {
-            Some((NoiseModel::None, _)) => NoiseModel::None.apply(out.view_mut(), 0),
-            Some((n, seed)) => {
+            Some((n, seed)) => self.add_noise(n, seed, scratch, out),
+            None => {
+                out.mapv_inplace(|v| v.clamp(0.0, 1.0));
+                Ok(())
+            }
+        }
+    }
+
+    /// Replace the noise texture, reusing the plans: for callers that try several textures
+    /// on the same blurred images (`dgmn-camera`'s noise loop). The normals `scratch` keeps
+    /// for its last seed are dropped, since they were drawn for the old texture.
+    ///
+    /// # Errors
+    /// An invalid texture; scratch of another renderer.
+    pub fn set_texture(
+        &mut self,
+        texture: NoiseTexture,
+        scratch: &mut RenderScratch,
+    ) -> Result<()> {
+        texture.validate()?;
+        self.check_scratch(scratch)?;
+        self.options.texture = texture;
+        scratch.normals_seed = None;
+        Ok(())
+    }
+
+    /// Add `noise` for `seed` and the texture's coding to a noise-free blurred image `out`
+    /// (from [`Renderer::blur_into`]) in place, then clip to `[0, 1]`: the last stages of
+    /// [`Renderer::render_with_noise`], for callers that blur once and try several noises.
+    ///
+    /// # Errors
+    /// Invalid noise σ; scratch of another renderer; `out` of another shape.
+    pub fn add_noise(
+        &self,
+        noise: NoiseModel,
+        seed: u64,
+        scratch: &mut RenderScratch,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
+        self.check_scratch(scratch)?;
+        if out.dim() != (self.h, self.w) {
+            return Err(DegradeError::ShapeMismatch {
+                what: "blurred image",
+                expected: (self.h, self.w),
+                got: out.dim(),
+            });
+        }
+        match noise {
+            NoiseModel::None => NoiseModel::None.apply(out.view_mut(), 0),
+            n => {
                 // The normals of the last seed are kept: fits with common
                 // random numbers draw them once.
                 if scratch.normals_seed != Some(seed) {
@@ -450,10 +498,6 @@ impl Renderer {
                 }
                 n.apply_with_normals(out.view_mut(), scratch.normals.view())?;
                 apply_coding(out.view_mut(), &self.options.texture)
-            }
-            None => {
-                out.mapv_inplace(|v| v.clamp(0.0, 1.0));
-                Ok(())
             }
         }
     }

@@ -141,3 +141,79 @@ fn sigma_and_lag1(img: &Array2<f32>) -> (f64, f64) {
     }
     (var.sqrt(), s / (h * (w - 1)) as f64 / var)
 }
+
+/// Blurring once and adding the noise afterwards (`blur_into` + `add_noise`) is `render`, bit
+/// for bit; `set_texture` gives what a renderer made with that texture gives, and refuses an
+/// invalid texture.
+#[test]
+fn noise_on_a_blurred_image_is_the_render_and_textures_can_be_swapped() {
+    use dgmn_degrade::texture::separable_pre_kernel;
+    use dgmn_degrade::{
+        DgmnParams, Model, NoiseModel, NoiseTexture, ParamRanges, RenderOptions, Renderer,
+    };
+    let ideal = Array2::from_shape_fn((96, 80), |(r, c)| {
+        if (r as f32 - 48.0).hypot(c as f32 - 40.0) < 20.0 {
+            0.05
+        } else {
+            0.6
+        }
+    });
+    let jpeg = |pre_kernel: Vec<f32>| NoiseTexture::Jpeg {
+        table: ijg_luma_table(80).to_vec(),
+        grid_offset: [3, 1],
+        pre_kernel,
+    };
+    let noise = NoiseModel::PoissonGaussian { a: 3e-4, b: 1e-5 };
+    let params = DgmnParams {
+        na: 0.15,
+        kd: 11,
+        ks: 1.0,
+        gk: 21,
+        gs: 1.0,
+        kv: 1.0,
+        theta: 30.0,
+    };
+    let make = |texture: NoiseTexture| {
+        Renderer::new(
+            ideal.view(),
+            &ParamRanges::table3(),
+            RenderOptions {
+                noise: Some(noise),
+                texture,
+                ..RenderOptions::default()
+            },
+        )
+        .unwrap()
+    };
+    let (white, textured) = (jpeg(vec![]), jpeg(separable_pre_kernel(0.2, 0.4)));
+    let reference = |texture: NoiseTexture| {
+        let r = make(texture);
+        let mut s = r.scratch();
+        let mut out = Array2::zeros(r.dim());
+        r.render(&params, Model::M3, Some(9), &mut s, &mut out)
+            .unwrap();
+        out
+    };
+    let mut r = make(white.clone());
+    let mut s = r.scratch();
+    let mut blurred = Array2::zeros(r.dim());
+    r.blur_into(&params, Model::M3, &mut s, &mut blurred)
+        .unwrap();
+    let mut out = blurred.clone();
+    r.add_noise(noise, 9, &mut s, &mut out).unwrap();
+    assert_eq!(out, reference(white));
+    // The same scratch, its normals drawn for the white texture: swapped, they are redrawn.
+    r.set_texture(textured.clone(), &mut s).unwrap();
+    let mut out2 = blurred.clone();
+    r.add_noise(noise, 9, &mut s, &mut out2).unwrap();
+    assert_eq!(out2, reference(textured));
+    assert_ne!(out2, out);
+    let bad = NoiseTexture::Jpeg {
+        table: vec![16; 10],
+        grid_offset: [0, 0],
+        pre_kernel: vec![],
+    };
+    assert!(r.set_texture(bad, &mut s).is_err());
+    let mut wrong = Array2::zeros((10, 10));
+    assert!(r.add_noise(noise, 9, &mut s, &mut wrong).is_err());
+}

@@ -21,8 +21,9 @@
 /// closed in loop, 4 the profile across the outline closed in loop, 5 that profile by
 /// interquartile means, 6 the interior gated by the photograph's edge width, 7 by the
 /// record's blur (`core_loop::BLUR_TOLERANCE`), 8 the noise's texture closed in loop
-/// (`noise_loop`).
-pub const RECORD_REVISION: u32 = 8;
+/// (`noise_loop`), 9 the spot's flank closed in loop on the foot count the report now records
+/// (`spot_loop::SHAPE_SCALES`).
+pub const RECORD_REVISION: u32 = 9;
 
 pub mod core_loop;
 pub mod model;

@@ -16,10 +16,21 @@
 //! `ln((n_render + 1) / (n_photo + 1))²` over the two levels, averaged over
 //! [`SPOT_LOOP_SEEDS`] noise seeds. The grid contains `(1, 1)`, so the loop never keeps a
 //! spot whose counts are further from the photograph's than the fit's.
+//!
+//! **The flank.** Two counts fix a spot's size and level, not how its light falls off into
+//! the dark ring: on the InkJetDroplet frames the camera samples' spots reached 2–3 px further
+//! out than the photographs' at 12–20 grey levels (a Gaussian-like fitted profile, β ≈ 2–3,
+//! clipped far above the sensor's white), and their interiors held 0.41 of the drop's pixels
+//! at 8–12 grey levels against the photographs' 0.51. Where the report counts the spot's
+//! **foot** too (`BrightCounts::foot_px`: pixels above [`dgmn_droplet::spot::FOOT_FRACTION`]
+//! of the way from the dark level to the top, within ρ ≤ 0.8), its term joins the error and
+//! the profile's exponent β joins the search, scaled by [`SHAPE_SCALES`]: a coarse level ×
+//! size grid at each shape, then the full grid at the best shape. The fitted spot stays a
+//! candidate, so the loop still never leaves the counts further from the photograph's.
 
 use dgmn_degrade::{RenderOptions, Renderer};
 use dgmn_droplet::SpotModel;
-use dgmn_droplet::spot::{BRIGHT_CLIP_LEVEL, BrightCounts, Ellipse, count_bright};
+use dgmn_droplet::spot::{BRIGHT_CLIP_LEVEL, BrightCounts, Ellipse, count_bright, count_foot};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +41,11 @@ use crate::{CameraError, CameraModel, PhotoRecord};
 pub const LEVEL_SCALES: [f64; 10] = [0.9, 1.0, 1.1, 1.2, 1.35, 1.5, 1.7, 1.9, 2.2, 2.5];
 /// Size scales tried (on both semi-axis ratios).
 pub const SIZE_SCALES: [f64; 7] = [0.8, 0.87, 0.93, 1.0, 1.07, 1.14, 1.22];
+/// Scales of the profile's exponent β tried where the foot is counted (the first pass).
+pub const SHAPE_SCALES: [f64; 6] = [0.8, 1.0, 1.25, 1.6, 2.0, 2.5];
+/// The first pass's coarse grid: these of [`LEVEL_SCALES`] and [`SIZE_SCALES`].
+const COARSE_LEVELS: [usize; 5] = [0, 2, 4, 6, 8];
+const COARSE_SIZES: [usize; 4] = [0, 2, 4, 6];
 /// Noise seeds per grid point.
 pub const SPOT_LOOP_SEEDS: u64 = 2;
 /// Photographs with fewer pixels at the half level than this are left as fitted.
@@ -44,10 +60,19 @@ pub struct SpotCalibration {
     pub before: [f64; 2],
     /// The same with the kept spot.
     pub after: [f64; 2],
+    /// The render's foot count with the fitted spot, where the photograph's was counted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_before: Option<f64>,
+    /// The same with the kept spot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_after: Option<f64>,
     /// The level scale kept.
     pub level_scale: f64,
     /// The size scale kept.
     pub size_scale: f64,
+    /// The scale of the profile's exponent kept (1 where the foot was not counted).
+    #[serde(default = "one")]
+    pub shape_scale: f64,
     /// The loop's error with the fitted spot and with the kept one.
     pub error_before: f64,
     /// See `error_before`.
@@ -191,14 +216,16 @@ impl OwnRenders {
         Ok(out)
     }
 
-    /// The mean `[half_px, clip_px]` of renders with `spot` (see the module docs).
+    /// The mean `[half_px, clip_px, foot_px]` of renders with `spot` (see the module docs;
+    /// the foot 0 without a `foot` level).
     fn counts(
         &mut self,
         rec: &PhotoRecord,
         spot: SpotModel,
         levels: [f32; 2],
-    ) -> Result<[f64; 2], CameraError> {
-        let mut sum = [0.0f64; 2];
+        foot: Option<f32>,
+    ) -> Result<[f64; 3], CameraError> {
+        let mut sum = [0.0f64; 3];
         self.render_with(
             rec,
             |s| s.spot = Some(spot),
@@ -207,6 +234,9 @@ impl OwnRenders {
                 let (n, _) = count_bright(out, drop, levels);
                 sum[0] += n[0] as f64;
                 sum[1] += n[1] as f64;
+                if let Some(l) = foot {
+                    sum[2] += count_foot(out, drop, l) as f64;
+                }
             },
         )?;
         Ok(sum.map(|s| s / SPOT_LOOP_SEEDS as f64))
@@ -220,9 +250,19 @@ fn loop_err(rec: &PhotoRecord, e: impl std::fmt::Display) -> CameraError {
     }
 }
 
-fn loop_error(render: [f64; 2], photo: &BrightCounts) -> f64 {
+fn one() -> f64 {
+    1.0
+}
+
+/// The loop's error of a render's counts: the foot's term where the photograph's foot was
+/// counted.
+fn loop_error(render: [f64; 3], photo: &BrightCounts) -> f64 {
     let e = |r: f64, p: usize| ((r + 1.0) / (p as f64 + 1.0)).ln().powi(2);
-    e(render[0], photo.half_px) + e(render[1], photo.clip_px)
+    let foot = match (photo.foot_level, photo.foot_px) {
+        (Some(_), Some(n)) => e(render[2], n),
+        _ => 0.0,
+    };
+    e(render[0], photo.half_px) + e(render[1], photo.clip_px) + foot
 }
 
 /// Close the loop on `rec`'s spot against the photograph's `photo` counts (see the module
@@ -242,37 +282,65 @@ pub fn calibrate_spot(
         return Ok(None);
     }
     let levels = [photo.half_level, BRIGHT_CLIP_LEVEL];
+    let foot = photo.foot_level.filter(|_| photo.foot_px.is_some());
     let td = f64::from(rec.transmission);
-    let scaled = |sl: f64, sr: f64| SpotModel {
+    let scaled = |sl: f64, sr: f64, sb: f64| SpotModel {
         level: (td + (f64::from(fitted.level) - td) * sl) as f32,
         ratio_major: (fitted.ratio_major * sr).clamp(0.01, 0.99),
         ratio_minor: (fitted.ratio_minor * sr).clamp(0.01, 0.99),
+        shape: (fitted.shape * sb).clamp(0.5, 20.0),
         ..fitted
     };
     let mut renders = OwnRenders::new(rec)?;
-    let before = renders.counts(rec, fitted, levels)?;
-    let mut best = (loop_error(before, photo), 1.0, 1.0, before);
-    for &sl in &LEVEL_SCALES {
-        for &sr in &SIZE_SCALES {
-            if sl == 1.0 && sr == 1.0 {
-                continue;
-            }
-            let counts = renders.counts(rec, scaled(sl, sr), levels)?;
-            let e = loop_error(counts, photo);
-            if e < best.0 {
-                best = (e, sl, sr, counts);
+    let before = renders.counts(rec, fitted, levels, foot)?;
+    let error_before = loop_error(before, photo);
+    let mut best = (error_before, 1.0, 1.0, 1.0, before);
+    let try_point = |renders: &mut OwnRenders,
+                     best: &mut (f64, f64, f64, f64, [f64; 3]),
+                     sl: f64,
+                     sr: f64,
+                     sb: f64|
+     -> Result<(), CameraError> {
+        if sl == 1.0 && sr == 1.0 && sb == 1.0 {
+            return Ok(());
+        }
+        let counts = renders.counts(rec, scaled(sl, sr, sb), levels, foot)?;
+        let e = loop_error(counts, photo);
+        if e < best.0 {
+            *best = (e, sl, sr, sb, counts);
+        }
+        Ok(())
+    };
+    // With the foot counted, the exponent first, on a coarse grid of level and size.
+    let shape = if foot.is_some() {
+        for &sb in &SHAPE_SCALES {
+            for &i in &COARSE_LEVELS {
+                for &j in &COARSE_SIZES {
+                    try_point(&mut renders, &mut best, LEVEL_SCALES[i], SIZE_SCALES[j], sb)?;
+                }
             }
         }
+        best.3
+    } else {
+        1.0
+    };
+    for &sl in &LEVEL_SCALES {
+        for &sr in &SIZE_SCALES {
+            try_point(&mut renders, &mut best, sl, sr, shape)?;
+        }
     }
-    let (error_after, level_scale, size_scale, after) = best;
-    rec.spot = Some(scaled(level_scale, size_scale));
+    let (error_after, level_scale, size_scale, shape_scale, after) = best;
+    rec.spot = Some(scaled(level_scale, size_scale, shape_scale));
     Ok(Some(SpotCalibration {
         photo: *photo,
-        before,
-        after,
+        before: [before[0], before[1]],
+        after: [after[0], after[1]],
+        foot_before: foot.map(|_| before[2]),
+        foot_after: foot.map(|_| after[2]),
         level_scale,
         size_scale,
-        error_before: loop_error(before, photo),
+        shape_scale,
+        error_before,
         error_after,
     }))
 }

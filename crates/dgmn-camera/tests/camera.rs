@@ -335,6 +335,65 @@ fn the_spot_loop_finds_the_spot_a_photo_shows() {
     assert_eq!(none, truth);
 }
 
+#[test]
+fn the_spot_loop_finds_the_flank_a_photo_shows() {
+    // The truth: a flat-topped spot (β = 6) whose light falls off steeply into the dark ring;
+    // the fitted spot is a Gaussian-like one (β = 2.5) of the same level and size, whose light
+    // reaches further out. The foot count tells them apart, and the loop sharpens the flank.
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    with_inkjet_blur(&mut truth);
+    truth.spot = Some(SpotModel {
+        level: 2.2,
+        shape: 6.0,
+        ..SPOT
+    });
+    let (photo, drop) = own_render(&truth, 77);
+    let dark = truth.transmission * truth.backlight.level;
+    let counts = dgmn_droplet::spot::bright_counts(&photo, &drop, dark).unwrap();
+    let foot = counts.foot_px.expect("the foot counted");
+    assert!(foot > counts.half_px, "{counts:?}");
+    let mut rec = truth.clone();
+    rec.spot = Some(SpotModel {
+        level: 2.2,
+        shape: 2.5,
+        ..SPOT
+    });
+    let cal = dgmn_camera::calibrate_spot(&mut rec, &counts)
+        .unwrap()
+        .expect("a spot to calibrate");
+    let (before, after) = (cal.foot_before.unwrap(), cal.foot_after.unwrap());
+    assert!(
+        before / foot as f64 > 1.15,
+        "the Gaussian's foot is not wider: {cal:?}"
+    );
+    assert!(
+        (after / foot as f64 - 1.0).abs() < 0.1,
+        "foot {after} against {foot}: {cal:?}"
+    );
+    for (k, photo_n) in [counts.half_px, counts.clip_px].into_iter().enumerate() {
+        let r = cal.after[k] / photo_n as f64;
+        assert!((0.85..1.15).contains(&r), "count {k}: {r} ({cal:?})");
+    }
+    assert!(cal.shape_scale > 1.2, "{cal:?}");
+    // Without the foot in the report (an older fit) the exponent stays as fitted.
+    let old = dgmn_droplet::spot::BrightCounts {
+        foot_level: None,
+        foot_px: None,
+        ..counts
+    };
+    let mut rec2 = truth.clone();
+    rec2.spot = Some(SpotModel {
+        level: 2.2,
+        shape: 2.5,
+        ..SPOT
+    });
+    let cal2 = dgmn_camera::calibrate_spot(&mut rec2, &old)
+        .unwrap()
+        .unwrap();
+    assert_eq!((cal2.shape_scale, cal2.foot_after), (1.0, None));
+    assert_eq!(rec2.spot.unwrap().shape, 2.5);
+}
+
 /// Give `rec` the blur of an InkJetDroplet frame's fit (the paper's Table-3 centre is far
 /// wider).
 fn with_inkjet_blur(rec: &mut PhotoRecord) {

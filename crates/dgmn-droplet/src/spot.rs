@@ -279,6 +279,51 @@ pub struct BrightCounts {
     pub clip_px: usize,
     /// Pixels inside the drop's ellipse.
     pub drop_px: usize,
+    /// The foot's level, pixel value: [`FOOT_FRACTION`] of the way from the drop's dark level
+    /// to the spot's top (absent in older reports).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_level: Option<f32>,
+    /// Pixels at or above `foot_level` within [`FOOT_RHO`] of the drop's centre
+    /// ([`count_foot`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub foot_px: Option<usize>,
+}
+
+/// The spot's foot level, as the fraction of the way from the drop's dark level to the spot's
+/// top (its 99th percentile or the clip, whichever is lower): where the spot's flank leaves
+/// the dark interior. The half-height and clip counts fix the spot's size and level but not
+/// its flank: a Gaussian profile clipped far above the clip and a flat-topped one can share
+/// both and differ in how far their light reaches into the dark ring (on the InkJetDroplet
+/// frames the fitted profiles' light reached 2–3 px further out than the photographs' at
+/// 12–20 grey levels). Counted on photographs and renders alike, the camera's noise adds to
+/// both counts.
+pub const FOOT_FRACTION: f32 = 0.05;
+
+/// The foot is counted within this normalised elliptical radius of the drop: clear of the
+/// outline's blur and of the light of its inner rim.
+pub const FOOT_RHO: f64 = 0.8;
+
+/// The pixels of `img` at or above `level` within [`FOOT_RHO`] of `drop`'s centre.
+pub fn count_foot(img: &Array2<f32>, drop: &Ellipse, level: f32) -> usize {
+    let (h, w) = img.dim();
+    let reach = drop.a.max(drop.b) * FOOT_RHO + 1.0;
+    let (c0, c1) = (
+        (drop.cx - reach).floor().max(0.0) as usize,
+        ((drop.cx + reach).ceil().max(0.0) as usize).min(w),
+    );
+    let (r0, r1) = (
+        (drop.cy - reach).floor().max(0.0) as usize,
+        ((drop.cy + reach).ceil().max(0.0) as usize).min(h),
+    );
+    let mut n = 0;
+    for r in r0..r1 {
+        for c in c0..c1 {
+            if img[[r, c]] >= level && drop.rho(c as f64, r as f64) <= FOOT_RHO {
+                n += 1;
+            }
+        }
+    }
+    n
 }
 
 /// The pixels of `img` inside `drop` at or above each of `levels`, and the pixels inside.
@@ -308,13 +353,17 @@ pub fn bright_counts(img: &Array2<f32>, drop: &Ellipse, dark: f32) -> Option<Bri
     }
     vals.sort_by(f32::total_cmp);
     let p99 = vals[((vals.len() - 1) as f64 * 0.99).round() as usize];
-    let half_level = dark + 0.5 * (p99.min(BRIGHT_CLIP_LEVEL) - dark);
+    let top = p99.min(BRIGHT_CLIP_LEVEL);
+    let half_level = dark + 0.5 * (top - dark);
     let ([half_px, clip_px], drop_px) = count_bright(img, drop, [half_level, BRIGHT_CLIP_LEVEL]);
+    let foot_level = dark + FOOT_FRACTION * (top - dark);
     Some(BrightCounts {
         half_level,
         half_px,
         clip_px,
         drop_px,
+        foot_level: Some(foot_level),
+        foot_px: Some(count_foot(img, drop, foot_level)),
     })
 }
 
@@ -681,5 +730,40 @@ mod tests {
             "{:?}",
             b[1].0
         );
+    }
+
+    #[test]
+    fn the_foot_counts_the_spot_and_not_the_rim() {
+        // A drop of radius 40 at 0.05 with a bright disc of radius 10 at its centre and a
+        // bright ring at ρ 0.9–0.95 (an inner rim's light): the foot counts the disc only.
+        let drop = Ellipse {
+            cx: 60.0,
+            cy: 50.0,
+            a: 40.0,
+            b: 40.0,
+            angle_deg: 0.0,
+        };
+        let img = Array2::from_shape_fn((100, 120), |(r, c)| {
+            let rho = drop.rho(c as f64, r as f64);
+            if rho <= 0.25 {
+                0.9
+            } else if (0.9..=0.95).contains(&rho) {
+                0.5
+            } else if rho <= 1.0 {
+                0.05
+            } else {
+                0.6
+            }
+        });
+        let disc = img
+            .indexed_iter()
+            .filter(|((r, c), _)| drop.rho(*c as f64, *r as f64) <= 0.25)
+            .count();
+        let counts = bright_counts(&img, &drop, 0.05).unwrap();
+        assert_eq!(counts.foot_px, Some(disc));
+        let want = 0.05 + FOOT_FRACTION * (0.9 - 0.05);
+        assert!((counts.foot_level.unwrap() - want).abs() < 1e-6);
+        // The half-height count sees the ring as well.
+        assert!(counts.half_px > disc);
     }
 }

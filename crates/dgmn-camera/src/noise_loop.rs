@@ -38,7 +38,6 @@
 
 use dgmn_degrade::texture::separable_pre_kernel;
 use dgmn_degrade::{NoiseModel, NoiseTexture};
-use dgmn_droplet::spot::Ellipse;
 use dgmn_measure::{BackgroundNoise, background_noise};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
@@ -187,7 +186,7 @@ fn pre_kernel_of(taps: [f64; 2]) -> Vec<f32> {
 /// The record's scenes blurred once, and its noise and coding tried on them.
 struct NoiseRenders {
     renders: OwnRenders,
-    blurred: Vec<(Array2<f32>, Ellipse, u64)>,
+    blurred: Vec<(Array2<f32>, u64)>,
     /// The fitted texture, its kernel's taps and the fitted noise.
     texture: NoiseTexture,
     taps: [f64; 2],
@@ -211,7 +210,7 @@ impl NoiseRenders {
         }
         let noise = scaled(self.base, x[2].exp());
         let mut sum = [0.0f64; 3];
-        for (img, _, seed) in &self.blurred {
+        for (img, seed) in &self.blurred {
             let out = self.renders.add_noise(rec, img, noise, &texture, *seed)?;
             match background_noise(&out) {
                 Ok(Some(n)) if n.sigma > 0.0 => {

@@ -168,15 +168,15 @@ impl OwnRenders {
         Ok(())
     }
 
-    /// Each scene blurred by the record's PSF, before its noise (not clipped), with the main
-    /// drop's ellipse and the scene's noise seed: for loops that try several noises on the
-    /// same scenes ([`crate::noise_loop`]) with [`OwnRenders::add_noise`].
+    /// Each scene blurred by the record's PSF, before its noise (not clipped), with the
+    /// scene's noise seed: for loops that try several noises on the same scenes
+    /// ([`crate::noise_loop`]) with [`OwnRenders::add_noise`].
     pub(crate) fn blurred(
         &mut self,
         rec: &PhotoRecord,
-    ) -> Result<Vec<(Array2<f32>, Ellipse, u64)>, CameraError> {
+    ) -> Result<Vec<(Array2<f32>, u64)>, CameraError> {
         let mut out = Vec::with_capacity(self.scenes.len());
-        for (scene, drop, seed) in &self.scenes {
+        for (scene, _, seed) in &self.scenes {
             scene
                 .render_radiance_into(&mut self.light)
                 .map_err(|e| loop_err(rec, e))?;
@@ -188,7 +188,7 @@ impl OwnRenders {
                         .blur_into(&rec.params, rec.model, &mut self.scratch, &mut img)
                 })
                 .map_err(|e| loop_err(rec, e))?;
-            out.push((img, *drop, *seed));
+            out.push((img, *seed));
         }
         Ok(out)
     }
@@ -324,8 +324,12 @@ pub fn calibrate_spot(
     } else {
         1.0
     };
-    for &sl in &LEVEL_SCALES {
-        for &sr in &SIZE_SCALES {
+    for (i, &sl) in LEVEL_SCALES.iter().enumerate() {
+        for (j, &sr) in SIZE_SCALES.iter().enumerate() {
+            // The coarse pass rendered these already at every exponent.
+            if foot.is_some() && COARSE_LEVELS.contains(&i) && COARSE_SIZES.contains(&j) {
+                continue;
+            }
             try_point(&mut renders, &mut best, sl, sr, shape)?;
         }
     }

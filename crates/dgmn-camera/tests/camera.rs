@@ -352,12 +352,14 @@ fn the_spot_loop_finds_the_flank_a_photo_shows() {
     let counts = dgmn_droplet::spot::bright_counts(&photo, &drop, dark).unwrap();
     let foot = counts.foot_px.expect("the foot counted");
     assert!(foot > counts.half_px, "{counts:?}");
-    let mut rec = truth.clone();
-    rec.spot = Some(SpotModel {
+    // The fitted spot: Gaussian-like, of the truth's level and size.
+    let gaussian = SpotModel {
         level: 2.2,
         shape: 2.5,
         ..SPOT
-    });
+    };
+    let mut rec = truth.clone();
+    rec.spot = Some(gaussian);
     let cal = dgmn_camera::calibrate_spot(&mut rec, &counts)
         .unwrap()
         .expect("a spot to calibrate");
@@ -382,11 +384,7 @@ fn the_spot_loop_finds_the_flank_a_photo_shows() {
         ..counts
     };
     let mut rec2 = truth.clone();
-    rec2.spot = Some(SpotModel {
-        level: 2.2,
-        shape: 2.5,
-        ..SPOT
-    });
+    rec2.spot = Some(gaussian);
     let cal2 = dgmn_camera::calibrate_spot(&mut rec2, &old)
         .unwrap()
         .unwrap();

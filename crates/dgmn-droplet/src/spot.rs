@@ -127,6 +127,16 @@ impl Ellipse {
         let (u, v) = self.local(x, y);
         ((u / self.a.max(1e-9)).powi(2) + (v / self.b.max(1e-9)).powi(2)).sqrt()
     }
+
+    /// The rows `r0..r1` and columns `c0..c1` of an `h × w` image that can hold pixels within
+    /// the normalised radius `rho` (a square about the centre, a pixel wider, clipped to the
+    /// image).
+    pub fn bbox(&self, rho: f64, (h, w): (usize, usize)) -> [usize; 4] {
+        let reach = self.a.max(self.b) * rho + 1.0;
+        let lo = |v: f64| (v - reach).floor().max(0.0) as usize;
+        let hi = |v: f64, n: usize| ((v + reach).ceil().max(0.0) as usize).min(n);
+        [lo(self.cy), hi(self.cy, h), lo(self.cx), hi(self.cx, w)]
+    }
 }
 
 /// The bright spot of a camera's drops (see the module docs).
@@ -305,16 +315,7 @@ pub const FOOT_RHO: f64 = 0.8;
 
 /// The pixels of `img` at or above `level` within [`FOOT_RHO`] of `drop`'s centre.
 pub fn count_foot(img: &Array2<f32>, drop: &Ellipse, level: f32) -> usize {
-    let (h, w) = img.dim();
-    let reach = drop.a.max(drop.b) * FOOT_RHO + 1.0;
-    let (c0, c1) = (
-        (drop.cx - reach).floor().max(0.0) as usize,
-        ((drop.cx + reach).ceil().max(0.0) as usize).min(w),
-    );
-    let (r0, r1) = (
-        (drop.cy - reach).floor().max(0.0) as usize,
-        ((drop.cy + reach).ceil().max(0.0) as usize).min(h),
-    );
+    let [r0, r1, c0, c1] = drop.bbox(FOOT_RHO, img.dim());
     let mut n = 0;
     for r in r0..r1 {
         for c in c0..c1 {
@@ -397,17 +398,8 @@ pub struct CoreLevel {
 /// than [`CORE_MIN_PX`] pixels in the annulus.
 pub fn core_level(img: &Array2<f32>, drop: &Ellipse) -> Option<CoreLevel> {
     let [r0, r1] = CORE_RHO;
-    let (h, w) = img.dim();
     // Only the drop's bounding box can hold annulus pixels.
-    let reach = drop.a.max(drop.b) * r1 + 1.0;
-    let (c0, c1) = (
-        (drop.cx - reach).floor().max(0.0) as usize,
-        ((drop.cx + reach).ceil().max(0.0) as usize).min(w),
-    );
-    let (y0, y1) = (
-        (drop.cy - reach).floor().max(0.0) as usize,
-        ((drop.cy + reach).ceil().max(0.0) as usize).min(h),
-    );
+    let [y0, y1, c0, c1] = drop.bbox(r1, img.dim());
     let mut vals = Vec::new();
     for r in y0..y1 {
         for c in c0..c1 {

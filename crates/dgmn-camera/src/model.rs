@@ -11,7 +11,9 @@
 //!
 //! 1. **The camera state** is record `k` (chosen by the caller, the dataset planner, which also
 //!    jitters `k`'s fitted blur): its backlight (scaled by `exp(h_level · z)`), drop
-//!    transmission, spot model, rim profile, noise and texture.
+//!    transmission, spot model (its size scaled by `exp(h_spot_size · z)`, its exponent β by
+//!    `exp(h_spot_shape · z)` and its height `level − τ_d` by `exp(h_spot_level · z)`), rim
+//!    profile, noise and texture.
 //! 2. **The geometry** is record `g` (uniform, independent of `k`): its main drop, scaled by
 //!    `exp(h_size · z)` with its axis ratio moved by `exp(h_aspect · z)` at the same area, and
 //!    its other bodies (satellites, ligaments) at their places relative to the main drop,
@@ -25,7 +27,7 @@
 
 use dgmn_degrade::{Model, NoiseTexture, ParamRanges};
 use dgmn_droplet::spot::Ellipse;
-use dgmn_droplet::{Body, SharpScene};
+use dgmn_droplet::{Body, SharpScene, SpotModel};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
@@ -126,6 +128,28 @@ pub struct Bandwidths {
     pub turn_deg: f64,
     /// Of the log backlight level.
     pub log_level: f64,
+    /// Of the log spot size (both semi-axis ratios; 0 in camera models before it).
+    #[serde(default)]
+    pub log_spot_size: f64,
+    /// Of the log spot profile exponent β (0 in camera models before it).
+    #[serde(default)]
+    pub log_spot_shape: f64,
+    /// Of the log spot height `level − τ_d` (0 in camera models before it).
+    #[serde(default)]
+    pub log_spot_level: f64,
+}
+
+impl Bandwidths {
+    /// No smoothing: every drawn scene is one of the records' own (the loops' renders).
+    pub const NONE: Bandwidths = Bandwidths {
+        log_size: 0.0,
+        log_aspect: 0.0,
+        turn_deg: 0.0,
+        log_level: 0.0,
+        log_spot_size: 0.0,
+        log_spot_shape: 0.0,
+        log_spot_level: 0.0,
+    };
 }
 
 /// A camera model (see the module docs).
@@ -239,11 +263,27 @@ impl CameraModel {
         let log_asp = col(&|r| Some(r.aspect().ln()));
         let flights = col(&|r| r.flight_deg);
         let log_lvl = col(&|r| Some(f64::from(r.backlight.level).ln()));
+        let spots: Vec<(f64, SpotModel)> = records
+            .iter()
+            .filter_map(|r| r.spot.map(|s| (f64::from(r.transmission), s)))
+            .collect();
+        let log_spot_size: Vec<f64> = spots
+            .iter()
+            .map(|(_, s)| (0.5 * (s.ratio_major + s.ratio_minor)).ln())
+            .collect();
+        let log_spot_shape: Vec<f64> = spots.iter().map(|(_, s)| s.shape.ln()).collect();
+        let log_spot_level: Vec<f64> = spots
+            .iter()
+            .map(|(td, s)| (f64::from(s.level) - td).max(1e-3).ln())
+            .collect();
         let bandwidths = Bandwidths {
             log_size: silverman(&log_d, 0.03, 0.3),
             log_aspect: silverman(&log_asp, 0.02, 0.2),
             turn_deg: silverman(&flights, 2.0, 20.0),
             log_level: silverman(&log_lvl, 0.01, 0.2),
+            log_spot_size: silverman(&log_spot_size, 0.03, 0.3),
+            log_spot_shape: silverman(&log_spot_shape, 0.03, 0.4),
+            log_spot_level: silverman(&log_spot_level, 0.02, 0.3),
         };
         let sigma_at = |r: &PhotoRecord| {
             let i = f64::from(r.backlight.level);
@@ -380,6 +420,20 @@ impl CameraModel {
             normal(&mut rng),
         );
         let (ux, uy) = (rng.random::<f64>(), rng.random::<f64>());
+        // Drawn after the others, so that models without spot bandwidths draw what they did.
+        let (z_ssize, z_sshape, z_slevel) = (normal(&mut rng), normal(&mut rng), normal(&mut rng));
+        let spot = rec.spot.map(|s| {
+            let td = f64::from(rec.transmission);
+            let k = (bw.log_spot_size * z_ssize).exp();
+            SpotModel {
+                ratio_major: (s.ratio_major * k).clamp(0.01, 0.99),
+                ratio_minor: (s.ratio_minor * k).clamp(0.01, 0.99),
+                shape: (s.shape * (bw.log_spot_shape * z_sshape).exp()).clamp(0.5, 20.0),
+                level: (td + (f64::from(s.level) - td) * (bw.log_spot_level * z_slevel).exp())
+                    .clamp(0.0, 20.0) as f32,
+                ..s
+            }
+        });
         let k = (bw.log_size * z_size).exp();
         let asp = (bw.log_aspect * z_asp).exp();
         let turn = bw.turn_deg * z_turn;
@@ -444,7 +498,7 @@ impl CameraModel {
             backlight,
             transmission: rec.transmission,
             bodies,
-            spot: rec.spot,
+            spot,
             rim: rec.rim.clone(),
             inner_rim: rec.inner_rim.clone(),
         };

@@ -93,12 +93,7 @@ impl OwnRenders {
     pub(crate) fn new(rec: &PhotoRecord) -> Result<Self, CameraError> {
         let side = rec.roi[2].max(rec.roi[3]).max(64);
         let mut model = CameraModel::from_records(vec![rec.clone()])?;
-        model.bandwidths = Bandwidths {
-            log_size: 0.0,
-            log_aspect: 0.0,
-            turn_deg: 0.0,
-            log_level: 0.0,
-        };
+        model.bandwidths = Bandwidths::NONE;
         let scenes = (0..SPOT_LOOP_SEEDS)
             .map(|k| {
                 let seed = 0x5907_1009 + k;

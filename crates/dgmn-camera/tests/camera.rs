@@ -257,16 +257,107 @@ fn drawn_scenes_follow_the_camera() {
     assert!(img.iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
 }
 
+/// The spot is smoothed as the other quantities are: the log of its size, exponent and height
+/// spread by their bandwidths about the state's own spot (medians at the record's), the
+/// records' own spot without them, independent of each other, and the draws before them
+/// (geometry, window, level) are the same with and without and as before the spot bandwidths
+/// (so camera models written before them draw what they did).
+#[test]
+fn drawn_spots_spread_about_the_states_spot() {
+    let mut recs: Vec<PhotoRecord> = (0..4)
+        .map(|k| record(55.0, 45.0, 0.58, false, 1.5, &format!("s{k}")))
+        .collect();
+    for (k, r) in recs.iter_mut().enumerate() {
+        let f = 1.0 + 0.15 * k as f64;
+        r.spot = Some(SpotModel {
+            ratio_major: 0.2 * f,
+            ratio_minor: 0.18 * f,
+            shape: 2.0 * f,
+            level: 1.5 + 0.2 * k as f32,
+            ..SPOT
+        });
+    }
+    let m = CameraModel::from_records(recs).unwrap();
+    let bw = m.bandwidths;
+    for h in [bw.log_spot_size, bw.log_spot_shape, bw.log_spot_level] {
+        assert!(h > 0.05 && h < 0.4, "{bw:?}");
+    }
+    let mut still = m.clone();
+    still.bandwidths.log_spot_size = 0.0;
+    still.bandwidths.log_spot_shape = 0.0;
+    still.bandwidths.log_spot_level = 0.0;
+    let state = 1;
+    let own = m.records[state].spot.unwrap();
+    let td = f64::from(m.records[state].transmission);
+    let (mut size, mut shape, mut height) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..600u64 {
+        let (a, ia) = m.scene(state, 5000 + i, 230).unwrap();
+        let (b, ib) = still.scene(state, 5000 + i, 230).unwrap();
+        assert_eq!(ia, ib, "the draws before the spot's");
+        assert_eq!(a.bodies, b.bodies);
+        assert_eq!(b.spot, Some(own));
+        let s = a.spot.unwrap();
+        assert_eq!((s.offset_x, s.offset_y), (own.offset_x, own.offset_y));
+        size.push((s.ratio_major / own.ratio_major).ln());
+        shape.push((s.shape / own.shape).ln());
+        height.push(((f64::from(s.level) - td) / (f64::from(own.level) - td)).ln());
+    }
+    // The three are drawn independently.
+    let corr = |x: &[f64], y: &[f64]| {
+        let n = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let c: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let vx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+        let vy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+        c / (vx * vy).sqrt()
+    };
+    for (x, y) in [(&size, &shape), (&size, &height), (&shape, &height)] {
+        let r = corr(x, y);
+        assert!(r.abs() < 0.15, "correlated spot draws: r = {r}");
+    }
+    // The draws before the spot's are those of the version before the spot bandwidths
+    // (commit 8a8e4ea, printed from `model()`'s scenes of state 1).
+    let golden = [
+        (11, 96.9971101144239, 136.6299945917603, 95.86687628005505),
+        (
+            12,
+            134.23985853399478,
+            124.68848664719668,
+            99.24431483065393,
+        ),
+        (13, 86.02086748432724, 91.53926894326267, 98.91461185625683),
+    ];
+    let old = model();
+    for (seed, cx, cy, d) in golden {
+        let (_, i) = old.scene(1, seed, 230).unwrap();
+        assert!(
+            (i.cx - cx).abs() < 1e-6 && (i.cy - cy).abs() < 1e-6 && (i.diameter - d).abs() < 1e-6,
+            "seed {seed}: {i:?}"
+        );
+    }
+    for (name, v, h) in [
+        ("size", &mut size, bw.log_spot_size),
+        ("shape", &mut shape, bw.log_spot_shape),
+        ("height", &mut height, bw.log_spot_level),
+    ] {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        assert!(
+            mean.abs() < 0.15 * h,
+            "{name}: mean log scale {mean} (bandwidth {h})"
+        );
+        assert!(
+            (sd / h - 1.0).abs() < 0.1,
+            "{name}: sd {sd} against bandwidth {h}"
+        );
+    }
+}
+
 /// A render of `rec`'s own scene as the camera samples are rendered (its light degraded by its
 /// blur, noise and texture, then clipped), with noise seed `seed`, and its main drop.
 fn own_render(rec: &PhotoRecord, seed: u64) -> (ndarray::Array2<f32>, Ellipse) {
     let mut m = CameraModel::from_records(vec![rec.clone()]).unwrap();
-    m.bandwidths = dgmn_camera::Bandwidths {
-        log_size: 0.0,
-        log_aspect: 0.0,
-        turn_deg: 0.0,
-        log_level: 0.0,
-    };
+    m.bandwidths = dgmn_camera::Bandwidths::NONE;
     let (scene, info) = m.scene(0, seed, 256).unwrap();
     let mut light = ndarray::Array2::zeros((256, 256));
     scene.render_radiance_into(&mut light).unwrap();
@@ -473,12 +564,7 @@ fn the_rim_loop_finds_the_profile_a_photo_shows_across_the_outline() {
     let (photo, _) = own_render(&truth, 77);
     let field = {
         let mut m = CameraModel::from_records(vec![truth.clone()]).unwrap();
-        m.bandwidths = dgmn_camera::Bandwidths {
-            log_size: 0.0,
-            log_aspect: 0.0,
-            turn_deg: 0.0,
-            log_level: 0.0,
-        };
+        m.bandwidths = dgmn_camera::Bandwidths::NONE;
         let (mut s, _) = m.scene(0, 77, 256).unwrap();
         s.bodies.clear();
         s.rim.clear();

@@ -146,7 +146,9 @@ pub struct RenderScratch {
     row_f: Vec<Vec<f32>>,
     dv: Array2<f64>,
     normals: Array2<f32>,
-    normals_seed: Option<u64>,
+    /// The seed and texture `normals` were drawn for: a scratch may pass between renderers
+    /// of one plan with other textures.
+    normals_for: Option<(u64, NoiseTexture)>,
     /// The white normals of a kernel texture, grown by the kernel's radius.
     normals_pad: Array2<f32>,
     fft_dim: (usize, usize),
@@ -330,7 +332,7 @@ impl Renderer {
             row_f: vec![vec![0.0; nr]; m],
             dv: Array2::zeros((self.max_kd + self.max_mv - 1, self.max_kd + self.max_mv - 1)),
             normals: Array2::zeros((self.h, self.w)),
-            normals_seed: None,
+            normals_for: None,
             normals_pad: Array2::zeros((0, 0)),
             fft_dim: self.conv.fft_dim(),
             image_dim: (self.h, self.w),
@@ -431,7 +433,7 @@ impl Renderer {
 
     /// Replace the noise texture, reusing the plans: for callers that try several textures
     /// on the same blurred images (`dgmn-camera`'s noise loop). The normals `scratch` keeps
-    /// for its last seed are dropped, since they were drawn for the old texture.
+    /// are keyed by seed and texture, so they are drawn again for the new texture.
     ///
     /// # Errors
     /// An invalid texture; scratch of another renderer.
@@ -443,7 +445,6 @@ impl Renderer {
         texture.validate()?;
         self.check_scratch(scratch)?;
         self.options.texture = texture;
-        scratch.normals_seed = None;
         Ok(())
     }
 
@@ -471,9 +472,10 @@ impl Renderer {
         match noise {
             NoiseModel::None => NoiseModel::None.apply(out.view_mut(), 0),
             n => {
-                // The normals of the last seed are kept: fits with common
+                // The normals of the last seed and texture are kept: fits with common
                 // random numbers draw them once.
-                if scratch.normals_seed != Some(seed) {
+                let texture = &self.options.texture;
+                if !matches!(&scratch.normals_for, Some((s, t)) if *s == seed && t == texture) {
                     match &self.options.texture {
                         NoiseTexture::Kernel { size, taps } => fill_textured_normals(
                             scratch.normals.view_mut(),
@@ -494,7 +496,7 @@ impl Renderer {
                         }
                         _ => fill_standard_normals(scratch.normals.view_mut(), seed),
                     }
-                    scratch.normals_seed = Some(seed);
+                    scratch.normals_for = Some((seed, texture.clone()));
                 }
                 n.apply_with_normals(out.view_mut(), scratch.normals.view())?;
                 apply_coding(out.view_mut(), &self.options.texture)

@@ -201,13 +201,22 @@ fn noise_on_a_blurred_image_is_the_render_and_textures_can_be_swapped() {
         .unwrap();
     let mut out = blurred.clone();
     r.add_noise(noise, 9, &mut s, &mut out).unwrap();
-    assert_eq!(out, reference(white));
+    assert_eq!(out, reference(white.clone()));
     // The same scratch, its normals drawn for the white texture: swapped, they are redrawn.
     r.set_texture(textured.clone(), &mut s).unwrap();
     let mut out2 = blurred.clone();
     r.add_noise(noise, 9, &mut s, &mut out2).unwrap();
     assert_eq!(out2, reference(textured));
     assert_ne!(out2, out);
+    // One scratch passed between two renderers of one plan with other textures: each
+    // renders its own noise, not the normals the other drew for the same seed.
+    let other = make(white.clone());
+    let mut out3 = blurred.clone();
+    other.add_noise(noise, 9, &mut s, &mut out3).unwrap();
+    assert_eq!(out3, out);
+    let mut out4 = blurred.clone();
+    r.add_noise(noise, 9, &mut s, &mut out4).unwrap();
+    assert_eq!(out4, out2);
     let bad = NoiseTexture::Jpeg {
         table: vec![16; 10],
         grid_offset: [0, 0],

@@ -514,6 +514,11 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         files.push(("realism.png".into(), rgb_png(&rgb, "realism.png")?));
     }
     // report.json
+    let noise = match prep.scene {
+        Some(_) => dgmn_measure::background_noise(&prep.real)
+            .map_err(|e| FitError::Metric(format!("the photograph's background noise: {e}")))?,
+        None => None,
+    };
     let scene = prep.scene.as_ref().map(|s| SceneReport {
         used_as_ideal: prep.ideal_derived,
         options: prep.settings.ideal.clone(),
@@ -524,7 +529,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
         backlight_unevenness: s.backlight.unevenness(),
         core: s.core,
         edge: s.edge.clone(),
-        noise: dgmn_measure::background_noise(&prep.real).ok().flatten(),
+        noise,
         spot: s.spot.clone(),
         rim: s.rim.clone(),
         components: s.components.clone(),

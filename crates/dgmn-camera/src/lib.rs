@@ -22,10 +22,12 @@
 /// interquartile means, 6 the interior gated by the photograph's edge width, 7 by the
 /// record's blur (`core_loop::BLUR_TOLERANCE`), 8 the noise's texture closed in loop
 /// (`noise_loop`), 9 the spot's flank closed in loop on the foot count the report now records
-/// (`spot_loop::SHAPE_SCALES`).
-pub const RECORD_REVISION: u32 = 9;
+/// (`spot_loop::SHAPE_SCALES`), 10 the noise in the drop's dark interior closed in loop
+/// (`dark_loop`).
+pub const RECORD_REVISION: u32 = 10;
 
 pub mod core_loop;
+pub mod dark_loop;
 pub mod model;
 pub mod noise_loop;
 pub mod record;
@@ -33,6 +35,7 @@ pub mod rim_loop;
 pub mod spot_loop;
 
 pub use core_loop::{TransmissionCalibration, calibrate_transmission};
+pub use dark_loop::{DarkNoiseCalibration, calibrate_dark_noise};
 pub use model::{Bandwidths, CAMERA_FORMAT, CameraModel, CameraSummary, SceneInfo, Spread};
 pub use noise_loop::{NoiseTarget, TextureCalibration, calibrate_texture};
 pub use record::PhotoRecord;

@@ -85,7 +85,7 @@ impl NoiseTarget {
         ]
     }
 
-    fn error(&self, photo: &NoiseTarget) -> f64 {
+    pub(crate) fn error(&self, photo: &NoiseTarget) -> f64 {
         self.residual(photo).iter().map(|r| r * r).sum::<f64>() / NOISE_LOOP_SCALE.powi(2)
     }
 }

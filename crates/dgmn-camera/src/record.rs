@@ -87,6 +87,11 @@ pub struct PhotoRecord {
     /// not JPEG coding, a fit report of an older version).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub texture_calibration: Option<crate::noise_loop::TextureCalibration>,
+    /// How the noise in the drop's dark interior was closed in loop
+    /// ([`crate::dark_loop::calibrate_dark_noise`]); absent when it was not (noise that is not
+    /// Poisson–Gaussian, a photograph without an interior bin, a record of an older version).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dark_noise_calibration: Option<crate::dark_loop::DarkNoiseCalibration>,
 }
 
 impl PhotoRecord {
@@ -285,6 +290,7 @@ impl PhotoRecord {
             transmission_calibration: None,
             rim_calibration: None,
             texture_calibration: None,
+            dark_noise_calibration: None,
             inner_rim: Vec::new(),
         };
         record.validate()?;
@@ -292,10 +298,10 @@ impl PhotoRecord {
         // The noise's texture first: the scene's loops measure renders with the camera's noise.
         let noise: Option<dgmn_measure::BackgroundNoise> =
             serde_json::from_value(report["scene"]["noise"].clone()).ok();
-        if let Some(n) = noise {
+        if let Some(n) = &noise {
             record.texture_calibration = crate::noise_loop::calibrate_texture(
                 &mut record,
-                &crate::noise_loop::NoiseTarget::of(&n),
+                &crate::noise_loop::NoiseTarget::of(n),
             )?;
         }
         // The interior next: the spot loop scales the spot on `level − τ_d`.
@@ -304,6 +310,16 @@ impl PhotoRecord {
         if let Some(c) = core {
             record.transmission_calibration =
                 crate::core_loop::calibrate_transmission(&mut record, &c)?;
+        }
+        // The noise in that interior, at the interior's calibrated level, the background's held.
+        let nlf: Option<dgmn_measure::NoiseEstimate> =
+            serde_json::from_value(report["camera"]["noise"].clone()).ok();
+        if let (Some(n), Some(nlf)) = (&noise, nlf) {
+            record.dark_noise_calibration = crate::dark_loop::calibrate_dark_noise(
+                &mut record,
+                &nlf,
+                &crate::noise_loop::NoiseTarget::of(n),
+            )?;
         }
         // Then the outline: its inner rim and the rim ring near it.
         let edge: Option<dgmn_droplet::EdgeProfile> =

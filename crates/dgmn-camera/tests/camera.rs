@@ -683,3 +683,63 @@ fn the_noise_loop_finds_the_texture_a_photo_shows() {
     assert_eq!(calibrate_texture(&mut white, &target).unwrap(), None);
     assert_eq!(white, before);
 }
+
+#[test]
+fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
+    use dgmn_camera::{NoiseTarget, calibrate_dark_noise};
+    use dgmn_degrade::texture::ijg_luma_table;
+    // The truth: a sensor noise with a read-noise floor (b) under JPEG coding; the
+    // "photograph" is a render of it with a noise seed the loop never uses, measured as a fit
+    // measures it (its noise level function, and its background).
+    let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
+    with_inkjet_blur(&mut truth);
+    truth.texture = NoiseTexture::Jpeg {
+        table: ijg_luma_table(75).to_vec(),
+        grid_offset: [0, 0],
+        pre_kernel: vec![],
+    };
+    let (a, b) = (2e-4, 2e-5);
+    truth.noise = NoiseModel::PoissonGaussian { a, b };
+    let (photo, _) = own_render(&truth, 91);
+    let nlf = dgmn_measure::estimate_noise(&photo, None, &Default::default()).unwrap();
+    let bg = NoiseTarget::of(&dgmn_measure::background_noise(&photo).unwrap().unwrap());
+    let level = f64::from(truth.backlight.level);
+    // The fit's: the same variance at the backlight, none of it a floor, and four times it.
+    for (b_fit, lower) in [(0.0, false), (8e-5, true)] {
+        let mut rec = truth.clone();
+        rec.noise = NoiseModel::PoissonGaussian {
+            a: a + (b - b_fit) / level,
+            b: b_fit,
+        };
+        let cal = calibrate_dark_noise(&mut rec, &nlf, &bg)
+            .unwrap()
+            .expect("an interior to calibrate");
+        assert!(cal.intensity < 0.25 * level, "{cal:?}");
+        let (before, after) = (
+            (cal.sigma_before / cal.photo_sigma).ln().abs(),
+            (cal.sigma_after / cal.photo_sigma).ln().abs(),
+        );
+        assert!(
+            before > 0.1 && after < 0.06 && cal.error_after < cal.error_before,
+            "the loop did not close: {cal:?}"
+        );
+        assert_eq!(cal.factor < 1.0, lower, "{cal:?}");
+        let NoiseModel::PoissonGaussian { a: a2, b: b2 } = rec.noise else {
+            panic!("{:?}", rec.noise)
+        };
+        assert_eq!((a2, b2), cal.after);
+        // The variance at the backlight is held.
+        assert!(
+            ((a2 * level + b2) / (a * level + b) - 1.0).abs() < 1e-9,
+            "{cal:?}"
+        );
+        assert!(
+            (b2 - b).abs() < (b_fit - b).abs() / 2.0,
+            "b {b2} against {b} ({cal:?})"
+        );
+    }
+    // Noise of another form is left as it is.
+    let mut fixed = truth.clone();
+    fixed.noise = NoiseModel::Fixed { sigma: 0.01 };
+    assert_eq!(calibrate_dark_noise(&mut fixed, &nlf, &bg).unwrap(), None);
+}

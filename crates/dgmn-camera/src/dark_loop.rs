@@ -17,9 +17,13 @@
 //! [`DARK_MAX_LEVEL`] of the backlight (the drop's interior): `σ_p` at `I_p`. It moves the
 //! sensor's variance at `I_p` by the factors [`DARK_FACTORS`]² while holding the variance at
 //! the backlight level `L` (so the background's noise, which [`crate::noise_loop`] matched, is
-//! kept): `a' = (V(L) − v') / (L − I_p)`, `b' = v' − a'·I_p`, points with `b' < 0` or `a' ≤ 0`
-//! skipped (a black-level pedestal is not modelled), and tries the line through 0 (`b' = 0`)
-//! as well. It keeps the point of least
+//! kept): `a' = (V(L) − v') / (L − I_p)`, `b' = v' − a'·I_p`, and tries the line through 0
+//! (`b' = 0`) as well. `b'` may be negative: a pedestal, light in the signal that carries no
+//! noise (a black-level offset, flare; Foi et al. 2008), which the photographs show: their
+//! crops' fitted intercept sits at 0, the estimator's bound, or within 1e-6 of it, and a
+//! record with `b = 0` still rendered 14 % more noise in the interior than its photograph
+//! (the third InkJetDroplet frame). Points with `a' ≤ 0`,
+//! or with less than [`DARK_MIN_VARIANCE`] of `a'·I_p` left at the interior, are skipped. It keeps the point of least
 //! `(ln(σ_r / σ_p) / DARK_SCALE)²` plus the noise loop's background error (a refinement by
 //! `2^(±1/8)` about the best factor of the grid), over
 //! [`crate::spot_loop::SPOT_LOOP_SEEDS`] common noise seeds; the record's own noise is among
@@ -46,6 +50,8 @@ pub const DARK_MAX_LEVEL: f64 = 0.25;
 pub const DARK_MIN_COUNT: usize = 200;
 /// The scale of the interior's term: σ off by this fraction (in `ln`) adds 1.
 pub const DARK_SCALE: f64 = 0.05;
+/// The least variance a pedestal leaves at the interior, as a fraction of `a'·I_p`.
+pub const DARK_MIN_VARIANCE: f64 = 0.1;
 /// A render's bin counts as the interior's within this of `I_p`.
 const BIN_TOLERANCE: f64 = 0.03;
 
@@ -99,11 +105,11 @@ fn render_sigma_at(e: &NoiseEstimate, i: f64) -> Option<f64> {
 }
 
 /// The sensor noise whose variance at `i_p` is `v` and at `level` is `v_bg`; `None` where that
-/// needs `a ≤ 0` or `b < 0`.
+/// needs `a ≤ 0` or leaves less than [`DARK_MIN_VARIANCE`] of `a·i_p` at `i_p`.
 fn through(i_p: f64, v: f64, level: f64, v_bg: f64) -> Option<(f64, f64)> {
     let a = (v_bg - v) / (level - i_p);
     let b = v - a * i_p;
-    (a > 0.0 && b >= -1e-15 && a.is_finite()).then_some((a, b.max(0.0)))
+    (a > 0.0 && a.is_finite() && v >= DARK_MIN_VARIANCE * a * i_p).then_some((a, b))
 }
 
 /// Close the loop on `rec`'s dark noise against the photograph's noise level function
@@ -171,8 +177,7 @@ pub fn calibrate_dark_noise(
     let error_before = error(s0, &bg0);
     let (v0, v_bg) = (a * i_p + b, a * level + b);
     let mut best = (error_before, 1.0, (a, b), s0);
-    // The factors, the line through 0 (the least dark variance without a pedestal), then
-    // the best one's neighbours.
+    // The factors, the line through 0, then the best one's neighbours.
     let f_zero = (v_bg * i_p / level / v0).sqrt();
     let mut try_factor = |f: f64, best: &mut (f64, f64, (f64, f64), f64)| {
         if f == 1.0 || !f.is_finite() {
@@ -223,7 +228,10 @@ mod tests {
         let (a, b) = through(0.04, 1e-5, 0.6, 1e-4).unwrap();
         assert!(b > 0.0 && (a * 0.04 + b - 1e-5).abs() < 1e-15);
         assert!((a * 0.6 + b - 1e-4).abs() < 1e-15);
-        // Less variance in the dark than the line through 0 allows: a pedestal, refused.
+        // Less variance in the dark than the line through 0 gives: a pedestal.
+        let (a, b) = through(0.04, 3e-6, 0.6, 1e-4).unwrap();
+        assert!(b < 0.0 && (a * 0.04 + b - 3e-6).abs() < 1e-15);
+        // Almost none left at the interior: refused.
         assert!(through(0.04, 1e-7, 0.6, 1e-4).is_none());
     }
 }

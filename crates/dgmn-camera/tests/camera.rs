@@ -693,19 +693,26 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
     // measures it (its noise level function, and its background).
     let mut truth = record(55.0, 45.0, 0.58, false, 1.5, "p");
     with_inkjet_blur(&mut truth);
+    // A flat interior: the coding's artefacts at a spot's flank would hide a weak noise.
+    truth.spot = None;
     truth.texture = NoiseTexture::Jpeg {
         table: ijg_luma_table(75).to_vec(),
         grid_offset: [0, 0],
         pre_kernel: vec![],
     };
-    let (a, b) = (2e-4, 2e-5);
-    truth.noise = NoiseModel::PoissonGaussian { a, b };
-    let (photo, _) = own_render(&truth, 91);
-    let nlf = dgmn_measure::estimate_noise(&photo, None, &Default::default()).unwrap();
-    let bg = NoiseTarget::of(&dgmn_measure::background_noise(&photo).unwrap().unwrap());
     let level = f64::from(truth.backlight.level);
-    // The fit's: the same variance at the backlight, none of it a floor, and four times it.
-    for (b_fit, lower) in [(0.0, false), (8e-5, true)] {
+    // A read-noise floor, fitted without it and with four times it; a pedestal (b < 0: the
+    // interior's light carries less noise than a·I), fitted without it. The fit's noise has
+    // the truth's variance at the backlight.
+    for (a, b, b_fit, lower) in [
+        (2e-4, 2e-5, 0.0, false),
+        (2e-4, 2e-5, 8e-5, true),
+        (2e-4, -4.5e-6, 0.0, true),
+    ] {
+        truth.noise = NoiseModel::PoissonGaussian { a, b };
+        let (photo, _) = own_render(&truth, 91);
+        let nlf = dgmn_measure::estimate_noise(&photo, None, &Default::default()).unwrap();
+        let bg = NoiseTarget::of(&dgmn_measure::background_noise(&photo).unwrap().unwrap());
         let mut rec = truth.clone();
         rec.noise = NoiseModel::PoissonGaussian {
             a: a + (b - b_fit) / level,
@@ -720,7 +727,10 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
             (cal.sigma_after / cal.photo_sigma).ln().abs(),
         );
         assert!(
-            before > 0.1 && after < 0.06 && cal.error_after < cal.error_before,
+            before > 0.04
+                && after < 0.06
+                && after < 0.5 * before
+                && cal.error_after < cal.error_before,
             "the loop did not close: {cal:?}"
         );
         assert_eq!(cal.factor < 1.0, lower, "{cal:?}");
@@ -739,6 +749,9 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
         );
     }
     // Noise of another form is left as it is.
+    let (photo, _) = own_render(&truth, 91);
+    let nlf = dgmn_measure::estimate_noise(&photo, None, &Default::default()).unwrap();
+    let bg = NoiseTarget::of(&dgmn_measure::background_noise(&photo).unwrap().unwrap());
     let mut fixed = truth.clone();
     fixed.noise = NoiseModel::Fixed { sigma: 0.01 };
     assert_eq!(calibrate_dark_noise(&mut fixed, &nlf, &bg).unwrap(), None);

@@ -65,7 +65,9 @@ pub enum NoiseModel {
     PoissonGaussian {
         /// Signal-dependent variance per unit intensity (`>= 0`).
         a: f64,
-        /// Signal-independent variance (`>= 0`).
+        /// Signal-independent variance: `>= 0` for a read-noise floor; `> −a` for a
+        /// pedestal, light in the signal that carries no noise (a black-level offset, flare),
+        /// at `−b / a` of full scale (Foi et al. 2008), below which the variance is 0.
         b: f64,
     },
 }
@@ -108,9 +110,13 @@ impl NoiseModel {
             } => Err(DegradeError::InvalidNoise(format!(
                 "sigma_min = {sigma_min}, sigma_max = {sigma_max}: need finite 0 <= sigma_min <= sigma_max"
             ))),
-            NoiseModel::PoissonGaussian { a, b } if ok(a) && ok(b) && a + b <= 1.0 => Ok(()),
+            NoiseModel::PoissonGaussian { a, b }
+                if ok(a) && b.is_finite() && (b >= 0.0 || b > -a) && a + b <= 1.0 =>
+            {
+                Ok(())
+            }
             NoiseModel::PoissonGaussian { a, b } => Err(DegradeError::InvalidNoise(format!(
-                "poisson_gaussian a = {a}, b = {b}: need finite a >= 0, b >= 0 and a + b <= 1 (σ <= 1 at full scale)"
+                "poisson_gaussian a = {a}, b = {b}: need finite a >= 0, b > -a (a pedestal below full scale) and a + b <= 1 (σ <= 1 at full scale)"
             ))),
         }
     }

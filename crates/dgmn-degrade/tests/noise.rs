@@ -182,3 +182,37 @@ fn noise_bad_inputs() {
         Err(DegradeError::EmptyImage { .. })
     ));
 }
+
+/// A Poisson–Gaussian noise with a pedestal (`b < 0`): valid while the pedestal `−b / a` is
+/// below full scale; no noise below it, `√(a·I + b)` above it, as rendered.
+#[test]
+fn a_pedestal_is_a_negative_intercept_below_full_scale() {
+    let ped = NoiseModel::PoissonGaussian { a: 2e-4, b: -4e-6 };
+    assert!(ped.validate().is_ok());
+    for bad in [
+        NoiseModel::PoissonGaussian { a: 2e-4, b: -2e-4 },
+        NoiseModel::PoissonGaussian { a: 0.0, b: -1e-6 },
+        NoiseModel::PoissonGaussian { a: -1e-4, b: 1e-6 },
+        NoiseModel::PoissonGaussian {
+            a: 2e-4,
+            b: f64::NAN,
+        },
+    ] {
+        let e = bad.validate().unwrap_err().to_string();
+        assert!(e.contains("pedestal"), "{e}");
+    }
+    assert_eq!(ped.sigma_at(0.01, 0.0, 1.0), 0.0);
+    assert!((ped.sigma_at(0.5, 0.0, 1.0) - (2e-4f64 * 0.5 - 4e-6).sqrt()).abs() < 1e-9);
+    // Rendered: a flat field below the pedestal stays noise-free, one above it is noisy.
+    let mut below = Array2::from_elem((32, 32), 0.01f32);
+    ped.apply(below.view_mut(), 3).unwrap();
+    assert!(below.iter().all(|&v| v == 0.01));
+    let mut above = Array2::from_elem((64, 64), 0.5f32);
+    ped.apply(above.view_mut(), 3).unwrap();
+    let sd = {
+        let m = above.mean().unwrap();
+        (above.mapv(|v| (v - m).powi(2)).mean().unwrap() as f64).sqrt()
+    };
+    let want = (2e-4f64 * 0.5 - 4e-6).sqrt();
+    assert!((sd / want - 1.0).abs() < 0.05, "σ {sd} against {want}");
+}

@@ -23,11 +23,15 @@
 //! crops' fitted intercept sits at 0, the estimator's bound, or within 1e-6 of it, and a
 //! record with `b = 0` still rendered 14 % more noise in the interior than its photograph
 //! (the third InkJetDroplet frame). Points with `a' ≤ 0`,
-//! or with less than [`DARK_MIN_VARIANCE`] of `a'·I_p` left at the interior, are skipped. It keeps the point of least
-//! `(ln(σ_r / σ_p) / DARK_SCALE)²` plus the noise loop's background error (a refinement by
+//! or with less than [`DARK_MIN_VARIANCE`] of `a'·I_p` left at the interior, are skipped. It
+//! searches by the interior's term `(ln(σ_r / σ_p) / DARK_SCALE)²` alone (a refinement by
 //! `2^(±1/8)` about the best factor of the grid), over
-//! [`crate::spot_loop::SPOT_LOOP_SEEDS`] common noise seeds; the record's own noise is among
-//! the points, so the loop never leaves the record further from its photograph by that error.
+//! [`crate::spot_loop::SPOT_LOOP_SEEDS`] common noise seeds, and keeps the best point only if
+//! that term plus the noise loop's background error is below the record's own: the loop never
+//! leaves the record further from its photograph by that error. (The background is measured
+//! for the record's noise and the best point only: it is the costlier measurement, and the
+//! held variance keeps it nearly still; a first version that measured it at every point made
+//! `dgmn camera` of the eight frames take 56 s against 35 s.)
 //!
 //! Only Poisson–Gaussian noise takes part.
 
@@ -139,8 +143,11 @@ pub fn calibrate_dark_noise(
     let blurred = renders.blurred(rec)?;
     let texture = rec.texture.clone();
     let opts = NoiseOptions::default();
-    // The renders' mean interior σ and background noise with sensor noise (a, b).
-    let mut measure = |ab: (f64, f64)| -> Result<Option<(f64, NoiseTarget)>, CameraError> {
+    // The renders' mean interior σ with sensor noise (a, b), and their background noise
+    // when asked (the measurement of the whole scene, the costlier one).
+    let mut measure = |ab: (f64, f64),
+                       with_bg: bool|
+     -> Result<Option<(f64, Option<NoiseTarget>)>, CameraError> {
         let noise = NoiseModel::PoissonGaussian { a: ab.0, b: ab.1 };
         let (mut s, mut bg) = (0.0, [0.0; 3]);
         for (img, seed) in &blurred {
@@ -151,32 +158,34 @@ pub fn calibrate_dark_noise(
             else {
                 return Ok(None);
             };
-            let Ok(Some(n)) = background_noise(&out) else {
-                return Ok(None);
-            };
             s += si;
-            bg[0] += n.horizontal;
-            bg[1] += n.vertical;
-            bg[2] += n.sigma;
+            if with_bg {
+                let Ok(Some(n)) = background_noise(&out) else {
+                    return Ok(None);
+                };
+                bg[0] += n.horizontal;
+                bg[1] += n.vertical;
+                bg[2] += n.sigma;
+            }
         }
         let k = blurred.len() as f64;
         Ok(Some((
             s / k,
-            NoiseTarget {
+            with_bg.then(|| NoiseTarget {
                 horizontal: bg[0] / k,
                 vertical: bg[1] / k,
                 sigma: bg[2] / k,
-            },
+            }),
         )))
     };
-    let error =
-        |s: f64, bg: &NoiseTarget| (s / s_p).ln().powi(2) / DARK_SCALE.powi(2) + bg.error(photo_bg);
-    let Some((s0, bg0)) = measure((a, b))? else {
+    let dark_term = |s: f64| (s / s_p).ln().powi(2) / DARK_SCALE.powi(2);
+    let Some((s0, Some(bg0))) = measure((a, b), true)? else {
         return Ok(None);
     };
-    let error_before = error(s0, &bg0);
+    let error_before = dark_term(s0) + bg0.error(photo_bg);
     let (v0, v_bg) = (a * i_p + b, a * level + b);
-    let mut best = (error_before, 1.0, (a, b), s0);
+    // The search by the interior's term alone (the background's variance is held).
+    let mut best = (dark_term(s0), 1.0, (a, b), s0);
     // The factors, the line through 0, then the best one's neighbours.
     let f_zero = (v_bg * i_p / level / v0).sqrt();
     let mut try_factor = |f: f64, best: &mut (f64, f64, (f64, f64), f64)| {
@@ -186,8 +195,8 @@ pub fn calibrate_dark_noise(
         let Some(ab) = through(i_p, v0 * f * f, level, v_bg) else {
             return Ok(());
         };
-        if let Some((s, bg)) = measure(ab)? {
-            let e = error(s, &bg);
+        if let Some((s, _)) = measure(ab, false)? {
+            let e = dark_term(s);
             if e < best.0 {
                 *best = (e, f, ab, s);
             }
@@ -200,6 +209,20 @@ pub fn calibrate_dark_noise(
     let coarse = best.1;
     for k in [-1.0, 1.0] {
         try_factor(coarse * 2f64.powf(k / 8.0), &mut best)?;
+    }
+    // Kept only if nearer by both terms together.
+    if best.1 != 1.0 {
+        let total = match measure(best.2, true)? {
+            Some((_, Some(bg))) => best.0 + bg.error(photo_bg),
+            _ => f64::INFINITY,
+        };
+        best = if total < error_before {
+            (total, best.1, best.2, best.3)
+        } else {
+            (error_before, 1.0, (a, b), s0)
+        };
+    } else {
+        best.0 = error_before;
     }
     let (error_after, factor, after, sigma_after) = best;
     rec.noise = NoiseModel::PoissonGaussian {

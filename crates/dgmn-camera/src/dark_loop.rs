@@ -18,12 +18,13 @@
 //! sensor's variance at `I_p` by the factors [`DARK_FACTORS`]² while holding the variance at
 //! the backlight level `L` (so the background's noise, which [`crate::noise_loop`] matched, is
 //! kept): `a' = (V(L) − v') / (L − I_p)`, `b' = v' − a'·I_p`, and tries the line through 0
-//! (`b' = 0`) as well. `b'` may be negative: a pedestal, light in the signal that carries no
-//! noise (a black-level offset, flare; Foi et al. 2008), which the photographs show: their
-//! crops' fitted intercept sits at 0, the estimator's bound, or within 1e-6 of it, and a
-//! record with `b = 0` still rendered 14 % more noise in the interior than its photograph
-//! (the third InkJetDroplet frame). Points with `a' ≤ 0`,
-//! or with less than [`DARK_MIN_VARIANCE`] of `a'·I_p` left at the interior, are skipped. It
+//! (`b' = 0`) as well. Points with `a' ≤ 0` or `b' < 0` are skipped. A negative intercept, a
+//! pedestal (light in the signal that carries no noise: a black-level offset, flare; Foi et
+//! al. 2008; `NoiseModel::PoissonGaussian` accepts one), is not taken: on four of the eight
+//! InkJetDroplet frames the records with `b = 0` still rendered 19–61 % more noise in the
+//! interior than their photographs, but taking their sensor's σ there down to 0.35–0.46× (with
+//! a pedestal) lowered the renders' by only 6–19 %: that excess is the coding's artefacts at the spot's soft flank, not
+//! sensor noise, and a pedestal would have stripped the interior of its noise for it. It
 //! searches by the interior's term `(ln(σ_r / σ_p) / DARK_SCALE)²` alone (a refinement by
 //! `2^(±1/8)` about the best factor of the grid), over
 //! [`crate::spot_loop::SPOT_LOOP_SEEDS`] common noise seeds, and keeps the best point only if
@@ -54,8 +55,6 @@ pub const DARK_MAX_LEVEL: f64 = 0.25;
 pub const DARK_MIN_COUNT: usize = 200;
 /// The scale of the interior's term: σ off by this fraction (in `ln`) adds 1.
 pub const DARK_SCALE: f64 = 0.05;
-/// The least variance a pedestal leaves at the interior, as a fraction of `a'·I_p`.
-pub const DARK_MIN_VARIANCE: f64 = 0.1;
 /// A render's bin counts as the interior's within this of `I_p`.
 const BIN_TOLERANCE: f64 = 0.03;
 
@@ -109,11 +108,11 @@ fn render_sigma_at(e: &NoiseEstimate, i: f64) -> Option<f64> {
 }
 
 /// The sensor noise whose variance at `i_p` is `v` and at `level` is `v_bg`; `None` where that
-/// needs `a ≤ 0` or leaves less than [`DARK_MIN_VARIANCE`] of `a·i_p` at `i_p`.
+/// needs `a ≤ 0` or `b < 0` (a pedestal, see the module docs).
 fn through(i_p: f64, v: f64, level: f64, v_bg: f64) -> Option<(f64, f64)> {
     let a = (v_bg - v) / (level - i_p);
     let b = v - a * i_p;
-    (a > 0.0 && a.is_finite() && v >= DARK_MIN_VARIANCE * a * i_p).then_some((a, b))
+    (a > 0.0 && a.is_finite() && b >= -1e-15).then_some((a, b.max(0.0)))
 }
 
 /// Close the loop on `rec`'s dark noise against the photograph's noise level function
@@ -251,10 +250,10 @@ mod tests {
         let (a, b) = through(0.04, 1e-5, 0.6, 1e-4).unwrap();
         assert!(b > 0.0 && (a * 0.04 + b - 1e-5).abs() < 1e-15);
         assert!((a * 0.6 + b - 1e-4).abs() < 1e-15);
-        // Less variance in the dark than the line through 0 gives: a pedestal.
-        let (a, b) = through(0.04, 3e-6, 0.6, 1e-4).unwrap();
-        assert!(b < 0.0 && (a * 0.04 + b - 3e-6).abs() < 1e-15);
-        // Almost none left at the interior: refused.
-        assert!(through(0.04, 1e-7, 0.6, 1e-4).is_none());
+        // Less variance in the dark than the line through 0 gives: a pedestal, not taken.
+        assert!(through(0.04, 3e-6, 0.6, 1e-4).is_none());
+        // The line through 0 itself.
+        let (_, b) = through(0.04, 1e-4 * 0.04 / 0.6, 0.6, 1e-4).unwrap();
+        assert!(b.abs() < 1e-15);
     }
 }

@@ -701,14 +701,9 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
         pre_kernel: vec![],
     };
     let level = f64::from(truth.backlight.level);
-    // A read-noise floor, fitted without it and with four times it; a pedestal (b < 0: the
-    // interior's light carries less noise than a·I), fitted without it. The fit's noise has
-    // the truth's variance at the backlight.
-    for (a, b, b_fit, lower) in [
-        (2e-4, 2e-5, 0.0, false),
-        (2e-4, 2e-5, 8e-5, true),
-        (2e-4, -4.5e-6, 0.0, true),
-    ] {
+    // A read-noise floor, fitted without it and with four times it. The fit's noise has the
+    // truth's variance at the backlight.
+    for (a, b, b_fit, lower) in [(2e-4, 2e-5, 0.0, false), (2e-4, 2e-5, 8e-5, true)] {
         truth.noise = NoiseModel::PoissonGaussian { a, b };
         let (photo, _) = own_render(&truth, 91);
         let nlf = dgmn_measure::estimate_noise(&photo, None, &Default::default()).unwrap();

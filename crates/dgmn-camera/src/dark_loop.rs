@@ -7,10 +7,11 @@
 //! there (its transmission is closed in loop afterwards, [`crate::core_loop`]), and the JPEG
 //! coding removes a dark region's noise nonlinearly, so the intercept `b` the fit leaves does
 //! not give the camera samples the photograph's dark noise. On the InkJetDroplet frames the
-//! camera samples of one record (`b` = 3.2e-5) showed 0.9–1.0 grey levels of noise in the
-//! drop's interior by the photograph's own estimator, against its 0.64; across the camera's
-//! samples the fitted intercept of the noise level function (`dgmn compare`'s `nlf_b`) sat at
-//! 5e-6 where every photograph's crop measured 0 to 9e-7 (per-feature AUC 0.80).
+//! camera samples of one record (`b` = 3.2e-5) showed 0.84–1.02 grey levels of noise in the
+//! drop's flat interior (lag-6 second differences), against its photograph's 0.61; across the
+//! camera's samples the fitted intercept of the noise level function (`dgmn compare`'s
+//! `nlf_b`) sat at 5.1e-6 where every photograph's crop measured 0 to 9e-7 (per-feature AUC
+//! 0.81).
 //!
 //! The loop measures the renders as the fit measured the photograph
 //! ([`dgmn_measure::estimate_noise`], lag 6), at the photograph's darkest well-filled bin below
@@ -23,8 +24,9 @@
 //! al. 2008; `NoiseModel::PoissonGaussian` accepts one), is not taken: on four of the eight
 //! InkJetDroplet frames the records with `b = 0` still rendered 19–61 % more noise in the
 //! interior than their photographs, but taking their sensor's σ there down to 0.35–0.46× (with
-//! a pedestal) lowered the renders' by only 6–19 %: that excess is the coding's artefacts at the spot's soft flank, not
-//! sensor noise, and a pedestal would have stripped the interior of its noise for it. It
+//! a pedestal) lowered the renders' by only 6–19 %: that excess is the coding's artefacts at
+//! the spot's soft flank, not sensor noise, and a pedestal would have stripped the interior of
+//! its noise for it. It
 //! searches by the interior's term `(ln(σ_r / σ_p) / DARK_SCALE)²` alone (a refinement by
 //! `2^(±1/8)` about the best factor of the grid), over
 //! [`crate::spot_loop::SPOT_LOOP_SEEDS`] common noise seeds, and keeps the best point only if

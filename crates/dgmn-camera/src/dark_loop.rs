@@ -39,10 +39,10 @@
 //! Only Poisson–Gaussian noise takes part.
 
 use dgmn_degrade::NoiseModel;
-use dgmn_measure::{NoiseEstimate, NoiseOptions, background_noise, estimate_noise};
+use dgmn_measure::{NoiseEstimate, NoiseOptions, estimate_noise};
 use serde::{Deserialize, Serialize};
 
-use crate::noise_loop::NoiseTarget;
+use crate::noise_loop::{NoiseTarget, mean_background};
 use crate::spot_loop::OwnRenders;
 use crate::{CameraError, PhotoRecord};
 
@@ -150,7 +150,8 @@ pub fn calibrate_dark_noise(
                        with_bg: bool|
      -> Result<Option<(f64, Option<NoiseTarget>)>, CameraError> {
         let noise = NoiseModel::PoissonGaussian { a: ab.0, b: ab.1 };
-        let (mut s, mut bg) = (0.0, [0.0; 3]);
+        let mut outs = Vec::with_capacity(blurred.len());
+        let mut s = 0.0;
         for (img, seed) in &blurred {
             let out = renders.add_noise(rec, img, noise, &texture, *seed)?;
             let Some(si) = estimate_noise(&out, None, &opts)
@@ -160,24 +161,13 @@ pub fn calibrate_dark_noise(
                 return Ok(None);
             };
             s += si;
-            if with_bg {
-                let Ok(Some(n)) = background_noise(&out) else {
-                    return Ok(None);
-                };
-                bg[0] += n.horizontal;
-                bg[1] += n.vertical;
-                bg[2] += n.sigma;
-            }
+            outs.push(out);
         }
-        let k = blurred.len() as f64;
-        Ok(Some((
-            s / k,
-            with_bg.then(|| NoiseTarget {
-                horizontal: bg[0] / k,
-                vertical: bg[1] / k,
-                sigma: bg[2] / k,
-            }),
-        )))
+        let s = s / blurred.len() as f64;
+        if !with_bg {
+            return Ok(Some((s, None)));
+        }
+        Ok(mean_background(&outs).map(|bg| (s, Some(bg))))
     };
     let dark_term = |s: f64| (s / s_p).ln().powi(2) / DARK_SCALE.powi(2);
     let Some((s0, Some(bg0))) = measure((a, b), true)? else {

@@ -209,25 +209,35 @@ impl NoiseRenders {
             *pre_kernel = pre_kernel_of([x[0], x[1]]);
         }
         let noise = scaled(self.base, x[2].exp());
-        let mut sum = [0.0f64; 3];
-        for (img, seed) in &self.blurred {
-            let out = self.renders.add_noise(rec, img, noise, &texture, *seed)?;
-            match background_noise(&out) {
-                Ok(Some(n)) if n.sigma > 0.0 => {
-                    sum[0] += n.horizontal;
-                    sum[1] += n.vertical;
-                    sum[2] += n.sigma;
-                }
-                _ => return Ok(None),
-            }
-        }
-        let n = self.blurred.len() as f64;
-        Ok(Some(NoiseTarget {
-            horizontal: sum[0] / n,
-            vertical: sum[1] / n,
-            sigma: sum[2] / n,
-        }))
+        let outs = self
+            .blurred
+            .iter()
+            .map(|(img, seed)| self.renders.add_noise(rec, img, noise, &texture, *seed))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(mean_background(&outs))
     }
+}
+
+/// The mean background noise of `renders` (`dgmn_measure::background_noise`, as the fit
+/// report's `scene.noise`); `None` when one of them has none to measure.
+pub(crate) fn mean_background(renders: &[Array2<f32>]) -> Option<NoiseTarget> {
+    let mut sum = [0.0f64; 3];
+    for out in renders {
+        match background_noise(out) {
+            Ok(Some(n)) if n.sigma > 0.0 => {
+                sum[0] += n.horizontal;
+                sum[1] += n.vertical;
+                sum[2] += n.sigma;
+            }
+            _ => return None,
+        }
+    }
+    let n = renders.len() as f64;
+    Some(NoiseTarget {
+        horizontal: sum[0] / n,
+        vertical: sum[1] / n,
+        sigma: sum[2] / n,
+    })
 }
 
 /// Solve the 3 × 3 system `j · x = r` (Gaussian elimination with partial pivoting); `None`

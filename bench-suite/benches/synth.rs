@@ -216,6 +216,22 @@ fn camera_scene(c: &mut Criterion) {
         }),
         rim: vec![(0.5, 0.0), (2.0, 0.06), (4.0, 0.02), (6.0, 0.0)],
         inner_rim: Vec::new(),
+        nozzle: None,
+    };
+    // The same scene with a nozzle across its left third (a whole frame's record).
+    let with_nozzle = SharpScene {
+        nozzle: Some(dgmn_droplet::Nozzle {
+            x: 20.0,
+            y: 115.0,
+            normal_deg: 2.0,
+            profile: (0..=28)
+                .map(|k| {
+                    let d = -128.0 + 8.0 * k as f32;
+                    (d, (0.5 + d / 120.0).clamp(0.15, 1.0))
+                })
+                .collect(),
+        }),
+        ..scene.clone()
     };
     let mut out = Array2::zeros((230, 230));
     let p = planner(params_example(), 0.1);
@@ -229,6 +245,12 @@ fn camera_scene(c: &mut Criterion) {
     group.bench_function("camera_scene", |b| {
         b.iter(|| {
             scene.render_into(&mut out).unwrap();
+            black_box(out[[115, 115]])
+        })
+    });
+    group.bench_function("camera_scene_with_nozzle", |b| {
+        b.iter(|| {
+            with_nozzle.render_into(&mut out).unwrap();
             black_box(out[[115, 115]])
         })
     });

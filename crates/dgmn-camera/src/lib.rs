@@ -23,8 +23,9 @@
 /// record's blur (`core_loop::BLUR_TOLERANCE`), 8 the noise's texture closed in loop
 /// (`noise_loop`), 9 the spot's flank closed in loop on the foot count the report now records
 /// (`spot_loop::SHAPE_SCALES`), 10 the noise in the drop's dark interior closed in loop
-/// (`dark_loop`).
-pub const RECORD_REVISION: u32 = 10;
+/// (`dark_loop`), 11 the nozzle behind the main drop (`dgmn_droplet::nozzle`, from the
+/// report's frame).
+pub const RECORD_REVISION: u32 = 11;
 
 pub mod core_loop;
 pub mod dark_loop;

@@ -212,6 +212,9 @@ pub struct SceneInfo {
     pub ligaments: usize,
     /// The backlight level at the main drop.
     pub background: f32,
+    /// Whether the nozzle reaches into the window.
+    #[serde(default)]
+    pub nozzle: bool,
 }
 
 impl CameraModel {
@@ -492,6 +495,26 @@ impl CameraModel {
             origin: (cx, cy),
             ..rec.backlight.clone()
         };
+        // The geometry's nozzle, where its profile reaches into the window (its distance is
+        // the frame's timing, not the drop's size: not scaled).
+        let nozzle = geo
+            .nozzle
+            .as_ref()
+            .map(|n| n.placed(cx, cy, turn))
+            .filter(|n| {
+                let (sn, cn) = n.normal_deg.to_radians().sin_cos();
+                let reach = n.profile.last().map_or(0.0, |p| f64::from(p.0));
+                let corner = [
+                    (0.0, 0.0),
+                    (s - 1.0, 0.0),
+                    (0.0, s - 1.0),
+                    (s - 1.0, s - 1.0),
+                ]
+                .iter()
+                .map(|&(x, y)| (x - n.x) * cn + (y - n.y) * sn)
+                .fold(f64::INFINITY, f64::min);
+                corner < reach
+            });
         let scene = SharpScene {
             height: size,
             width: size,
@@ -501,6 +524,7 @@ impl CameraModel {
             spot,
             rim: rec.rim.clone(),
             inner_rim: rec.inner_rim.clone(),
+            nozzle,
         };
         scene
             .validate()
@@ -514,6 +538,7 @@ impl CameraModel {
             satellites: geo.satellites(),
             ligaments: geo.ligaments(),
             background: level as f32,
+            nozzle: scene.nozzle.is_some(),
         };
         Ok((scene, info))
     }

@@ -92,6 +92,11 @@ pub struct PhotoRecord {
     /// Poisson–Gaussian, a photograph without an interior bin, a record of an older version).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dark_noise_calibration: Option<crate::dark_loop::DarkNoiseCalibration>,
+    /// The nozzle behind the main drop, its distance from the main drop's centre
+    /// (`dgmn_droplet::nozzle`); absent when the photograph is not a whole frame whose main
+    /// drop was fitted, or when the frame showed no straight nozzle boundary.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nozzle: Option<dgmn_droplet::NozzleEdge>,
 }
 
 impl PhotoRecord {
@@ -154,6 +159,9 @@ impl PhotoRecord {
         if !(self.main.a > 0.0 && self.main.b > 0.0 && self.main.a.is_finite()) {
             return Err(bad("main drop", format!("{:?}", self.main)));
         }
+        if let Some(n) = &self.nozzle {
+            n.validate().map_err(|e| bad("nozzle", e.to_string()))?;
+        }
         Ok(())
     }
 
@@ -194,6 +202,18 @@ impl PhotoRecord {
             .and_then(|v| <[usize; 2]>::try_from(v).ok())
             .unwrap_or([w, h]);
         let flight_deg = report["frame"]["flight_deg"].as_f64();
+        // The nozzle is measured from the frame's main drop: kept when that drop was fitted.
+        let frame = &report["frame"];
+        let main_object = frame["objects"]
+            .as_array()
+            .and_then(|v| v.iter().find(|o| o["kind"] == "main_drop"));
+        let nozzle: Option<(dgmn_droplet::NozzleEdge, f64, f64)> = main_object
+            .filter(|o| o["number"].as_u64().is_some() && o["number"] == frame["fitted"])
+            .and_then(|o| {
+                let n: dgmn_droplet::NozzleEdge =
+                    serde_json::from_value::<Option<_>>(frame["nozzle"].clone()).ok()??;
+                Some((n, o["cx"].as_f64()?, o["cy"].as_f64()?))
+            });
         let spot: Option<SpotModel> =
             serde_json::from_value(report["scene"]["spot"]["model"]["model"].clone()).ok();
         let rim: Vec<(f32, f32)> =
@@ -239,6 +259,15 @@ impl PhotoRecord {
             unreachable!("an ellipse was found")
         };
         let (ox, oy) = (main_abs.cx, main_abs.cy);
+        // Re-expressed about the ideal's main-drop centre (in the frame's pixels).
+        let nozzle = nozzle.map(|(n, fx, fy)| {
+            let (s, c) = n.normal_deg.to_radians().sin_cos();
+            let (dx, dy) = (ox + roi[0] as f64 - fx, oy + roi[1] as f64 - fy);
+            dgmn_droplet::NozzleEdge {
+                distance_px: (n.distance_px + dx * c + dy * s).max(0.0),
+                ..n
+            }
+        });
         let others: Vec<Body> = found
             .iter()
             .enumerate()
@@ -292,6 +321,7 @@ impl PhotoRecord {
             texture_calibration: None,
             dark_noise_calibration: None,
             inner_rim: Vec::new(),
+            nozzle,
         };
         record.validate()?;
         let mut record = record;

@@ -60,6 +60,7 @@ fn fit_outputs(
         spot: Some(SPOT),
         rim: vec![(4.0, 0.0), (6.0, 0.02), (8.0, 0.0)],
         inner_rim: Vec::new(),
+        nozzle: None,
     };
     let ideal = scene.render().unwrap();
     let pf = ParamsFile {
@@ -750,4 +751,93 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
     let mut fixed = truth.clone();
     fixed.noise = NoiseModel::Fixed { sigma: 0.01 };
     assert_eq!(calibrate_dark_noise(&mut fixed, &nlf, &bg).unwrap(), None);
+}
+
+/// The nozzle of a whole frame's record is drawn where the record saw it (its distance behind
+/// the main drop along the normal, turned with the scene), only where its profile reaches
+/// into the window, and never in the mask.
+#[test]
+fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
+    let profile = vec![(-60.0, 0.2), (0.0, 0.5), (30.0, 0.9), (60.0, 1.0)];
+    let with = |distance: f64| {
+        let mut r = record(55.0, 45.0, 0.58, false, 1.5, "p1");
+        r.nozzle = Some(dgmn_droplet::NozzleEdge {
+            normal_deg: 0.0,
+            distance_px: distance,
+            profile: profile.clone(),
+            support: 100,
+        });
+        CameraModel::from_records(vec![r]).unwrap()
+    };
+    let near = with(120.0);
+    let far = with(400.0);
+    let plain =
+        CameraModel::from_records(vec![record(55.0, 45.0, 0.58, false, 1.5, "p1")]).unwrap();
+    let mut shown = 0;
+    for seed in 0..40u64 {
+        let (scene, info) = near.scene(0, seed, 256).unwrap();
+        let (plain_scene, plain_info) = plain.scene(0, seed, 256).unwrap();
+        // The same draws with and without a nozzle.
+        assert_eq!(scene.bodies, plain_scene.bodies);
+        assert_eq!(scene.mask(), plain_scene.mask());
+        assert_eq!(info.cx, plain_info.cx);
+        let n = scene
+            .nozzle
+            .as_ref()
+            .expect("120 px behind a drop within 32 px of the centre");
+        assert!(info.nozzle);
+        shown += 1;
+        // The boundary 120 px behind the main drop, along the turned normal.
+        let (s, c) = n.normal_deg.to_radians().sin_cos();
+        let d = (info.cx - n.x) * c + (info.cy - n.y) * s;
+        assert!((d - 120.0).abs() < 1e-9, "{d}");
+        // Turned with the scene (one record: the turn's bandwidth is its floor, 2°).
+        assert!(n.normal_deg.abs() < 10.0, "{}", n.normal_deg);
+        let img = scene.render().unwrap();
+        let bare = plain_scene.render().unwrap();
+        let col = (n.x - 30.0).round();
+        if col >= 0.0 {
+            let (r, cl) = (n.y.round() as usize, col as usize);
+            let ratio = img[[r, cl]] / bare[[r, cl]];
+            assert!((ratio - 0.35).abs() < 0.06, "{ratio} at 30 px inside");
+        }
+        let (far_scene, far_info) = far.scene(0, seed, 256).unwrap();
+        assert!(far_scene.nozzle.is_none() && !far_info.nozzle);
+        assert_eq!(far_scene, plain_scene);
+    }
+    assert_eq!(shown, 40);
+}
+
+/// A whole frame's report gives the record its nozzle, re-expressed about the ideal's main
+/// drop, and only when the main drop is the fitted one.
+#[test]
+fn a_record_keeps_the_frames_nozzle_when_its_main_drop_was_fitted() {
+    let (ideal, params, report) = fit_outputs(55.0, 45.0, 0.58, false, 1.5);
+    let mut report: serde_json::Value = serde_json::from_str(&report).unwrap();
+    // The ideal's main drop is at (130, 120) in the window at (100, 200): (230, 320) in the
+    // frame; the frame's object 2 px to the right of it.
+    report["frame"] = serde_json::json!({
+        "flight_deg": 0.0,
+        "fitted": 1,
+        "objects": [
+            {"number": 1, "kind": "main_drop", "cx": 232.0, "cy": 320.0},
+            {"number": 2, "kind": "satellite", "cx": 150.0, "cy": 320.0}
+        ],
+        "nozzle": {
+            "normal_deg": 0.0,
+            "distance_px": 150.0,
+            "profile": [[-60.0, 0.2], [0.0, 0.5], [60.0, 1.0]],
+            "support": 50
+        }
+    });
+    let r = PhotoRecord::from_fit("f", "f", &ideal, &params, &report.to_string()).unwrap();
+    let n = r.nozzle.expect("the frame's nozzle");
+    assert!((n.distance_px - 148.0).abs() < 0.5, "{}", n.distance_px);
+    report["frame"]["fitted"] = serde_json::json!(2);
+    let r = PhotoRecord::from_fit("f", "f", &ideal, &params, &report.to_string()).unwrap();
+    assert!(r.nozzle.is_none(), "a satellite was fitted: {:?}", r.nozzle);
+    report["frame"]["fitted"] = serde_json::json!(1);
+    report["frame"]["nozzle"] = serde_json::Value::Null;
+    let r = PhotoRecord::from_fit("f", "f", &ideal, &params, &report.to_string()).unwrap();
+    assert!(r.nozzle.is_none());
 }

@@ -26,6 +26,8 @@
 //! 4. **Flight direction**: from the point of the largest edge object nearest to the main drop
 //!    (the nozzle's tip) to the main drop's centroid; without an edge object, from the mean of
 //!    the satellites and ligaments toward the main drop; otherwise unknown.
+//! 5. **Nozzle**: the boundary and profile of the largest edge object behind the main drop
+//!    ([`crate::nozzle`]), when the flight direction came from it.
 //!
 //! [`fit_window`] chooses a square window around an object that holds it with a margin and,
 //! where it can, none of the edge objects' pixels.
@@ -210,6 +212,10 @@ pub struct FrameAnalysis {
     pub backlight_median: f32,
     /// The block size of the backlight estimate, px.
     pub block: usize,
+    /// The nozzle's boundary and profile near the main drop, if the flight direction came from
+    /// an edge object with a straight boundary there ([`crate::nozzle::measure_nozzle`]).
+    #[serde(default)]
+    pub nozzle: Option<crate::nozzle::NozzleEdge>,
     /// The mask of edge objects (for [`fit_window`]); not serialised.
     #[serde(skip)]
     pub edge_mask: Array2<bool>,
@@ -523,7 +529,7 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
             }
         }
     }
-    Ok(FrameAnalysis {
+    let mut analysis = FrameAnalysis {
         width: w,
         height: h,
         objects,
@@ -532,9 +538,12 @@ pub fn analyze_frame(img: &Array2<f32>, opts: &FrameOptions) -> Result<FrameAnal
         flight_from,
         backlight_median: bmed,
         block,
+        nozzle: None,
         edge_mask,
         labels: numbered,
-    })
+    };
+    analysis.nozzle = crate::nozzle::measure_nozzle(img, &analysis)?;
+    Ok(analysis)
 }
 
 /// The window `[x0, y0, width, height]` of a fit around `object`: each side `2 ×` the

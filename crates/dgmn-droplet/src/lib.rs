@@ -25,6 +25,7 @@ pub mod edge;
 pub mod frame;
 pub mod linalg;
 mod morph;
+pub mod nozzle;
 mod random;
 mod render;
 pub mod scene;
@@ -40,6 +41,7 @@ pub use frame::{
     frame_backlight,
 };
 pub use morph::{distance_to as distance_to_mask, label_components};
+pub use nozzle::{Nozzle, NozzleEdge, measure_nozzle};
 pub use random::{RandomDropletConfig, sample_seed, splitmix64};
 pub use render::{render_ideal, render_ideal_into};
 pub use scene::{RimInfo, RimMode, SpotInfo, SpotMode};

@@ -239,6 +239,10 @@ pub struct SharpScene {
     /// beyond (the light a drop lets through just inside its outline; empty: none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub inner_rim: Vec<(f32, f32)>,
+    /// The nozzle, if the scene reaches it ([`crate::nozzle`]): it multiplies the backlight and
+    /// is not in [`SharpScene::mask`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nozzle: Option<crate::nozzle::Nozzle>,
 }
 
 /// An ellipse prepared for many evaluations: its rotation's cosine and sine computed once
@@ -429,6 +433,9 @@ impl SharpScene {
                 );
             }
         }
+        if let Some(n) = &self.nozzle {
+            n.validate()?;
+        }
         for (name, rim) in [("rim", &self.rim), ("inner rim", &self.inner_rim)] {
             if rim.iter().any(|p| !(p.0.is_finite() && p.1.is_finite())) {
                 return bad(name, "a non-finite value".into());
@@ -507,6 +514,7 @@ impl SharpScene {
         let tau_d = self.transmission;
         let (h, w) = (self.height, self.width);
         let backlight = BacklightGrid::new(&self.backlight, &mons, h, w);
+        let nozzle = self.nozzle.as_ref().map(crate::nozzle::Nozzle::prepared);
         const T: usize = 8;
         let tile_r = (T as f64) * std::f64::consts::FRAC_1_SQRT_2;
         // A body farther than this from a tile's centre (by its 1-Lipschitz lower bound) is
@@ -537,7 +545,10 @@ impl SharpScene {
                 for y in ty..(ty + T).min(h) {
                     for x in tx..(tx + T).min(w) {
                         let (fx, fy) = (x as f64, y as f64);
-                        let b = backlight.at(y, x);
+                        let b = match &nozzle {
+                            Some(n) => backlight.at(y, x) * n.at(fx, fy),
+                            None => backlight.at(y, x),
+                        };
                         if outside {
                             out[[y, x]] = b.clamp(0.0, max);
                             continue;

@@ -36,6 +36,7 @@ fn scene(inner_rim: Vec<(f32, f32)>, rim: Vec<(f32, f32)>, satellite: (f64, f64)
         spot: None,
         rim,
         inner_rim,
+        nozzle: None,
     }
 }
 

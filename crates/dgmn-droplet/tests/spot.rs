@@ -48,6 +48,7 @@ fn photo_of(spot: SpotModel, blur: f64, noise: f32, seed: u64) -> Array2<f32> {
         spot: Some(spot),
         rim: Vec::new(),
         inner_rim: Vec::new(),
+        nozzle: None,
     };
     // The light before the sensor: the camera blurs it, then clips.
     let mut sharp = Array2::zeros((240, 240));

@@ -79,6 +79,9 @@ pub struct FrameReport {
     pub flight_from: String,
     /// Median backlight of the lit frame.
     pub backlight_median: f32,
+    /// The nozzle behind the main drop, if it was measured ([`dgmn_droplet::nozzle`]).
+    #[serde(default)]
+    pub nozzle: Option<dgmn_droplet::NozzleEdge>,
 }
 
 /// `report.json`.
@@ -552,6 +555,7 @@ pub fn build_outputs(prep: &PreparedFit, result: &FitResult) -> Result<FitOutput
             flight_deg: a.flight_deg,
             flight_from: a.flight_from.clone(),
             backlight_median: a.backlight_median,
+            nozzle: a.nozzle.clone(),
         }),
         settings: prep.settings.clone(),
         algorithm: prep.algo.label().into(),

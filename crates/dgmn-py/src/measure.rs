@@ -113,8 +113,10 @@ pub fn realism<'py>(
 /// (list of dicts: ``number``, ``kind``, ``area``, ``bbox`` [x0, y0, w, h], ``cx``, ``cy``,
 /// ``equivalent_diameter``, ``elongation``, ``orientation_deg``, ``min_level``,
 /// ``touches_edge``), ``main`` (index into ``objects`` or ``None``), ``flight_deg``,
-/// ``flight_from``, ``backlight_median``, ``block`` and ``labels`` (uint32 (H, W): each
-/// pixel's object ``number``, 0 for none). ``options`` are the fields of ``FrameOptions``.
+/// ``flight_from``, ``backlight_median``, ``block``, ``nozzle`` (``None``, or a dict:
+/// ``normal_deg``, ``distance_px`` from the main drop back to the nozzle's boundary,
+/// ``profile`` [(d px, transmission)], ``support``) and ``labels`` (uint32 (H, W): each pixel's
+/// object ``number``, 0 for none). ``options`` are the fields of ``FrameOptions``.
 #[pyfunction]
 #[pyo3(signature = (image, **options_kw))]
 pub fn analyze_frame<'py>(

@@ -38,6 +38,7 @@ pub(super) fn scene() -> SharpScene {
         }),
         rim: vec![(1.0, 0.0), (3.0, 0.03), (5.0, 0.0)],
         inner_rim: Vec::new(),
+        nozzle: None,
     }
 }
 
@@ -141,6 +142,7 @@ fn described_masks_render_back() {
             spot: None,
             rim: Vec::new(),
             inner_rim: Vec::new(),
+            nozzle: None,
         };
         let back = scene.mask();
         let (mut inter, mut uni) = (0usize, 0usize);

@@ -495,12 +495,13 @@ impl CameraModel {
             origin: (cx, cy),
             ..rec.backlight.clone()
         };
-        // The geometry's nozzle, where its profile reaches into the window (its distance is
-        // the frame's timing, not the drop's size: not scaled).
+        // The geometry's nozzle, where its profile reaches into the window. Its distance is
+        // the frame's timing, not the drop's size (not scaled), and it is fixed to the camera:
+        // the arrangement's turn is the flight's, not the nozzle's (not turned).
         let nozzle = geo
             .nozzle
             .as_ref()
-            .map(|n| n.placed(cx, cy, turn))
+            .map(|n| n.placed(cx, cy, 0.0))
             .filter(|n| {
                 let (sn, cn) = n.normal_deg.to_radians().sin_cos();
                 let reach = n.profile.last().map_or(0.0, |p| f64::from(p.0));

@@ -754,8 +754,8 @@ fn the_dark_loop_finds_the_interior_noise_a_photo_shows() {
 }
 
 /// The nozzle of a whole frame's record is drawn where the record saw it (its distance behind
-/// the main drop along the normal, turned with the scene), only where its profile reaches
-/// into the window, and never in the mask.
+/// the main drop along its normal, which the flight's turn leaves alone), only where its
+/// profile reaches into the window, and never in the mask.
 #[test]
 fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
     let profile = vec![(-60.0, 0.2), (0.0, 0.5), (30.0, 0.9), (60.0, 1.0)];
@@ -791,8 +791,8 @@ fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
         let (s, c) = n.normal_deg.to_radians().sin_cos();
         let d = (info.cx - n.x) * c + (info.cy - n.y) * s;
         assert!((d - 120.0).abs() < 1e-9, "{d}");
-        // Turned with the scene (one record: the turn's bandwidth is its floor, 2°).
-        assert!(n.normal_deg.abs() < 10.0, "{}", n.normal_deg);
+        // Fixed to the camera: not turned with the flight.
+        assert_eq!(n.normal_deg, 0.0);
         let img = scene.render().unwrap();
         let bare = plain_scene.render().unwrap();
         let col = (n.x - 30.0).round();

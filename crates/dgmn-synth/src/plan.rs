@@ -274,8 +274,9 @@ impl Planner {
     /// the droplet geometry `diameter_px, cx, cy, angle_deg` (centre in
     /// pixels, x = column, y = row), `satellites` (count), `tail_length`
     /// (in droplet diameters, empty unless the shape is a tail),
-    /// `background, droplet_level` (the ideal's gray levels), and the
-    /// relative paths `sharp, degraded`.
+    /// `background, droplet_level` (the ideal's gray levels), `nozzle` (1 when a
+    /// camera scene's window reaches the nozzle, 0 when not, empty for procedural
+    /// droplets), and the relative paths `sharp, degraded`.
     pub fn manifest_header(&self) -> String {
         [
             "index",
@@ -298,6 +299,7 @@ impl Planner {
             "tail_length",
             "background",
             "droplet_level",
+            "nozzle",
             "sharp",
             "degraded",
         ]
@@ -311,7 +313,7 @@ impl Planner {
         let opt = |v: f64, on: bool| if on { v.to_string() } else { String::new() };
         let name = file_name(p.index);
         // The scene's columns: procedural droplet or camera scene.
-        let (diameter, cx, cy, angle, sats, tail, bg, dk) = match &p.scene {
+        let (diameter, cx, cy, angle, sats, tail, bg, dk, nozzle) = match &p.scene {
             PlanScene::Droplet(d) => (
                 d.diameter,
                 d.cx,
@@ -321,6 +323,7 @@ impl Planner {
                 opt(d.tail_length, d.shape == Shape::Tail),
                 d.background,
                 d.droplet,
+                "",
             ),
             PlanScene::Camera { scene, info } => (
                 info.diameter,
@@ -331,12 +334,13 @@ impl Planner {
                 String::new(),
                 info.background,
                 info.background * scene.transmission,
+                if info.nozzle { "1" } else { "0" },
             ),
         };
         let mut row = String::with_capacity(256);
         let _ = write!(
             row,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.index,
             p.sample_seed,
             csv_field(p.shape_name()),
@@ -357,6 +361,7 @@ impl Planner {
             tail,
             bg,
             dk,
+            nozzle,
             format_args!("sharp/{name}"),
             format_args!("degraded/{name}"),
         );

@@ -253,6 +253,14 @@ class Pairs(_PerProcess):
         droplets: their shape rendered alone and taken below 1/2."""
         return self._core().mask(self._index(i))
 
+    def dont_care(self, i: Any) -> np.ndarray:
+        """The pixels of item ``i`` whose segmentation label is undefined: a bool array
+        ``S x S``, true on a camera scene's nozzle (its side of the boundary, where its light
+        is below half the open field's; :meth:`mask` is false there), as a real frame's truth
+        leaves the nozzle out. All false for procedural droplets and scenes without a nozzle.
+        Weight a segmentation loss by ``~dont_care``."""
+        return self._core().dont_care(self._index(i))
+
     def noise_free(self, i: Any) -> np.ndarray:
         """Item ``i``'s degraded image without its noise: the same blur, no noise and no JPEG
         texture (float32 ``1 x S x S``) -- the target of a network that should remove the

@@ -23,7 +23,7 @@ from nets import UNet, predict  # noqa: E402
 
 
 class CameraPairs(torch.utils.data.Dataset):
-    """(degraded, sharp, mask) crops of the camera model's pairs."""
+    """(degraded, sharp, mask, weight) crops of the camera model's pairs."""
 
     def __init__(self, camera, count=2000, size=192, crop=96, seed=0):
         self.pairs = dgmn.synth.Pairs(camera=camera, count=count, size=size, seed=seed)
@@ -35,10 +35,11 @@ class CameraPairs(torch.utils.data.Dataset):
     def __getitem__(self, i):
         degraded, sharp = self.pairs[i]  # float32, 1 x size x size; item i depends only on i
         mask = self.pairs.mask(i)[None].astype(np.float32)  # the scene's drop mask
+        weight = (~self.pairs.dont_care(i))[None].astype(np.float32)  # 0 on the nozzle
         rng = np.random.default_rng([self.seed, i])
         y, x = rng.integers(0, sharp.shape[1] - self.crop + 1, 2)
         win = (slice(None), slice(y, y + self.crop), slice(x, x + self.crop))
-        return degraded[win], sharp[win], mask[win]
+        return degraded[win], sharp[win], mask[win], weight[win]
 
 
 def main(camera, test_frames, steps=600):
@@ -48,10 +49,10 @@ def main(camera, test_frames, steps=600):
     loader = DataLoader(CameraPairs(camera), batch_size=8, shuffle=True, num_workers=2)
     step = 0
     while step < steps:
-        for d, s, m in loader:
+        for d, s, m, w in loader:
             out = net(d)
             loss = torch.nn.functional.l1_loss(out[:, :1], s) + 0.1 * (
-                torch.nn.functional.binary_cross_entropy_with_logits(out[:, 1:], m)
+                torch.nn.functional.binary_cross_entropy_with_logits(out[:, 1:], m, weight=w)
             )
             opt.zero_grad()
             loss.backward()

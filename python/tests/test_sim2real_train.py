@@ -60,3 +60,26 @@ def test_the_noise_free_target_is_the_blur_alone():
     assert not np.array_equal(bank.sharp[1], pairs[1][1][0])
     with pytest.raises(ValueError, match="target"):
         nets.PairBank.from_pairs(pairs, target="clean")
+
+
+def test_dont_care_pixels_are_left_out_of_the_mask_loss():
+    g = torch.Generator().manual_seed(0)
+    out = torch.randn(2, 2, 16, 16, generator=g)
+    sharp = torch.rand(2, 1, 16, 16, generator=g)
+    m = (torch.rand(2, 1, 16, 16, generator=g) > 0.5).float()
+    w = torch.ones_like(m)
+    w[..., :8] = 0
+    flipped = m.clone()
+    flipped[..., :8] = 1 - flipped[..., :8]
+    assert nets.loss_of(out, sharp, m, w)[0] == nets.loss_of(out, sharp, flipped, w)[0]
+    assert nets.loss_of(out, sharp, m)[0] != nets.loss_of(out, sharp, flipped)[0]
+    # Procedural pairs leave nothing out: the unweighted loss.
+    bank = nets.PairBank.from_pairs(four_pairs())
+    assert bank.dont_care is None
+    assert next(bank.batches(2, 32, 0))[3] is None
+
+
+def test_procedural_pairs_have_no_dont_care_pixels():
+    pairs = four_pairs()
+    dc = pairs.dont_care(0)
+    assert dc.shape == (64, 64) and dc.dtype == bool and not dc.any()

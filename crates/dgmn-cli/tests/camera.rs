@@ -107,6 +107,19 @@ fn a_camera_model_resumes_and_its_dataset_regenerates_and_knows_its_camera() {
             .all(|l| l.split(',').nth(2) == Some("camera")),
         "{manifest}"
     );
+    // Crops have no nozzle: the column says so on every row.
+    let col = manifest
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c == "nozzle"))
+        .expect("a nozzle column");
+    assert!(
+        manifest
+            .lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(col) == Some("0")),
+        "{manifest}"
+    );
     // Another camera on the same --out is refused, naming the camera.
     let photos2 = tmp.path().join("photos2");
     fs::create_dir_all(&photos2).unwrap();

@@ -597,6 +597,22 @@ impl SharpScene {
         Ok(out)
     }
 
+    /// The nozzle's side of its boundary (where its light is below half the open field's):
+    /// pixels whose segmentation label is undefined, as a real frame's truth leaves the
+    /// nozzle out (an object touching the frame's edge is "don't care"). All false without a
+    /// nozzle.
+    pub fn nozzle_mask(&self) -> Array2<bool> {
+        match &self.nozzle {
+            None => Array2::from_elem((self.height, self.width), false),
+            Some(n) => {
+                let (s, c) = n.normal_deg.to_radians().sin_cos();
+                Array2::from_shape_fn((self.height, self.width), |(y, x)| {
+                    (x as f64 - n.x) * c + (y as f64 - n.y) * s <= 0.0
+                })
+            }
+        }
+    }
+
     /// The drop mask (coverage ≥ ½) of the scene.
     pub fn mask(&self) -> Array2<bool> {
         let ellipses: Vec<Prepared> = self

@@ -94,6 +94,13 @@ fn the_nozzle_multiplies_the_backlight_by_its_profile_and_is_not_a_drop() {
     assert!((n.transmission_at(240.0 + 10.0 * c, 350.0 + 10.0 * s) - 0.6).abs() < 1e-5);
     assert!((n.transmission_at(0.0, 350.0) - 0.15).abs() < 1e-6);
     assert_eq!(scene(Some(nozzle())).mask(), scene(None).mask());
+    // Its side of the boundary is the "don't care" of segmentation labels.
+    let nm = scene(Some(nozzle())).nozzle_mask();
+    for ((r, col), &v) in nm.indexed_iter() {
+        let d = (col as f64 - n.x) * c + (r as f64 - n.y) * s;
+        assert_eq!(v, d <= 0.0, "at ({col}, {r}), {d:.2} px");
+    }
+    assert!(!scene(None).nozzle_mask().iter().any(|&v| v));
 }
 
 #[test]

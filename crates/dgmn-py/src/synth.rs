@@ -276,6 +276,16 @@ impl SynthCore {
         Ok(m.into_pyarray(py))
     }
 
+    /// The pixels of sample ``index`` whose segmentation label is undefined (a camera
+    /// scene's nozzle), a new H×W bool array.
+    fn dont_care<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let m = detached(py, || {
+            let plan = self.planner.plan(index).map_err(synth_err)?;
+            Ok::<_, PyErr>(plan.dont_care())
+        })?;
+        Ok(m.into_pyarray(py))
+    }
+
     /// Sample ``index``'s row of ``manifest.csv`` as a dict.
     fn plan<'py>(&self, py: Python<'py>, index: u64) -> PyResult<Bound<'py, PyDict>> {
         let plan = self.planner.plan(index).map_err(synth_err)?;

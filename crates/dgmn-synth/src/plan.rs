@@ -90,6 +90,15 @@ impl SamplePlan {
         self.droplet().map(|d| d.shape)
     }
 
+    /// The pixels whose segmentation label is undefined: a camera scene's nozzle
+    /// ([`SharpScene::nozzle_mask`]); none for procedural droplets.
+    pub fn dont_care(&self) -> Array2<bool> {
+        match &self.scene {
+            PlanScene::Camera { scene, .. } => scene.nozzle_mask(),
+            PlanScene::Droplet(d) => Array2::from_elem((d.height, d.width), false),
+        }
+    }
+
     /// The sharp scene's drop mask (segmentation labels for training): every drop, ligament,
     /// satellite and tail pixel, the bright spot included. A camera scene's bodies at coverage
     /// ≥ ½ ([`SharpScene::mask`]); a procedural droplet rendered as pure shape (background 1,

@@ -8,7 +8,7 @@ study (``study.py``).
 
 from __future__ import annotations
 
-from typing import Dict, Iterator, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterator, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -71,14 +71,22 @@ def parameter_count(net: nn.Module) -> int:
 
 class PairBank:
     """Training pairs held in memory: ``degraded``, ``sharp`` (float32 ``N x H x W``) and
-    ``mask`` (bool), with seeded random crops."""
+    ``mask`` (bool), with seeded random crops. ``dont_care`` (bool, optional): pixels whose
+    mask label is undefined (a camera scene's nozzle, :meth:`dgmn.synth.Pairs.dont_care`), left
+    out of the mask's loss as the real frames' truth leaves the nozzle out."""
 
-    def __init__(self, degraded: np.ndarray, sharp: np.ndarray, mask: np.ndarray) -> None:
+    def __init__(
+        self, degraded: np.ndarray, sharp: np.ndarray, mask: np.ndarray, dont_care: Optional[np.ndarray] = None
+    ) -> None:
         if not (degraded.shape == sharp.shape == mask.shape) or degraded.ndim != 3:
             raise ValueError(
                 f"pairs must share an N x H x W shape: {degraded.shape}, {sharp.shape}, {mask.shape}"
             )
+        if dont_care is not None and dont_care.shape != mask.shape:
+            raise ValueError(f"dont_care is {dont_care.shape}, the pairs {mask.shape}")
         self.degraded, self.sharp, self.mask = degraded, sharp, mask
+        # None when no pixel is left out: the loss is then the unweighted one, bit for bit.
+        self.dont_care = dont_care if dont_care is not None and dont_care.any() else None
 
     @classmethod
     def from_pairs(
@@ -98,13 +106,15 @@ class PairBank:
         else:
             s = np.stack([pairs.noise_free(i)[0] for i in range(n)])
         m = np.stack([pairs.mask(i) for i in range(n)])
-        return cls(d, s, m)
+        dc = np.stack([pairs.dont_care(i) for i in range(n)])
+        return cls(d, s, m, dc)
 
     def __len__(self) -> int:
         return len(self.degraded)
 
-    def batches(self, batch: int, crop: int, seed: int) -> Iterator[Tuple[torch.Tensor, ...]]:
-        """Endless seeded batches of random ``crop`` x ``crop`` windows."""
+    def batches(self, batch: int, crop: int, seed: int) -> Iterator[Tuple[Any, ...]]:
+        """Endless seeded batches of random ``crop`` x ``crop`` windows: degraded, sharp, mask
+        and the mask's weights (``None`` when the bank leaves no pixel out)."""
         rng = np.random.default_rng(seed)
         n, h, w = self.degraded.shape
         if crop > min(h, w):
@@ -117,13 +127,20 @@ class PairBank:
             d = np.stack([self.degraded[i][a, b] for i, a, b in sl])[:, None]
             s = np.stack([self.sharp[i][a, b] for i, a, b in sl])[:, None]
             m = np.stack([self.mask[i][a, b] for i, a, b in sl])[:, None].astype(np.float32)
-            yield torch.from_numpy(d), torch.from_numpy(s), torch.from_numpy(m)
+            wt = None
+            if self.dont_care is not None:
+                dc = np.stack([self.dont_care[i][a, b] for i, a, b in sl])[:, None]
+                wt = torch.from_numpy((~dc).astype(np.float32))
+            yield torch.from_numpy(d), torch.from_numpy(s), torch.from_numpy(m), wt
 
 
-def loss_of(out: torch.Tensor, sharp: torch.Tensor, mask: torch.Tensor) -> Tuple[torch.Tensor, Dict[str, float]]:
-    """L1 on the clean image plus the mask's binary cross-entropy."""
+def loss_of(
+    out: torch.Tensor, sharp: torch.Tensor, mask: torch.Tensor, weight: Optional[torch.Tensor] = None
+) -> Tuple[torch.Tensor, Dict[str, float]]:
+    """L1 on the clean image plus the mask's binary cross-entropy (weighted by ``weight``: 0
+    where the label is undefined)."""
     l1 = F.l1_loss(out[:, :1], sharp)
-    bce = F.binary_cross_entropy_with_logits(out[:, 1:], mask)
+    bce = F.binary_cross_entropy_with_logits(out[:, 1:], mask, weight=weight)
     return l1 + 0.1 * bce, {"l1": l1.item(), "bce": bce.item()}
 
 
@@ -146,9 +163,9 @@ def train(
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
     net.train()
     last: Dict[str, float] = {}
-    for step, (d, s, m) in zip(range(steps), bank.batches(batch, crop, seed)):
+    for step, (d, s, m, wt) in zip(range(steps), bank.batches(batch, crop, seed)):
         opt.zero_grad(set_to_none=True)
-        loss, parts = loss_of(net(d), s, m)
+        loss, parts = loss_of(net(d), s, m, wt)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"the loss is not finite at step {step}: {parts}")
         loss.backward()

@@ -115,6 +115,12 @@ pub struct CameraSummary {
     pub with_spot: usize,
     /// Photographs with a rim ring.
     pub with_rim: usize,
+    /// Records with a nozzle (whole frames whose main drop was fitted).
+    #[serde(default)]
+    pub with_nozzle: usize,
+    /// The nozzle's distance behind the main drop, px.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nozzle_distance: Option<Spread>,
 }
 
 /// The smoothing bandwidths of [`CameraModel::scene`] (see the module docs).
@@ -324,6 +330,8 @@ impl CameraModel {
             flight_deg: Spread::of(&flights),
             with_spot: records.iter().filter(|r| r.spot.is_some()).count(),
             with_rim: records.iter().filter(|r| !r.rim.is_empty()).count(),
+            with_nozzle: records.iter().filter(|r| r.nozzle.is_some()).count(),
+            nozzle_distance: Spread::of(&col(&|r| r.nozzle.as_ref().map(|n| n.distance_px))),
         };
         Ok(CameraModel {
             format: CAMERA_FORMAT,

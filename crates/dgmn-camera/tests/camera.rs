@@ -773,6 +773,11 @@ fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
     let far = with(400.0);
     let plain =
         CameraModel::from_records(vec![record(55.0, 45.0, 0.58, false, 1.5, "p1")]).unwrap();
+    // The summary counts the nozzle and its distance.
+    assert_eq!(near.summary.with_nozzle, 1);
+    assert_eq!(near.summary.nozzle_distance.map(|d| d.median), Some(120.0));
+    assert_eq!(plain.summary.with_nozzle, 0);
+    assert!(plain.summary.nozzle_distance.is_none());
     let mut shown = 0;
     for seed in 0..40u64 {
         let (scene, info) = near.scene(0, seed, 256).unwrap();

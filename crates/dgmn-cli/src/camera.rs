@@ -448,9 +448,12 @@ fn summary_lines(m: &CameraModel) -> Vec<String> {
             s.with_rim
         ),
         format!(
-            "satellites per photograph {}, ligaments {}",
+            "satellites per photograph {}, ligaments {}; nozzle on {} of {} ({} px behind the main drop)",
             spread(&s.satellites, 1),
-            spread(&s.ligaments, 1)
+            spread(&s.ligaments, 1),
+            s.with_nozzle,
+            s.photos,
+            spread(&s.nozzle_distance, 0)
         ),
     ]
 }

@@ -778,7 +778,6 @@ fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
     assert_eq!(near.summary.nozzle_distance.map(|d| d.median), Some(120.0));
     assert_eq!(plain.summary.with_nozzle, 0);
     assert!(plain.summary.nozzle_distance.is_none());
-    let mut shown = 0;
     for seed in 0..40u64 {
         let (scene, info) = near.scene(0, seed, 256).unwrap();
         let (plain_scene, plain_info) = plain.scene(0, seed, 256).unwrap();
@@ -791,7 +790,6 @@ fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
             .as_ref()
             .expect("120 px behind a drop within 32 px of the centre");
         assert!(info.nozzle);
-        shown += 1;
         // The boundary 120 px behind the main drop, along the turned normal.
         let (s, c) = n.normal_deg.to_radians().sin_cos();
         let d = (info.cx - n.x) * c + (info.cy - n.y) * s;
@@ -810,7 +808,6 @@ fn drawn_scenes_show_the_nozzle_where_the_window_reaches_it() {
         assert!(far_scene.nozzle.is_none() && !far_info.nozzle);
         assert_eq!(far_scene, plain_scene);
     }
-    assert_eq!(shown, 40);
 }
 
 /// A whole frame's report gives the record its nozzle, re-expressed about the ideal's main

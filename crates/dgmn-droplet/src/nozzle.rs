@@ -28,7 +28,8 @@
 //! The nozzle is scenery, not a drop: it is not in [`crate::SharpScene::mask`].
 
 use crate::frame::{FrameAnalysis, ObjectKind};
-use crate::morph::bilinear;
+use crate::morph::{bilinear, median};
+use crate::sharp::rim_at;
 use crate::{DropletError, Result};
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
@@ -146,7 +147,7 @@ impl Nozzle {
         check_profile(&self.profile)
     }
 
-    /// The transmission `(cos, sin)` of the normal and the offset, prepared once per render.
+    /// The normal's cosine and sine and the line's offset, prepared once per render.
     pub(crate) fn prepared(&self) -> PreparedNozzle<'_> {
         let (s, c) = self.normal_deg.to_radians().sin_cos();
         PreparedNozzle {
@@ -183,20 +184,21 @@ impl PreparedNozzle<'_> {
         if d <= p[0].0 {
             return p[0].1;
         }
-        let i = p.partition_point(|&(x, _)| x <= d).clamp(1, p.len() - 1);
-        let ((x0, y0), (x1, y1)) = (p[i - 1], p[i]);
-        y0 + (y1 - y0) * (d - x0) / (x1 - x0)
+        rim_at(p, d)
     }
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+/// Points `(t, s)`: an offset across the flight axis and the distance back along it.
+type Hits = Vec<(f64, f64)>;
+
+/// The points within 3 px of `s = a + b·t` and the line through them, if at least 16 are.
+fn refit(pts: &[(f64, f64)], (a, b): (f64, f64)) -> Option<((f64, f64), Hits)> {
+    let near: Hits = pts
+        .iter()
+        .copied()
+        .filter(|p| (p.1 - a - b * p.0).abs() <= 3.0)
+        .collect();
+    (near.len() >= 16).then(|| (line(&near), near))
 }
 
 /// Least squares `s = a + b·t`.
@@ -269,8 +271,7 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
     if hits.len() < 16 {
         return Ok(None);
     }
-    let mut ss: Vec<f64> = hits.iter().map(|p| p.1).collect();
-    let s_med = median(&mut ss);
+    let s_med = f64::from(median(hits.iter().map(|p| p.1 as f32).collect()).unwrap_or(0.0));
     let near: Vec<(f64, f64)> = hits
         .iter()
         .copied()
@@ -279,16 +280,9 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
     if near.len() < 16 {
         return Ok(None);
     }
-    let (a, b) = line(&near);
-    let kept: Vec<(f64, f64)> = hits
-        .iter()
-        .copied()
-        .filter(|p| (p.1 - a - b * p.0).abs() <= 3.0)
-        .collect();
-    if kept.len() < 16 {
+    let Some(((a, b), kept)) = refit(&hits, line(&near)) else {
         return Ok(None);
-    }
-    let (a, b) = line(&kept);
+    };
     let (din, dout) = (NOZZLE_DEPTH_PX as i64, NOZZLE_REACH_PX as i64);
     let len = (din + dout + 1) as usize;
     // The normalised samples along the normal of the line `s = a + b·t` at each kept offset.
@@ -309,11 +303,15 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
                     && label_at(x, y).is_some_and(|l| l == 0 || l == edge);
                 row.push(ok.then(|| f64::from(bilinear(img, y, x))));
             }
-            let mut reference: Vec<f64> = row[len - 32..].iter().flatten().copied().collect();
+            let reference: Vec<f32> = row[len - 32..]
+                .iter()
+                .flatten()
+                .map(|&v| v as f32)
+                .collect();
             if reference.len() < 16 {
                 continue;
             }
-            let r = median(&mut reference);
+            let r = f64::from(median(reference).unwrap_or(0.0));
             if r > 1e-6 {
                 out.push((t, row.iter().map(|v| v.map(|v| v / r)).collect()));
             }
@@ -342,15 +340,10 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
         if moved.len() < 16 {
             return Ok(None);
         }
-        let (a1, b1) = line(&moved);
-        let near: Vec<(f64, f64)> = moved
-            .into_iter()
-            .filter(|p| (p.1 - a1 - b1 * p.0).abs() <= 3.0)
-            .collect();
-        if near.len() < 16 {
+        let Some((ab, _)) = refit(&moved, line(&moved)) else {
             return Ok(None);
-        }
-        line_ab = line(&near);
+        };
+        line_ab = ab;
     }
     let (a, b) = line_ab;
     let norm = b.hypot(1.0);
@@ -358,17 +351,17 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
     let n = ((u.0 + b * v.0) / norm, (u.1 + b * v.1) / norm);
     let distance = a / norm;
     let measured = rows(a, b);
-    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); len];
+    let mut columns: Vec<Vec<f32>> = vec![Vec::new(); len];
     for (_, row) in &measured {
         for (i, v) in row.iter().enumerate() {
             if let Some(v) = v {
-                columns[i].push(*v);
+                columns[i].push(*v as f32);
             }
         }
     }
     let need = (measured.len() / 2).max(8);
     let mut profile: Vec<(f32, f32)> = Vec::new();
-    for (i, c) in columns.iter_mut().enumerate() {
+    for (i, c) in columns.into_iter().enumerate() {
         if c.len() < need {
             // Deeper inside the frame's border cuts the profile: keep its open-field part.
             if i < din as usize {
@@ -378,7 +371,8 @@ pub fn measure_nozzle(img: &Array2<f32>, analysis: &FrameAnalysis) -> Result<Opt
             break;
         }
         let d = i as i64 - din;
-        profile.push((d as f32, median(c).clamp(0.0, 2.0) as f32));
+        let t = median(c).unwrap_or(1.0).clamp(0.0, 2.0);
+        profile.push((d as f32, t));
     }
     if profile.len() < 48 || profile.last().is_none_or(|p| p.0 < (dout - 1) as f32) {
         return Ok(None);

@@ -83,3 +83,26 @@ def test_procedural_pairs_have_no_dont_care_pixels():
     pairs = four_pairs()
     dc = pairs.dont_care(0)
     assert dc.shape == (64, 64) and dc.dtype == bool and not dc.any()
+
+
+def test_foreground_windows_are_centred_on_a_drop():
+    # Four 96 px pairs, each with a 6 x 6 px drop at its own place: uniform 16 px windows
+    # mostly miss it.
+    img = np.full((4, 96, 96), 0.5, dtype=np.float32)
+    mask = np.zeros((4, 96, 96), dtype=bool)
+    for k, (y, x) in enumerate([(0, 0), (40, 70), (90, 90), (50, 10)]):
+        mask[k, y : y + 6, x : x + 6] = True
+    bank = nets.PairBank(img, img.copy(), mask)
+
+    def share_with_drop(foreground):
+        it = bank.batches(8, 16, 1, foreground)
+        return np.mean([m.numpy().reshape(8, -1).any(1).mean() for _, _, m, _ in (next(it) for _ in range(25))])
+
+    uniform, forced = share_with_drop(0.0), share_with_drop(1.0)
+    assert uniform < 0.9, uniform
+    assert forced == 1.0, forced  # every pair has a drop, so every window holds one
+    # The default draws the uniform windows, seed for seed.
+    a, b = next(bank.batches(4, 16, 7)), next(bank.batches(4, 16, 7, 0.0))
+    assert all(torch.equal(x, y) for x, y in zip(a[:3], b[:3]))
+    with pytest.raises(ValueError, match="foreground"):
+        next(bank.batches(4, 16, 7, 1.5))

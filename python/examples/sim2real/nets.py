@@ -112,17 +112,38 @@ class PairBank:
     def __len__(self) -> int:
         return len(self.degraded)
 
-    def batches(self, batch: int, crop: int, seed: int) -> Iterator[Tuple[Any, ...]]:
+    def batches(
+        self, batch: int, crop: int, seed: int, foreground: float = 0.0
+    ) -> Iterator[Tuple[Any, ...]]:
         """Endless seeded batches of random ``crop`` x ``crop`` windows: degraded, sharp, mask
-        and the mask's weights (``None`` when the bank leaves no pixel out)."""
+        and the mask's weights (``None`` when the bank leaves no pixel out).
+
+        ``foreground``: the share of windows centred on a drop pixel of their pair (drawn
+        uniformly among the pair's drop pixels, the window clipped to the pair), as nnU-Net
+        oversamples foreground patches (a third by default there); the others are uniform over
+        the pair. 0 (the default) draws the same windows as before the option existed."""
+        if not 0.0 <= foreground <= 1.0:
+            raise ValueError(f"foreground={foreground}: expected a share in [0, 1]")
         rng = np.random.default_rng(seed)
         n, h, w = self.degraded.shape
         if crop > min(h, w):
             raise ValueError(f"crop {crop} is larger than the pairs ({h} x {w})")
+        drops = [np.flatnonzero(m) for m in self.mask] if foreground > 0 else []
+        half = crop // 2
         while True:
             idx = rng.integers(0, n, batch)
             ys = rng.integers(0, h - crop + 1, batch)
             xs = rng.integers(0, w - crop + 1, batch)
+            if foreground > 0:
+                forced = rng.random(batch) < foreground
+                picks = rng.random(batch)
+                for k in np.flatnonzero(forced):
+                    px = drops[idx[k]]
+                    if len(px) == 0:
+                        continue  # a pair without drop pixels keeps its uniform window
+                    y, x = divmod(int(px[min(int(picks[k] * len(px)), len(px) - 1)]), w)
+                    ys[k] = min(max(y - half, 0), h - crop)
+                    xs[k] = min(max(x - half, 0), w - crop)
             sl = [(i, slice(y, y + crop), slice(x, x + crop)) for i, y, x in zip(idx, ys, xs)]
             d = np.stack([self.degraded[i][a, b] for i, a, b in sl])[:, None]
             s = np.stack([self.sharp[i][a, b] for i, a, b in sl])[:, None]
@@ -153,17 +174,19 @@ def train(
     crop: int = 128,
     lr: float = 2e-3,
     seed: int = 0,
+    foreground: float = 0.0,
     log_every: int = 0,
     log=print,
 ) -> Dict[str, float]:
     """Train ``net`` for ``steps`` Adam steps (cosine-decayed learning rate) on seeded random
-    crops of ``bank``; returns the last step's losses."""
+    crops of ``bank`` (``foreground``: the share centred on a drop, :meth:`PairBank.batches`);
+    returns the last step's losses."""
     torch.manual_seed(seed)
     opt = torch.optim.Adam(net.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, steps))
     net.train()
     last: Dict[str, float] = {}
-    for step, (d, s, m, wt) in zip(range(steps), bank.batches(batch, crop, seed)):
+    for step, (d, s, m, wt) in zip(range(steps), bank.batches(batch, crop, seed, foreground)):
         opt.zero_grad(set_to_none=True)
         loss, parts = loss_of(net(d), s, m, wt)
         if not torch.isfinite(loss):

@@ -236,6 +236,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--pairs", type=int, default=None, help="training pairs per source and seed (default 384, quick 128)")
     ap.add_argument("--size", type=int, default=256, help="side of the training pairs")
     ap.add_argument("--crop", type=int, default=96, help="side of the training crops")
+    ap.add_argument(
+        "--foreground",
+        type=float,
+        default=0.0,
+        help="share of training crops centred on a drop pixel, the rest uniform (nnU-Net's "
+        "foreground oversampling, a third there; default 0: all uniform)",
+    )
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--width", type=int, default=16, help="U-Net width (16: about 0.48 M parameters)")
     ap.add_argument("--threads", type=int, default=0, help="torch threads (default: all cores)")
@@ -281,7 +288,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             torch.manual_seed(seed)
             net = UNet(args.width)  # initialised from the seed
             tt = time.time()
-            last = train(net, bank, steps=args.steps, batch=args.batch, crop=args.crop, seed=seed)
+            last = train(
+                net, bank, steps=args.steps, batch=args.batch, crop=args.crop, seed=seed, foreground=args.foreground
+            )
             te = time.time()
             train_log.setdefault(source, []).append(
                 {"seed": seed, "data_s": tt - tb, "train_s": te - tt, **last}
@@ -369,7 +378,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     result["training"] = {"sources": banks, "log": train_log}
     result["settings"] = {
         "seeds": args.seeds, "steps": args.steps, "pairs": args.pairs, "size": args.size, "crop": args.crop,
-        "batch": args.batch, "width": args.width, "target": args.target, "parameters": parameter_count(UNet(args.width)),
+        "batch": args.batch, "foreground": args.foreground, "width": args.width, "target": args.target, "parameters": parameter_count(UNet(args.width)),
         "torch": torch.__version__, "threads": torch.get_num_threads(), "dgmn": dgmn.__version__,
         "machine": f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)",
         "camera": args.camera, "camera_white": args.camera_white, "test_frames": args.test_frames,
@@ -397,7 +406,8 @@ def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
     lines = [
         "# Sim-to-real: networks trained only on synthetic pairs, scored on real frames",
         "",
-        f"U-Net of {s['parameters']} parameters, {s['steps']} steps of batch {s['batch']} on {s['crop']}² crops of "
+        f"U-Net of {s['parameters']} parameters, {s['steps']} steps of batch {s['batch']} on {s['crop']}² crops "
+        f"({s.get('foreground', 0.0):.2f} of them centred on a drop) of "
         f"{s['pairs']} pairs ({s['size']}²) per source and seed, {s['seeds']} seeds, target {s['target']}; torch {s['torch']} on "
         f"{s['threads']} threads, {s['machine']}; {s['wall_s'] / 60:.1f} min. Medians over (test frame, seed); "
         "± is the range of the per-seed medians.",

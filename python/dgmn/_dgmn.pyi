@@ -167,8 +167,9 @@ def compare_dataset(
 ) -> Dict[str, Any]:
     """The dataset realism test of ``dgmn compare --dataset`` (the dict of dataset_realism.json).
 
-    ``options``: crop_size, crops_per_frame, samples, seed, folds, repeats, permutations,
-    trees, floor_splits, logistic_c, feature_sets, classifiers, return_features.
+    ``options``: crop_size, crops_per_frame, crop_placement ("centred" or "clear_of_nozzle"),
+    samples, seed, folds, repeats, permutations, trees, floor_splits, logistic_c, feature_sets,
+    classifiers, return_features.
     """
 
 def read_image(path: _Path, channels: str = "gray") -> _F32:

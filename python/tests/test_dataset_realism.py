@@ -114,6 +114,8 @@ def test_bad_input_is_named():
         dgmn.compare_dataset(photos, flat, **QUICK)
     with pytest.raises(DgmnError, match="invalid dataset option `folds`"):
         dgmn.compare_dataset(photos, samples, folds=1)
+    with pytest.raises(DgmnError, match="crop_placement.*clear_of_nozzle"):
+        dgmn.compare_dataset(photos, samples, crop_placement="off")
 
 
 def test_sklearn_cross_check():

@@ -55,6 +55,13 @@ pub struct Args {
     #[arg(allow_negative_numbers = true, long, requires = "dataset", default_value_t = 6,
           value_parser = clap::value_parser!(u32).range(1..=1000))]
     pub crops_per_frame: u32,
+    /// --dataset: where a frame's crops are placed about its main drop: `centred` (the
+    /// nozzle wherever it falls, as `dgmn synth --camera` places its drops) or
+    /// `clear-of-nozzle` (moved off the frame's edge objects where they can be, as fits are:
+    /// for samples that draw no nozzle).
+    #[arg(long, requires = "dataset", default_value = "centred",
+          value_parser = clap::builder::PossibleValuesParser::new(["centred", "clear-of-nozzle"]))]
+    pub crop_placement: String,
     /// --dataset: samples taken from the dataset (default: as many as usable photo crops).
     #[arg(allow_negative_numbers = true, long, requires = "dataset", value_parser = clap::value_parser!(u32).range(1..))]
     pub samples: Option<u32>,

@@ -566,11 +566,11 @@ pub fn fit_window(
 pub const EDGE_CLEARANCE_PX: usize = 48;
 
 /// A `width × height` window `[x0, y0, w, h]` (each side at most the frame's) centred on
-/// `object`'s bounding box moved by `shift` px, inside the frame; then moved (by the least
-/// shift, in 4-px steps, that keeps the object's box at least 8 px inside where the window is
-/// large enough) to hold as few pixels of the frame's edge objects as it can. This is the one
-/// rule by which fits and photo crops (`dgmn compare --dataset`) are placed.
-pub fn window_around(
+/// `object`'s bounding box moved by `shift` px, clamped inside the frame, wherever the frame's
+/// edge objects fall: the rule by which `dgmn synth --camera` places its drops (the nozzle at
+/// its measured distance), and so the default of the dataset test's photo crops. The frame
+/// itself when it is no larger than the window.
+pub fn window_centred(
     analysis: &FrameAnalysis,
     object: &FrameObject,
     width: usize,
@@ -580,17 +580,37 @@ pub fn window_around(
     let (w, h) = (analysis.width, analysis.height);
     let [bx, by, bw, bh] = object.bbox;
     let (sw, sh) = (width.min(w).max(1), height.min(h).max(1));
+    let centre = |b: usize, bl: usize, s: usize, n: usize, d: isize| -> usize {
+        let c = b as isize + bl as isize / 2 - s as isize / 2 + d;
+        c.clamp(0, (n - s) as isize) as usize
+    };
+    [
+        centre(bx, bw, sw, w, shift.0),
+        centre(by, bh, sh, h, shift.1),
+        sw,
+        sh,
+    ]
+}
+
+/// [`window_centred`], then moved (by the least shift, in 4-px steps, that keeps the object's
+/// box at least 8 px inside where the window is large enough) to hold as few pixels of the
+/// frame's edge objects as it can: the rule by which fits are placed (a nozzle in the window
+/// would bias the fitted backlight), and photo crops when asked
+/// (`DatasetOptions::crops_clear_nozzle`).
+pub fn window_around(
+    analysis: &FrameAnalysis,
+    object: &FrameObject,
+    width: usize,
+    height: usize,
+    shift: (isize, isize),
+) -> [usize; 4] {
+    let (w, h) = (analysis.width, analysis.height);
+    let [bx, by, bw, bh] = object.bbox;
+    let [x0, y0, sw, sh] = window_centred(analysis, object, width, height, shift);
     if sw == w && sh == h {
         return [0, 0, w, h];
     }
-    let centre = |b: usize, bl: usize, s: usize, n: usize, d: isize| -> isize {
-        let c = b as isize + bl as isize / 2 - s as isize / 2 + d;
-        c.clamp(0, (n - s) as isize)
-    };
-    let (x0, y0) = (
-        centre(bx, bw, sw, w, shift.0),
-        centre(by, bh, sh, h, shift.1),
-    );
+    let (x0, y0) = (x0 as isize, y0 as isize);
     // Summed-area table of the edge mask.
     let em = &analysis.edge_mask;
     let mut sat = vec![0u32; (h + 1) * (w + 1)];

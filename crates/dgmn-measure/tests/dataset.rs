@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use dgmn_droplet::gaussian_smooth;
 use dgmn_measure::MeasureError;
 use dgmn_measure::dataset::{
-    ClassifierKind, DatasetComparison, DatasetError, DatasetOptions, FeatureSet, LabelledImage,
-    compare_datasets, prepare_photos, scene_stats,
+    ClassifierKind, CropPlacement, DatasetComparison, DatasetError, DatasetOptions, FeatureSet,
+    LabelledImage, compare_datasets, prepare_photos, scene_stats,
 };
 use dgmn_measure::twosample::grouped_folds;
 use ndarray::Array2;
@@ -373,7 +373,14 @@ fn a_frame_gives_its_crops_around_the_drop_off_the_nozzle() {
         LabelledImage::new("frames/a.jpg", frame(Some((240.0, 384.0)), 1)),
         LabelledImage::new("frames/empty.jpg", frame(None, 2)),
     ];
-    let p = prepare_photos(photos.as_slice(), (230, 230), 6, 0).unwrap();
+    let p = prepare_photos(
+        photos.as_slice(),
+        (230, 230),
+        6,
+        CropPlacement::ClearOfNozzle,
+        0,
+    )
+    .unwrap();
     assert_eq!(p.crops.len(), 6);
     assert_eq!(p.skipped.len(), 1);
     assert_eq!(p.skipped[0].name, "frames/empty.jpg");
@@ -400,13 +407,73 @@ fn a_frame_gives_its_crops_around_the_drop_off_the_nozzle() {
     }
     assert!(windows.len() >= 3, "the shifts vary: {windows:?}");
     // Seeded: the same crops again, other crops with another seed.
-    let again = prepare_photos(photos.as_slice(), (230, 230), 6, 0).unwrap();
+    let again = prepare_photos(
+        photos.as_slice(),
+        (230, 230),
+        6,
+        CropPlacement::ClearOfNozzle,
+        0,
+    )
+    .unwrap();
     let w0: Vec<_> = p.crops.iter().map(|c| c.info.window).collect();
     let w1: Vec<_> = again.crops.iter().map(|c| c.info.window).collect();
     assert_eq!(w0, w1);
-    let other = prepare_photos(photos.as_slice(), (230, 230), 6, 1).unwrap();
+    let other = prepare_photos(
+        photos.as_slice(),
+        (230, 230),
+        6,
+        CropPlacement::ClearOfNozzle,
+        1,
+    )
+    .unwrap();
     let w2: Vec<_> = other.crops.iter().map(|c| c.info.window).collect();
     assert_ne!(w0, w2);
+}
+
+#[test]
+fn centred_crops_follow_the_drop_wherever_the_nozzle_falls() {
+    // The drop's box [212, 268] × [356, 412], centre (240, 384): a 230-px window about it spans
+    // x from 97 to 153 (shift ±28), so most centred windows reach the nozzle (x < 140), which
+    // the clear-of-nozzle placement avoids.
+    let photos = vec![LabelledImage::new(
+        "frames/a.jpg",
+        frame(Some((240.0, 384.0)), 1),
+    )];
+    let centred =
+        prepare_photos(photos.as_slice(), (230, 230), 6, CropPlacement::Centred, 0).unwrap();
+    let clear = prepare_photos(
+        photos.as_slice(),
+        (230, 230),
+        6,
+        CropPlacement::ClearOfNozzle,
+        0,
+    )
+    .unwrap();
+    let mut on_nozzle = 0;
+    for (c, k) in centred.crops.iter().zip(&clear.crops) {
+        let [x0, y0, w, h] = c.info.window.unwrap();
+        assert_eq!((w, h), (230, 230));
+        // Centred on the box's centre within the shift (±230/8 = 28 px), nothing else.
+        let (cx, cy) = (x0 as f64 + 115.0, y0 as f64 + 115.0);
+        assert!(
+            (cx - 240.0).abs() <= 28.0 && (cy - 384.0).abs() <= 28.0,
+            "{:?}",
+            c.info
+        );
+        if x0 < 140 && y0 < 440 && y0 + h > 330 {
+            on_nozzle += 1;
+            // The clear placement moved that window off it, the same shift drawn.
+            let [kx, ..] = k.info.window.unwrap();
+            assert!(kx >= 140, "{:?} against {:?}", k.info, c.info);
+        } else if x0 >= 140 + 48 {
+            // Farther than the clearance (48 px) from it: the same window either way.
+            assert_eq!(c.info.window, k.info.window);
+        }
+    }
+    assert!(
+        on_nozzle >= 3,
+        "{on_nozzle} of 6 centred windows reach the nozzle"
+    );
 }
 
 #[test]
@@ -654,7 +721,7 @@ fn real_frames_against_real_frames_stay_within_the_floor() {
         .partition(|(i, _)| i % 2 == 0);
     let photos: Vec<LabelledImage> = a.into_iter().map(|(_, f)| f).collect();
     let other: Vec<LabelledImage> = b.into_iter().map(|(_, f)| f).collect();
-    let cut = prepare_photos(other.as_slice(), (230, 230), 6, 99).unwrap();
+    let cut = prepare_photos(other.as_slice(), (230, 230), 6, CropPlacement::Centred, 99).unwrap();
     assert!(cut.skipped.is_empty(), "{:?}", cut.skipped);
     let samples: Vec<LabelledImage> = cut
         .crops

@@ -137,8 +137,9 @@ impl Side {
 /// ``groups``: a TSV file (``file<TAB>group``, or the InkJetDroplet ``MANIFEST.tsv``), a dict
 /// ``name -> group`` (array names are ``photos[i]`` / ``dataset[i]``) or a list of one group per
 /// photo array. ``options`` are the fields of ``DatasetOptions``: ``crop_size``,
-/// ``crops_per_frame``, ``samples``, ``seed``, ``folds``, ``repeats``, ``permutations``,
-/// ``trees``, ``floor_splits``, ``logistic_c``, ``feature_sets``, ``classifiers`` and
+/// ``crops_per_frame``, ``crop_placement`` (``"centred"``, ``"clear_of_nozzle"``),
+/// ``samples``, ``seed``, ``folds``, ``repeats``, ``permutations``, ``trees``,
+/// ``floor_splits``, ``logistic_c``, ``feature_sets``, ``classifiers`` and
 /// ``return_features`` (add ``features``: every feature vector with labels and groups, for
 /// :func:`dgmn.realism.sklearn_classifier_test`). Runs with the GIL released.
 #[pyfunction]

@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use dgmn_measure::dataset::{
-    DatasetComparison, DatasetOptions, ImageSource, compare_datasets_with, crop, group_key,
-    group_of, parse_groups,
+    CropPlacement, DatasetComparison, DatasetOptions, ImageSource, compare_datasets_with, crop,
+    group_key, group_of, parse_groups,
 };
 use dgmn_plot::Tile;
 use ndarray::Array2;
@@ -131,6 +131,11 @@ pub fn run(args: &Args) -> Result<()> {
     let opts = DatasetOptions {
         crop_size: args.size.map(|s| s as usize),
         crops_per_frame: args.crops_per_frame as usize,
+        crop_placement: if args.crop_placement == "clear-of-nozzle" {
+            CropPlacement::ClearOfNozzle
+        } else {
+            CropPlacement::Centred
+        },
         samples: args.samples.map(|s| s as usize),
         seed: args.seed,
         permutations: args.permutations,

@@ -214,6 +214,11 @@ fn compare_dataset_usage_errors_exit_2() {
             "lowpass-sigma",
         ),
         (vec!["compare", "--dataset", "--seed", "x"], "seed"),
+        (
+            vec!["compare", "--dataset", "--crop-placement", "off"],
+            "clear-of-nozzle",
+        ),
+        (vec!["compare", "--crop-placement", "centred"], "--dataset"),
     ] {
         let mut a: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
         a.push(p.as_os_str());

@@ -337,6 +337,7 @@ pub fn run(
             &train_photos[..],
             (opts.size, opts.size),
             opts.compare.crops_per_frame,
+            opts.compare.crop_placement,
             opts.seed ^ 0x7EA1,
         )
         .map_err(inv)?;

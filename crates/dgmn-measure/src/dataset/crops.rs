@@ -2,14 +2,14 @@
 
 use std::collections::BTreeMap;
 
-use dgmn_droplet::frame::window_around;
+use dgmn_droplet::frame::{window_around, window_centred};
 use dgmn_droplet::{FrameOptions, analyze_frame};
 use ndarray::Array2;
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{DatasetError, ImageSource, LabelledImage, Skipped};
+use super::{CropPlacement, DatasetError, ImageSource, LabelledImage, Skipped};
 
 /// The stream of [`sub_seed`](crate::twosample::sub_seed) of the crop shifts of a frame: frame `name`'s shifts come from
 /// `sub_seed(seed, CROP_STREAM, fnv1a(name))`.
@@ -78,7 +78,8 @@ pub fn crop(img: &Array2<f32>, window: [usize; 4]) -> Result<Array2<f32>, Datase
 
 /// The crops of the photos at `size = (rows, cols)` (see the [module docs](super)): a photo of
 /// that size is one crop; a larger one is a frame, cut into `crops_per_frame` windows around its
-/// main drop ([`analyze_frame`], then [`window_around`] with a shift uniform in `±cols/8`,
+/// main drop ([`analyze_frame`], then [`window_centred`] or, by `placement`, [`window_around`]
+/// with a shift uniform in `±cols/8`,
 /// `±rows/8` from `sub_seed(seed, CROP_STREAM, fnv1a(name))`), all in the frame's group. A photo
 /// that cannot be read, and a frame without a main drop (or that cannot be analysed), is skipped
 /// with the reason. Photos are read and cut in parallel (a frame is dropped once cut); the
@@ -91,6 +92,7 @@ pub fn prepare_photos<P: ImageSource + ?Sized>(
     photos: &P,
     size: (usize, usize),
     crops_per_frame: usize,
+    placement: CropPlacement,
     seed: u64,
 ) -> Result<PreparedPhotos, DatasetError> {
     if crops_per_frame == 0 {
@@ -133,7 +135,7 @@ pub fn prepare_photos<P: ImageSource + ?Sized>(
                 image,
                 group: photos.group(i),
             };
-            photo_crops(&p, size, crops_per_frame, seed)
+            photo_crops(&p, size, crops_per_frame, placement, seed)
         })
         .collect();
     let (mut crops, mut skipped) = (Vec::new(), Vec::new());
@@ -150,6 +152,7 @@ fn photo_crops(
     p: &LabelledImage,
     size: (usize, usize),
     k: usize,
+    placement: CropPlacement,
     seed: u64,
 ) -> Result<Vec<PhotoCrop>, Skipped> {
     let group = p.group.clone().unwrap_or_else(|| p.name.clone());
@@ -184,7 +187,11 @@ fn photo_crops(
     for i in 0..k {
         let dx = rng.random_range(-mx..=mx);
         let dy = rng.random_range(-my..=my);
-        let window = window_around(&analysis, main, w, h, (dx as isize, dy as isize));
+        let shift = (dx as isize, dy as isize);
+        let window = match placement {
+            CropPlacement::Centred => window_centred(&analysis, main, w, h, shift),
+            CropPlacement::ClearOfNozzle => window_around(&analysis, main, w, h, shift),
+        };
         let image = crop(&p.image, window).map_err(|e| skip(e.to_string()))?;
         out.push(PhotoCrop {
             info: CropInfo {

@@ -67,9 +67,11 @@
 //! is, one crop, in its group (the caller's, e.g. from a groups file ([`parse_groups`]; the
 //! InkJetDroplet `MANIFEST.tsv`'s `source_frame` column), else its own name). A larger photo is a
 //! whole frame: [`dgmn_droplet::analyze_frame`] finds its main drop, and `crops_per_frame`
-//! windows of `S` are placed by [`dgmn_droplet::frame::window_around`] (centred on the drop's
-//! bounding box moved by a shift uniform in `±S/8` per axis, inside the frame, off the nozzle
-//! where it can be) — all in the frame's group. A frame without a main drop is skipped and named
+//! windows of `S` are placed by [`dgmn_droplet::frame::window_centred`] (centred on the drop's
+//! bounding box moved by a shift uniform in `±S/8` per axis, inside the frame, the nozzle
+//! wherever it falls, as `dgmn synth --camera` places its drops; with
+//! [`CropPlacement::ClearOfNozzle`], moved off the nozzle where it can be, as fits are) — all
+//! in the frame's group. A frame without a main drop is skipped and named
 //! in the result.
 //!
 //! # Classifier tests
@@ -301,6 +303,32 @@ impl ClassifierKind {
     }
 }
 
+/// Where a whole frame's crops are placed about its main drop ([`prepare_photos`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CropPlacement {
+    /// Centred on the drop's box moved by the seeded shift, clamped inside the frame, the
+    /// nozzle wherever it falls ([`dgmn_droplet::frame::window_centred`]): as
+    /// `dgmn synth --camera` places its drops, which draws the nozzle at its measured distance
+    /// (the default).
+    #[default]
+    Centred,
+    /// Then moved off the frame's edge objects where it can be
+    /// ([`dgmn_droplet::frame::window_around`], the rule of the fits' windows): for samples that
+    /// draw no nozzle.
+    ClearOfNozzle,
+}
+
+impl CropPlacement {
+    /// The name (as in JSON and on the command line).
+    pub fn name(self) -> &'static str {
+        match self {
+            CropPlacement::Centred => "centred",
+            CropPlacement::ClearOfNozzle => "clear_of_nozzle",
+        }
+    }
+}
+
 /// Options of [`compare_datasets`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -309,6 +337,8 @@ pub struct DatasetOptions {
     pub crop_size: Option<usize>,
     /// Crops cut from each whole frame (default 6).
     pub crops_per_frame: usize,
+    /// Where a frame's crops are placed (default [`CropPlacement::Centred`]).
+    pub crop_placement: CropPlacement,
     /// Samples to take from the dataset; `None` (default): as many as usable photo crops.
     pub samples: Option<usize>,
     /// The seed of every draw (default 0).
@@ -338,6 +368,7 @@ impl Default for DatasetOptions {
         Self {
             crop_size: None,
             crops_per_frame: 6,
+            crop_placement: CropPlacement::Centred,
             samples: None,
             seed: 0,
             folds: 5,

@@ -143,7 +143,13 @@ where
         "reading {} photo(s) and cutting crops",
         photos.len()
     ));
-    let prepared = prepare_photos(photos, size, opts.crops_per_frame, opts.seed)?;
+    let prepared = prepare_photos(
+        photos,
+        size,
+        opts.crops_per_frame,
+        opts.crop_placement,
+        opts.seed,
+    )?;
     skipped.extend(prepared.skipped);
     if prepared.crops.is_empty() {
         return Err(DatasetError::NothingMeasurable {

@@ -12,7 +12,8 @@ use crate::arrays::gray_input;
 use crate::errors::{detached, err};
 use crate::json;
 
-/// Options: the defaults of `T` with the keyword arguments on top (unknown names are errors).
+/// Options: the defaults of `T` with the keyword arguments on top (unknown names are errors, and
+/// a bad value names its option).
 pub(crate) fn options<T: Default + Serialize + DeserializeOwned>(
     what: &str,
     kw: Option<&Bound<'_, PyDict>>,
@@ -30,7 +31,11 @@ pub(crate) fn options<T: Default + Serialize + DeserializeOwned>(
                     "unknown {what} option `{k}` (known: {known:?})"
                 )));
             }
-            b.insert(k, x);
+            b.insert(k.clone(), x);
+            // Checked one by one, so that a bad value is named by its option.
+            if let Err(e) = serde_json::from_value::<T>(serde_json::Value::Object(b.clone())) {
+                return Err(err(format!("{what} option `{k}`: {e}")));
+            }
         }
     }
     serde_json::from_value(v).map_err(|e| err(format!("{what} options: {e}")))

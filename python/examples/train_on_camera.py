@@ -25,9 +25,10 @@ from nets import UNet, predict  # noqa: E402
 class CameraPairs(torch.utils.data.Dataset):
     """(degraded, sharp, mask, weight) crops of the camera model's pairs."""
 
-    def __init__(self, camera, count=2000, size=192, crop=96, seed=0):
+    def __init__(self, camera, count=2000, size=384, crop=96, seed=0, foreground=1 / 3):
+        # 384 px: most pairs reach the nozzle, as the camera's frames do (256 px: about half)
         self.pairs = dgmn.synth.Pairs(camera=camera, count=count, size=size, seed=seed)
-        self.crop, self.seed = crop, seed
+        self.crop, self.seed, self.foreground = crop, seed, foreground
 
     def __len__(self):
         return len(self.pairs)
@@ -37,7 +38,12 @@ class CameraPairs(torch.utils.data.Dataset):
         mask = self.pairs.mask(i)[None].astype(np.float32)  # the scene's drop mask
         weight = (~self.pairs.dont_care(i))[None].astype(np.float32)  # 0 on the nozzle
         rng = np.random.default_rng([self.seed, i])
-        y, x = rng.integers(0, sharp.shape[1] - self.crop + 1, 2)
+        n = sharp.shape[1] - self.crop
+        y, x = rng.integers(0, n + 1, 2)
+        drop = np.flatnonzero(mask[0])
+        if rng.random() < self.foreground and len(drop):  # a third of the crops on a drop
+            cy, cx = divmod(int(drop[rng.integers(len(drop))]), sharp.shape[2])
+            y, x = (min(max(c - self.crop // 2, 0), n) for c in (cy, cx))
         win = (slice(None), slice(y, y + self.crop), slice(x, x + self.crop))
         return degraded[win], sharp[win], mask[win], weight[win]
 

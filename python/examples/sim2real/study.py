@@ -234,14 +234,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--steps", type=int, default=None, help="training steps per network (default 600, quick 150)")
     ap.add_argument("--pairs", type=int, default=None, help="training pairs per source and seed (default 384, quick 128)")
-    ap.add_argument("--size", type=int, default=256, help="side of the training pairs")
+    ap.add_argument(
+        "--size",
+        type=int,
+        default=384,
+        help="side of the training pairs (384: most camera pairs reach the nozzle, as the frames do; was 256)",
+    )
     ap.add_argument("--crop", type=int, default=96, help="side of the training crops")
     ap.add_argument(
         "--foreground",
         type=float,
-        default=0.0,
+        default=1.0 / 3.0,
         help="share of training crops centred on a drop pixel, the rest uniform (nnU-Net's "
-        "foreground oversampling, a third there; default 0: all uniform)",
+        "foreground oversampling, a third there too; 0: all uniform, the default before 384-px pairs)",
     )
     ap.add_argument("--batch", type=int, default=8)
     ap.add_argument("--width", type=int, default=16, help="U-Net width (16: about 0.48 M parameters)")

@@ -19,7 +19,7 @@ import dgmn
 from dgmn import eval as ev
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "sim2real"))
-from nets import UNet, predict  # noqa: E402
+from nets import UNet, centred_origin, predict  # noqa: E402
 
 
 class CameraPairs(torch.utils.data.Dataset):
@@ -38,12 +38,10 @@ class CameraPairs(torch.utils.data.Dataset):
         mask = self.pairs.mask(i)[None].astype(np.float32)  # the scene's drop mask
         weight = (~self.pairs.dont_care(i))[None].astype(np.float32)  # 0 on the nozzle
         rng = np.random.default_rng([self.seed, i])
-        n = sharp.shape[1] - self.crop
-        y, x = rng.integers(0, n + 1, 2)
+        y, x = rng.integers(0, sharp.shape[1] - self.crop + 1, 2)
         drop = np.flatnonzero(mask[0])
         if rng.random() < self.foreground and len(drop):  # a third of the crops on a drop
-            cy, cx = divmod(int(drop[rng.integers(len(drop))]), sharp.shape[2])
-            y, x = (min(max(c - self.crop // 2, 0), n) for c in (cy, cx))
+            y, x = centred_origin(int(drop[rng.integers(len(drop))]), sharp.shape[1:], self.crop)
         win = (slice(None), slice(y, y + self.crop), slice(x, x + self.crop))
         return degraded[win], sharp[win], mask[win], weight[win]
 

@@ -596,7 +596,7 @@ pub fn window_centred(
 /// box at least 8 px inside where the window is large enough) to hold as few pixels of the
 /// frame's edge objects as it can: the rule by which fits are placed (a nozzle in the window
 /// would bias the fitted backlight), and photo crops when asked
-/// (`DatasetOptions::crops_clear_nozzle`).
+/// (`dgmn_measure`'s `CropPlacement::ClearOfNozzle`).
 pub fn window_around(
     analysis: &FrameAnalysis,
     object: &FrameObject,

@@ -69,6 +69,14 @@ def parameter_count(net: nn.Module) -> int:
     return sum(p.numel() for p in net.parameters() if p.requires_grad)
 
 
+def centred_origin(flat: int, shape: Tuple[int, int], crop: int) -> Tuple[int, int]:
+    """The top-left corner of the ``crop`` x ``crop`` window centred on the pixel of flat index
+    ``flat`` in an image of ``shape``, clipped to the image (the pixel stays inside)."""
+    h, w = shape
+    y, x = divmod(flat, w)
+    return min(max(y - crop // 2, 0), h - crop), min(max(x - crop // 2, 0), w - crop)
+
+
 class PairBank:
     """Training pairs held in memory: ``degraded``, ``sharp`` (float32 ``N x H x W``) and
     ``mask`` (bool), with seeded random crops. ``dont_care`` (bool, optional): pixels whose
@@ -129,7 +137,6 @@ class PairBank:
         if crop > min(h, w):
             raise ValueError(f"crop {crop} is larger than the pairs ({h} x {w})")
         drops = [np.flatnonzero(m) for m in self.mask] if foreground > 0 else []
-        half = crop // 2
         while True:
             idx = rng.integers(0, n, batch)
             ys = rng.integers(0, h - crop + 1, batch)
@@ -141,9 +148,8 @@ class PairBank:
                     px = drops[idx[k]]
                     if len(px) == 0:
                         continue  # a pair without drop pixels keeps its uniform window
-                    y, x = divmod(int(px[min(int(picks[k] * len(px)), len(px) - 1)]), w)
-                    ys[k] = min(max(y - half, 0), h - crop)
-                    xs[k] = min(max(x - half, 0), w - crop)
+                    flat = int(px[min(int(picks[k] * len(px)), len(px) - 1)])
+                    ys[k], xs[k] = centred_origin(flat, (h, w), crop)
             sl = [(i, slice(y, y + crop), slice(x, x + crop)) for i, y, x in zip(idx, ys, xs)]
             d = np.stack([self.degraded[i][a, b] for i, a, b in sl])[:, None]
             s = np.stack([self.sharp[i][a, b] for i, a, b in sl])[:, None]

@@ -131,11 +131,10 @@ pub fn run(args: &Args) -> Result<()> {
     let opts = DatasetOptions {
         crop_size: args.size.map(|s| s as usize),
         crops_per_frame: args.crops_per_frame as usize,
-        crop_placement: if args.crop_placement == "clear-of-nozzle" {
-            CropPlacement::ClearOfNozzle
-        } else {
-            CropPlacement::Centred
-        },
+        crop_placement: [CropPlacement::Centred, CropPlacement::ClearOfNozzle]
+            .into_iter()
+            .find(|p| p.name().replace('_', "-") == args.crop_placement)
+            .with_context(|| format!("--crop-placement {}: unknown", args.crop_placement))?,
         samples: args.samples.map(|s| s as usize),
         seed: args.seed,
         permutations: args.permutations,

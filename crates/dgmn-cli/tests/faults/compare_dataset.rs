@@ -100,6 +100,8 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
             OsStr::new("5"),
             OsStr::new("--crops-per-frame"),
             OsStr::new("5"),
+            OsStr::new("--crop-placement"),
+            OsStr::new("clear-of-nozzle"),
             OsStr::new("--out"),
             out.as_os_str(),
         ],
@@ -133,6 +135,7 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
     let json: serde_json::Value =
         serde_json::from_slice(&fs::read(out.join("dataset_realism.json")).unwrap()).unwrap();
     assert_eq!(json["crop_size"], serde_json::json!([64, 64]));
+    assert_eq!(json["options"]["crop_placement"], "clear_of_nozzle");
     assert_eq!(json["photos"]["measured"], 10);
     assert_eq!(json["photos"]["groups"], 2);
     assert_eq!(json["samples"]["measured"], 10);

@@ -73,13 +73,17 @@ def sklearn_classifier_test(
     seed: int = 0,
     trees: int = 100,
     c: float = 1.0,
+    pooling: str = "within_fold",
 ) -> Dict[str, Any]:
     """The classifier two-sample test with scikit-learn: for each repeat ``r``,
     ``StratifiedGroupKFold(n_splits, shuffle=True, random_state=seed + r)`` splits the rows (a
-    group never in training and test at once; ``n_splits`` clamped to the number of groups), the
-    classifier (``"logistic"``: ``StandardScaler`` + ``LogisticRegression(C=c)``; ``"forest"``:
+    group never in training and test at once; ``n_splits`` clamped to the number of groups and,
+    with ``pooling="within_fold"``, to the groups of the class with fewer), the classifier
+    (``"logistic"``: ``StandardScaler`` + ``LogisticRegression(C=c)``; ``"forest"``:
     ``RandomForestClassifier(trees, random_state=seed + r)``) is fitted on each training fold,
-    and the AUC of the pooled out-of-fold probabilities is the repeat's AUC. Returns ``auc``
+    and the repeat's AUC is that of the pairs within each test fold (``"within_fold"``, the
+    Rust default: ``Σ U_f / Σ n₊ n₋`` over the folds holding both classes) or of the pooled
+    out-of-fold probabilities (``"pooled"``, biased below 0.5 with few groups). Returns ``auc``
     (the mean), ``repeat_aucs`` and ``folds``."""
     sk = _sklearn()
     x = np.asarray(features, dtype=np.float64)
@@ -96,7 +100,11 @@ def sklearn_classifier_test(
         raise ValueError("both classes are needed")
     if repeats < 1:
         raise ValueError("repeats must be at least 1")
+    if pooling not in ("within_fold", "pooled"):
+        raise ValueError(f"pooling {pooling!r} (expected 'within_fold' or 'pooled')")
     k = min(n_splits, len(np.unique(g)))
+    if pooling == "within_fold":
+        k = max(2, min(k, len(np.unique(g[y])), len(np.unique(g[~y]))))
     if k < 2:
         raise ValueError("at least 2 groups are needed for a grouped cross-validation")
     aucs = []
@@ -105,6 +113,7 @@ def sklearn_classifier_test(
             n_splits=k, shuffle=True, random_state=seed + r
         )
         scores = np.full(len(y), np.nan)
+        u = pairs = 0.0
         for train, test in cv.split(x, y, g):
             if classifier == "logistic":
                 model = sk["pipeline"].make_pipeline(
@@ -119,7 +128,16 @@ def sklearn_classifier_test(
                 raise ValueError(f"classifier {classifier!r} (expected 'logistic' or 'forest')")
             model.fit(x[train], y[train])
             scores[test] = model.predict_proba(x[test])[:, list(model.classes_).index(True)]
-        aucs.append(float(sk["metrics"].roc_auc_score(y, scores)))
+            n = float(y[test].sum() * (~y[test]).sum())
+            if n > 0:
+                u += sk["metrics"].roc_auc_score(y[test], scores[test]) * n
+                pairs += n
+        if pooling == "pooled":
+            aucs.append(float(sk["metrics"].roc_auc_score(y, scores)))
+        elif pairs == 0:
+            raise ValueError("no test fold holds both classes: no pair to compare within a fold")
+        else:
+            aucs.append(u / pairs)
     return {"auc": float(np.mean(aucs)), "repeat_aucs": aucs, "folds": k}
 
 
@@ -137,6 +155,7 @@ def cross_check(
         "seed": o["seed"],
         "trees": o["trees"],
         "c": o["logistic_c"],
+        "pooling": o.get("auc_pooling", "pooled"),
     }
     defaults.update(options)
     out = []

@@ -116,6 +116,8 @@ def test_bad_input_is_named():
         dgmn.compare_dataset(photos, samples, folds=1)
     with pytest.raises(DgmnError, match="crop_placement.*clear_of_nozzle"):
         dgmn.compare_dataset(photos, samples, crop_placement="off")
+    with pytest.raises(DgmnError, match="auc_pooling.*within_fold"):
+        dgmn.compare_dataset(photos, samples, auc_pooling="mean")
 
 
 def test_sklearn_cross_check():
@@ -137,6 +139,12 @@ def test_sklearn_cross_check():
     x, y, g, _ = feature_table(r, "noise")
     with pytest.raises(ValueError, match="classifier"):
         sklearn_classifier_test(x, y, g, classifier="svm")
+    with pytest.raises(ValueError, match="pooling"):
+        sklearn_classifier_test(x, y, g, pooling="mean")
+    # Both estimators run; the result records the Rust side's (within folds by default).
+    assert r["options"]["auc_pooling"] == "within_fold"
+    pooled = sklearn_classifier_test(x, y, g, pooling="pooled", n_splits=3, repeats=1)
+    assert 0.0 <= pooled["auc"] <= 1.0 and pooled["folds"] == 3
 
 
 def test_sklearn_missing_is_a_clear_message(monkeypatch):

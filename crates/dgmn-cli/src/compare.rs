@@ -88,6 +88,12 @@ pub struct Args {
         default_value_t = 100
     )]
     pub permutations: usize,
+    /// --dataset: how each test's out-of-fold scores become its AUC: `within-fold` (pairs of a
+    /// photo and a sample scored by the same model only) or `pooled` (every fold's scores
+    /// together: below 0.5 with few frames even where nothing differs).
+    #[arg(long, requires = "dataset", default_value = "within-fold",
+          value_parser = clap::builder::PossibleValuesParser::new(["within-fold", "pooled"]))]
+    pub auc_pooling: String,
 }
 
 /// Run `dgmn compare`.

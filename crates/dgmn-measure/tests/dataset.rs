@@ -205,8 +205,10 @@ fn noise_texture_is_told_apart_by_the_noise_features_not_the_histogram() {
     for clf in [ClassifierKind::Logistic, ClassifierKind::Forest] {
         let n = auc(&r, FeatureSet::Noise, clf);
         assert!(n > 0.9, "noise × {clf:?}: {n}");
+        // The histogram sees the texture far less (the 32 bins' peak shape moves a little
+        // with it): within folds 0.62–0.78 over seeds 0–3 (pooled 0.62–0.73), p 0.05–0.25.
         let h = auc(&r, FeatureSet::Histogram, clf);
-        assert!(h < 0.75, "histogram × {clf:?}: {h}");
+        assert!(h < n - 0.2, "histogram × {clf:?}: {h} against noise {n}");
     }
     // The statistics say why: the lag-1 correlation is out of range, the σ is not far off.
     let stat = |name: &str| r.statistics.iter().find(|s| s.statistic == name).unwrap();

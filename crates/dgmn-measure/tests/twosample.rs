@@ -5,9 +5,9 @@
 use std::sync::OnceLock;
 
 use dgmn_measure::twosample::{
-    Classifier, ClassifierTestOptions, Fold, KsMethod, LogisticRegression, RandomForest,
-    Standardizer, TwoSampleError, classifier_test_with, grouped_folds, ks_2samp,
-    out_of_fold_scores, roc_auc,
+    AucPooling, Classifier, ClassifierTestOptions, Fold, KsMethod, LogisticRegression,
+    RandomForest, Standardizer, TwoSampleError, classifier_test_with, grouped_folds, ks_2samp,
+    out_of_fold_scores, roc_auc, within_fold_auc,
 };
 use proptest::prelude::*;
 use rand::SeedableRng;
@@ -414,6 +414,7 @@ fn classifier_test_does_not_depend_on_the_thread_count() {
         repeats: 2,
         permutations: 9,
         seed: 42,
+        pooling: AucPooling::WithinFold,
     };
     for classifier in [
         Classifier::Forest(RandomForest {
@@ -459,6 +460,7 @@ fn classifier_test_separates_distinct_samples_and_not_identical_ones() {
         repeats: 2,
         permutations: 39,
         seed: 7,
+        pooling: AucPooling::WithinFold,
     };
     // Well separated: AUC near 1, the smallest p-value 1/40.
     let (x, y, g) = grouped_data(20, 4, 3, 0.3, 4.0, 2);
@@ -474,7 +476,9 @@ fn classifier_test_separates_distinct_samples_and_not_identical_ones() {
         ..Default::default()
     });
     let t = classifier_test_with(&x, &y, &g, &forest, &options).unwrap();
-    assert!(t.auc < 0.65 && t.p_value > 0.1, "{t:?}");
+    // Not significant at 5 % (this null set's AUC within folds is 0.64, p 0.1: the 90th
+    // percentile of its own permutations, whose mean is 0.49; pooled it was lower).
+    assert!(t.auc < 0.7 && t.p_value > 0.05, "{t:?}");
     // The same data with every sample its own group: the folds split the real groups, the
     // forest recognises them, and the test (wrongly) finds a difference.
     let own: Vec<u64> = (0..x.len() as u64).collect();
@@ -491,6 +495,7 @@ fn classifier_test_reports_mixed_groups_and_refuses_bad_input() {
         repeats: 1,
         permutations: 5,
         seed: 1,
+        pooling: AucPooling::WithinFold,
     };
     y[1] = !y[1]; // group 0 now holds both labels
     let t = classifier_test_with(&x, &y, &g, &lr, &options).unwrap();
@@ -519,4 +524,102 @@ fn classifier_test_reports_mixed_groups_and_refuses_bad_input() {
         classifier_test_with(&bad, &y, &g, &lr, &options),
         Err(TwoSampleError::NonFiniteFeature { row: 5, col: 1, .. })
     ));
+}
+
+/// The mean AUC over 1000 null data sets (no class difference) of groups of the given sizes,
+/// with a group offset of sd 0.7 in 8 features; even groups are `true`.
+fn null_mean_auc(sizes: &[u64], k: usize, pooling: AucPooling) -> f64 {
+    const REPS: u64 = 1000;
+    let lr = Classifier::Logistic(LogisticRegression::default());
+    let total: f64 = (0..REPS)
+        .map(|seed| {
+            let mut rng = Pcg64Mcg::seed_from_u64(5000 + seed);
+            let (mut x, mut y, mut g) = (vec![], vec![], vec![]);
+            for (gi, &n) in sizes.iter().enumerate() {
+                let offset: Vec<f64> = (0..8).map(|_| 0.7 * normal(&mut rng)).collect();
+                for _ in 0..n {
+                    x.push(
+                        offset
+                            .iter()
+                            .map(|o| o + normal(&mut rng))
+                            .collect::<Vec<f64>>(),
+                    );
+                    y.push(gi % 2 == 0);
+                    g.push(gi as u64);
+                }
+            }
+            let options = ClassifierTestOptions {
+                k,
+                repeats: 1,
+                permutations: 0,
+                seed,
+                pooling,
+            };
+            classifier_test_with(&x, &y, &g, &lr, &options).unwrap().auc
+        })
+        .sum();
+    total / REPS as f64
+}
+
+/// With few groups and nothing to tell apart, pooling the folds' scores pulls the AUC below
+/// 0.5: a fold's model leans away from the class of the groups it left out, the more so the
+/// more the left-out groups' sizes differ, and the pooled AUC compares the scores of different
+/// models. The pairs within a fold, scored by one model, do not (sklearn's figures:
+/// `AucPooling`'s docs). 1000 null sets each: the means' standard error is about 0.007.
+#[test]
+fn within_fold_auc_is_unbiased_where_pooled_is_not() {
+    // (group sizes, pooled's k, the most a pooled mean may be): 2 + 2 and 4 + 4 groups of 6,
+    // 2 + 2 groups of unequal sizes (with k = 2 too, every fold holding one group of each
+    // class), 4 + 4 of unequal sizes. Measured: pooled 0.234, 0.457, 0.104 (k 2: 0.240),
+    // 0.402; within folds 0.510, 0.497, 0.492, 0.507.
+    let cases: [(&[u64], usize, f64); 5] = [
+        (&[6, 6, 6, 6], 5, 0.35),
+        (&[6; 8], 5, 0.47),
+        (&[2, 10, 10, 2], 5, 0.2),
+        (&[2, 10, 10, 2], 2, 0.35),
+        (&[2, 8, 4, 4, 6, 6, 8, 2], 5, 0.45),
+    ];
+    for (sizes, k, pooled_max) in cases {
+        let pooled = null_mean_auc(sizes, k, AucPooling::Pooled);
+        let within = null_mean_auc(sizes, 5, AucPooling::WithinFold);
+        eprintln!("groups {sizes:?}: pooled (k {k}) {pooled:.3}, within folds {within:.3}");
+        assert!(
+            (within - 0.5).abs() < 0.03,
+            "{sizes:?}: within folds {within}"
+        );
+        assert!(pooled < pooled_max, "{sizes:?}: pooled {pooled}");
+    }
+    // Where no test fold holds both classes, there is no pair: an error, not an AUC.
+    let folds = [
+        Fold {
+            train: vec![2, 3],
+            test: vec![0, 1],
+        },
+        Fold {
+            train: vec![0, 1],
+            test: vec![2, 3],
+        },
+    ];
+    let err = within_fold_auc(&[0.1, 0.2, 0.3, 0.4], &[true, true, false, false], &folds);
+    assert!(
+        matches!(
+            err,
+            Err(TwoSampleError::InvalidParameter { name: "folds", .. })
+        ),
+        "{err:?}"
+    );
+    // One fold of 1 × 2 pairs (both right) and one of 1 × 1 (wrong): (2 + 0) / 3.
+    let folds = [
+        Fold {
+            train: vec![3, 4],
+            test: vec![0, 1, 2],
+        },
+        Fold {
+            train: vec![0, 1, 2],
+            test: vec![3, 4],
+        },
+    ];
+    let labels = [true, false, false, true, false];
+    let auc = within_fold_auc(&[0.9, 0.1, 0.2, 0.1, 0.8], &labels, &folds).unwrap();
+    assert!((auc - 2.0 / 3.0).abs() < 1e-12, "{auc}");
 }

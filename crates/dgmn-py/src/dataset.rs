@@ -138,7 +138,8 @@ impl Side {
 /// ``name -> group`` (array names are ``photos[i]`` / ``dataset[i]``) or a list of one group per
 /// photo array. ``options`` are the fields of ``DatasetOptions``: ``crop_size``,
 /// ``crops_per_frame``, ``crop_placement`` (``"centred"``, ``"clear_of_nozzle"``),
-/// ``samples``, ``seed``, ``folds``, ``repeats``, ``permutations``, ``trees``,
+/// ``samples``, ``seed``, ``folds``, ``auc_pooling`` (``"within_fold"``, ``"pooled"``),
+/// ``repeats``, ``permutations``, ``trees``,
 /// ``floor_splits``, ``logistic_c``, ``feature_sets``, ``classifiers`` and
 /// ``return_features`` (add ``features``: every feature vector with labels and groups, for
 /// :func:`dgmn.realism.sklearn_classifier_test`). Runs with the GIL released.

@@ -10,8 +10,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use dgmn_measure::dataset::{
-    CropPlacement, DatasetComparison, DatasetOptions, ImageSource, compare_datasets_with, crop,
-    group_key, group_of, parse_groups,
+    AucPooling, CropPlacement, DatasetComparison, DatasetOptions, ImageSource,
+    compare_datasets_with, crop, group_key, group_of, parse_groups,
 };
 use dgmn_plot::Tile;
 use ndarray::Array2;
@@ -138,6 +138,10 @@ pub fn run(args: &Args) -> Result<()> {
         samples: args.samples.map(|s| s as usize),
         seed: args.seed,
         permutations: args.permutations,
+        auc_pooling: [AucPooling::WithinFold, AucPooling::Pooled]
+            .into_iter()
+            .find(|p| p.name().replace('_', "-") == args.auc_pooling)
+            .with_context(|| format!("--auc-pooling {}: unknown", args.auc_pooling))?,
         ..DatasetOptions::default()
     };
     // Stages on a terminal only: a script's stderr stays for errors.

@@ -102,6 +102,8 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
             OsStr::new("5"),
             OsStr::new("--crop-placement"),
             OsStr::new("clear-of-nozzle"),
+            OsStr::new("--auc-pooling"),
+            OsStr::new("pooled"),
             OsStr::new("--out"),
             out.as_os_str(),
         ],
@@ -136,6 +138,7 @@ fn compare_dataset_writes_its_report_and_lists_what_it_left_out() {
         serde_json::from_slice(&fs::read(out.join("dataset_realism.json")).unwrap()).unwrap();
     assert_eq!(json["crop_size"], serde_json::json!([64, 64]));
     assert_eq!(json["options"]["crop_placement"], "clear_of_nozzle");
+    assert_eq!(json["options"]["auc_pooling"], "pooled");
     assert_eq!(json["photos"]["measured"], 10);
     assert_eq!(json["photos"]["groups"], 2);
     assert_eq!(json["samples"]["measured"], 10);
@@ -222,6 +225,10 @@ fn compare_dataset_usage_errors_exit_2() {
             "clear-of-nozzle",
         ),
         (vec!["compare", "--crop-placement", "centred"], "--dataset"),
+        (
+            vec!["compare", "--dataset", "--auc-pooling", "mean"],
+            "within-fold",
+        ),
     ] {
         let mut a: Vec<&OsStr> = args.iter().map(OsStr::new).collect();
         a.push(p.as_os_str());

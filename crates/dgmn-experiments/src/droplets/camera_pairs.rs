@@ -461,6 +461,8 @@ pub fn markdown(r: &StudyResult) -> String {
     }
     t.push_str(
         "\n### Classifiers: AUC against the test photographs (median over splits [min–max])\n\n\
+         AUC over the pairs (photo, sample) that share a test fold (both scored by one model; \
+         pooling every fold's scores pulls AUCs below 0.5 with few frames). \
          0.5 = cannot tell apart; the floor is the train photographs' own AUC against the test \
          photographs (sources differ from each other); target: camera ≤ floor + 0.1. *Grouped \
          by state*: the same samples, grouped by the camera state (train photograph) each was \

@@ -80,8 +80,9 @@
 //! frame's crops share one), every sample is its own group (unless the caller gives samples
 //! groups). Each feature set × classifier is tested by
 //! [`crate::twosample::classifier_test_with`]: grouped, stratified folds (one group never in
-//! training and test at once), the AUC of the pooled out-of-fold scores averaged over repeats,
-//! and a p-value from permutations of whole groups' labels. The **real-vs-real floor** is the
+//! training and test at once), the AUC over the pairs of a photo and a sample that share a test
+//! fold (both scored by one model; [`DatasetOptions::auc_pooling`]) averaged over repeats, and
+//! a p-value from permutations of whole groups' labels. The **real-vs-real floor** is the
 //! same cross-validation on the photos alone, split into two halves **by group** (`⌊G/2⌋` of
 //! the `G` photo groups against the rest, `floor_splits` seeded splits, no permutations), on the
 //! same features in the same run: the AUC that differences between frames alone produce. It is
@@ -92,11 +93,13 @@
 //! Caveats: the KS p-values treat the crops of one frame as independent (they are not: the
 //! grouped classifier tests are the ones to trust for significance); with few photo groups the
 //! floor's spread is large and a permutation p-value cannot fall below
-//! `1 / (1 + permutations)`. With few groups, out-of-fold scores pooled over folds whose
-//! training sets lean to one class pull AUCs *below* 0.5 even where nothing differs (on the 8
-//! InkJetDroplet frames the floor's mean is 0.26–0.51; scikit-learn's `StratifiedGroupKFold`
-//! gives the same, `python/dgmn/dataset_realism.py`): read `auc − floor` with the floor's
-//! spread, not `auc` against 0.5.
+//! `1 / (1 + permutations)`. With few groups, out-of-fold scores *pooled* over folds
+//! ([`AucPooling::Pooled`], the estimator before) pull AUCs below 0.5 even where nothing
+//! differs, because each fold's model leans away from the class of the groups it left out: on
+//! the 8 InkJetDroplet frames the pooled floor's mean was 0.26–0.51, and in sklearn null
+//! simulations two halves of 2 + 2 groups gave a mean of 0.19 pooled and 0.44 within folds
+//! ([`AucPooling`] gives the figures). The default compares only scores of one model; read
+//! `auc − floor` with the floor's spread all the same.
 //!
 //! # Cost
 //!
@@ -140,6 +143,9 @@ pub use scene::{
 };
 
 pub use run::{FLOOR_STREAM, compare_datasets, compare_datasets_with, group_key};
+
+/// How a test's out-of-fold scores become its AUC ([`DatasetOptions::auc_pooling`]).
+pub use crate::twosample::AucPooling;
 
 use crate::Result;
 use scene::quantile_sorted;
@@ -343,8 +349,13 @@ pub struct DatasetOptions {
     pub samples: Option<usize>,
     /// The seed of every draw (default 0).
     pub seed: u64,
-    /// Folds of the grouped cross-validation (default 5).
+    /// Folds of the grouped cross-validation (default 5; with
+    /// [`AucPooling::WithinFold`] at most the groups of the class with fewer).
     pub folds: usize,
+    /// How the out-of-fold scores become an AUC (default [`AucPooling::WithinFold`]: pairs
+    /// within a test fold only; [`AucPooling::Pooled`], the estimator before, falls below 0.5
+    /// with few groups).
+    pub auc_pooling: AucPooling,
     /// Cross-validation repeats (default 3).
     pub repeats: usize,
     /// Group-label permutations of the p-value (default 100; 0: no p-value).
@@ -372,6 +383,7 @@ impl Default for DatasetOptions {
             samples: None,
             seed: 0,
             folds: 5,
+            auc_pooling: AucPooling::WithinFold,
             repeats: 3,
             permutations: 100,
             trees: 100,

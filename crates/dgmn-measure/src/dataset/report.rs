@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::{ClassifierComparison, DatasetComparison, StatisticComparison, Summary};
+use super::{AucPooling, ClassifierComparison, DatasetComparison, StatisticComparison, Summary};
 
 /// `v` with three significant digits (plain notation from 1e-3 to 1e5, scientific outside).
 fn num(v: f64) -> String {
@@ -161,6 +161,19 @@ impl DatasetComparison {
             );
         }
         let _ = writeln!(md, "\n## Classifiers (samples against photos)\n");
+        let _ = writeln!(
+            md,
+            "AUC {}: {}.\n",
+            self.options.auc_pooling.name(),
+            match self.options.auc_pooling {
+                AucPooling::WithinFold => {
+                    "over the pairs (photo, sample) that share a test fold, both scored by one model"
+                }
+                AucPooling::Pooled => {
+                    "of every fold's scores pooled (below 0.5 with few groups even where nothing differs)"
+                }
+            }
+        );
         let _ = writeln!(
             md,
             "| features | classifier | AUC | p | real-vs-real floor (mean ± sd) | floor min–max | AUC − floor | photos / samples (photo groups) |"

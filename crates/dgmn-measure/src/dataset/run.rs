@@ -478,6 +478,7 @@ fn classifier_comparison(
         repeats: opts.repeats,
         permutations: if permutable { opts.permutations } else { 0 },
         seed: opts.seed,
+        pooling: opts.auc_pooling,
     };
     match classifier_test_with(&x, &labels, &groups, &clf, &test_opts) {
         Ok(t) => {
@@ -547,6 +548,7 @@ fn floor(
                 repeats: opts.repeats,
                 permutations: 0,
                 seed: sub_seed(opts.seed, FLOOR_STREAM, j as u64),
+                pooling: opts.auc_pooling,
             },
         )
         .map_err(|e| e.to_string())?;

@@ -131,10 +131,56 @@ pub fn out_of_fold_scores(
     Ok(scores)
 }
 
+/// How a cross-validation's out-of-fold scores become its AUC.
+///
+/// Each test fold is scored by its own model, and models fitted on different training folds
+/// differ (above all in their intercept) by which groups they left out. With few groups that
+/// difference is not noise: leaving out a group of one class, or more rows of one class than of
+/// the other, tilts the model towards the other class, so the held-out rows' scores sit low for
+/// their own class, and an AUC over the pooled scores of all folds compares scores of different
+/// models and falls below 0.5 where nothing tells the classes apart (the stratification bias of
+/// Parker et al. 2007; Airola et al. 2011, "An experimental comparison of cross-validation
+/// techniques for estimating the area under the ROC curve"). Comparing only scores of one model,
+/// within each fold, removes it: under the null each fold's model is independent of its test
+/// rows, so each fold's AUC has mean 0.5.
+///
+/// Mean AUC over 1000 null data sets, this module's logistic regression (the test
+/// `within_fold_auc_is_unbiased_where_pooled_is_not`), groups with an offset of sd 0.7 in 8
+/// features: 2 + 2 groups of 6 rows (two halves of four photographs), pooled 0.234, within
+/// folds 0.510; 4 + 4 groups of 6, pooled 0.457, within 0.497; 2 + 2 groups of 2 and 10 rows,
+/// pooled 0.104 (0.240 with `k = 2`, each fold holding one group of each class), within 0.492.
+/// sklearn (`StratifiedGroupKFold` + `StandardScaler` + `LogisticRegression`, 100 sets each)
+/// agrees: 4 + 4 groups pooled 0.457 ± 0.018, within 0.501 ± 0.018; 4 groups of 6 against 24
+/// single rows (the camera test's layout) pooled 0.483 ± 0.014, within 0.506 ± 0.016.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AucPooling {
+    /// The Mann–Whitney AUC over the pairs (one row of each class) that share a test fold:
+    /// `Σ_f U_f / Σ_f n₊_f n₋_f`. `k` is clamped to the groups of the class with fewer, so that
+    /// every test fold can hold both classes; a fold that holds one class adds no pair (the
+    /// default).
+    #[default]
+    WithinFold,
+    /// The AUC of all out-of-fold scores pooled (biased below 0.5 with few groups; the
+    /// estimator before, kept for comparison).
+    Pooled,
+}
+
+impl AucPooling {
+    /// The name (as in JSON; the command line writes `-` for `_`).
+    pub fn name(self) -> &'static str {
+        match self {
+            AucPooling::WithinFold => "within_fold",
+            AucPooling::Pooled => "pooled",
+        }
+    }
+}
+
 /// The settings of [`classifier_test_with`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ClassifierTestOptions {
-    /// Folds per repeat (default 5; clamped to the number of groups, see [`grouped_folds`]).
+    /// Folds per repeat (default 5; clamped to the number of groups, see [`grouped_folds`], and
+    /// with [`AucPooling::WithinFold`] to the groups of the class with fewer).
     pub k: usize,
     /// Cross-validations with different fold shuffles (default 5).
     pub repeats: usize,
@@ -143,6 +189,8 @@ pub struct ClassifierTestOptions {
     pub permutations: usize,
     /// The seed of the fold shuffles, the permutations and the forests.
     pub seed: u64,
+    /// How the out-of-fold scores become an AUC (default [`AucPooling::WithinFold`]).
+    pub pooling: AucPooling,
 }
 
 impl Default for ClassifierTestOptions {
@@ -152,6 +200,7 @@ impl Default for ClassifierTestOptions {
             repeats: 5,
             permutations: DEFAULT_PERMUTATIONS,
             seed: 0,
+            pooling: AucPooling::WithinFold,
         }
     }
 }
@@ -162,7 +211,7 @@ pub struct ClassifierTest {
     /// The mean of [`Self::repeat_aucs`]: 0.5 when the classes cannot be told apart, 1 when a
     /// classifier separates them perfectly out of fold.
     pub auc: f64,
-    /// The AUC of the pooled out-of-fold scores of each repeat.
+    /// The AUC of each repeat's out-of-fold scores (pooled as [`AucPooling`] says).
     pub repeat_aucs: Vec<f64>,
     /// The permutation p-value `(1 + #{null AUC ≥ auc}) / (1 + permutations)` (one-sided: a
     /// classifier that tells the samples apart scores above 0.5).
@@ -191,6 +240,7 @@ pub fn classifier_test(
         repeats,
         permutations: DEFAULT_PERMUTATIONS,
         seed,
+        pooling: AucPooling::default(),
     };
     classifier_test_with(x, labels, groups, classifier, &options)
 }
@@ -200,8 +250,9 @@ pub fn classifier_test(
 ///
 /// For each repeat `r`, [`grouped_folds`]`(labels, groups, k, sub_seed(seed, REPEAT_STREAM, r))`
 /// splits the data; the classifier is fitted on each training fold and scores its test fold
-/// ([`out_of_fold_scores`]); the AUC of the pooled scores is the repeat's AUC, and `auc` is
-/// their mean.
+/// ([`out_of_fold_scores`]); the repeat's AUC is that of the pairs within each test fold
+/// ([`AucPooling::WithinFold`], the default) or of the pooled scores ([`AucPooling::Pooled`]),
+/// and `auc` is their mean.
 ///
 /// The p-value permutes labels **between whole groups**: a group whose samples all carry one
 /// label is one unit, and permutation `p` shuffles the labels of these units (by
@@ -219,7 +270,8 @@ pub fn classifier_test(
 /// permutations) · repeats · k` fits.
 ///
 /// Errors: inputs of other lengths, non-finite features, one class, fewer than 2 groups of a
-/// class, `repeats = 0`, or a training fold of one class.
+/// class, `repeats = 0`, a training fold of one class, or (within folds) no test fold that
+/// holds both classes.
 pub fn classifier_test_with(
     x: &[Vec<f64>],
     labels: &[bool],
@@ -344,8 +396,7 @@ fn groups_with(groups: &[u64], labels: &[bool], label: bool) -> usize {
         .len()
 }
 
-/// The AUC of each repeat's pooled out-of-fold scores under labelling `p`, with its number of
-/// folds.
+/// The AUC of each repeat's out-of-fold scores under labelling `p`, with its number of folds.
 fn repeat_aucs(
     x: &[Vec<f64>],
     labels: &[bool],
@@ -358,19 +409,62 @@ fn repeat_aucs(
     let per: Vec<Result<(f64, usize)>> = (0..options.repeats)
         .into_par_iter()
         .map(|r| {
+            let k = match options.pooling {
+                AucPooling::Pooled => options.k,
+                AucPooling::WithinFold => options
+                    .k
+                    .min(groups_with(groups, labels, false))
+                    .min(groups_with(groups, labels, true))
+                    .max(2),
+            };
             let folds = grouped_folds(
                 labels,
                 groups,
-                options.k,
+                k,
                 sub_seed(options.seed, REPEAT_STREAM, r as u64),
             )?;
             let fit_seed = sub_seed(fit_base, (p * options.repeats + r) as u64, 0);
             let scores = out_of_fold_scores(x, labels, &folds, classifier, fit_seed)
                 .map_err(|e| in_repeat(e, r))?;
-            Ok((roc_auc(&scores, labels)?, folds.len()))
+            let auc = match options.pooling {
+                AucPooling::Pooled => roc_auc(&scores, labels)?,
+                AucPooling::WithinFold => {
+                    within_fold_auc(&scores, labels, &folds).map_err(|e| in_repeat(e, r))?
+                }
+            };
+            Ok((auc, folds.len()))
         })
         .collect();
     per.into_iter().collect()
+}
+
+/// `Σ_f U_f / Σ_f n₊_f n₋_f` over the test folds `f` that hold both classes ([`roc_auc`] of
+/// the fold's scores is `U_f / (n₊_f n₋_f)`).
+///
+/// Errors: no test fold holds both classes.
+pub fn within_fold_auc(scores: &[f64], labels: &[bool], folds: &[Fold]) -> Result<f64> {
+    let (mut u, mut pairs) = (0.0, 0.0);
+    for fold in folds {
+        let s: Vec<f64> = fold.test.iter().map(|&i| scores[i]).collect();
+        let l: Vec<bool> = fold.test.iter().map(|&i| labels[i]).collect();
+        let pos = l.iter().filter(|&&v| v).count() as f64;
+        let n = pos * (l.len() as f64 - pos);
+        if n == 0.0 {
+            continue;
+        }
+        u += roc_auc(&s, &l)? * n;
+        pairs += n;
+    }
+    if pairs == 0.0 {
+        return Err(TwoSampleError::InvalidParameter {
+            name: "folds",
+            reason: format!(
+                "none of the {} test folds holds both classes: no pair to compare within a fold",
+                folds.len()
+            ),
+        });
+    }
+    Ok(u / pairs)
 }
 
 /// Names the repeat in a one-class training fold error.

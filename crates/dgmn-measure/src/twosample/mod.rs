@@ -17,8 +17,10 @@
 //!   `RandomForestClassifier` defaults, deterministic from a seed whatever the thread count;
 //! * [`grouped_folds`]: stratified k-fold cross-validation that never splits a group (sklearn's
 //!   `StratifiedGroupKFold` heuristic, shuffled by a seed);
-//! * [`classifier_test`]: the classifier two-sample test, pooled out-of-fold scores → AUC per
-//!   repeat, with a permutation p-value that permutes labels between whole groups.
+//! * [`classifier_test`]: the classifier two-sample test, out-of-fold scores → AUC per repeat
+//!   (by default over the pairs within each test fold, [`AucPooling`]: pooling the folds' scores
+//!   biases it below 0.5 with few groups), with a permutation p-value that permutes labels
+//!   between whole groups.
 //!
 //! ## Seeds
 //!
@@ -38,9 +40,9 @@ mod logistic;
 
 pub use auc::roc_auc;
 pub use classifier::{
-    Classifier, ClassifierTest, ClassifierTestOptions, DEFAULT_PERMUTATIONS, FIT_STREAM,
-    FittedClassifier, PERMUTATION_STREAM, REPEAT_STREAM, classifier_test, classifier_test_with,
-    out_of_fold_scores,
+    AucPooling, Classifier, ClassifierTest, ClassifierTestOptions, DEFAULT_PERMUTATIONS,
+    FIT_STREAM, FittedClassifier, PERMUTATION_STREAM, REPEAT_STREAM, classifier_test,
+    classifier_test_with, out_of_fold_scores, within_fold_auc,
 };
 pub use cv::{FOLD_STREAM, Fold, grouped_folds};
 pub use forest::{ForestModel, RandomForest, TREE_STREAM};

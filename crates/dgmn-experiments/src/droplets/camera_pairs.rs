@@ -20,10 +20,12 @@
 //!      test photographs as the train photographs are;
 //!    * **camera, grouped by state**: the same camera samples, each in the group of the camera
 //!      state (the train photograph's record) it was drawn from. The floor's train crops come
-//!      in groups (a frame's crops are near copies), and grouped cross-validation is biased
-//!      below 0.5 for grouped sets of one distribution; samples that are each their own group
-//!      do not share that bias. Grouping the samples by their camera state compares like with
-//!      like: samples grouped so share the floor's bias.
+//!      in groups (a frame's crops are near copies); grouping the samples by their camera
+//!      state compares like with like: the same number of groups a side, the same
+//!      cross-validation. (With the pooled AUC of the versions before, grouped sets of one
+//!      distribution fell below 0.5 and samples each in their own group did not; the AUC
+//!      within folds, `AucPooling::WithinFold`, removes that bias, and the grouping still
+//!      matches the floor's variance.)
 //!
 //! The targets (issue 23): for every feature set, the camera samples' AUC is at most the
 //! real-vs-real floor + 0.1; every statistic's sample median lies within the test photographs'

@@ -106,3 +106,24 @@ def test_foreground_windows_are_centred_on_a_drop():
     assert all(torch.equal(x, y) for x, y in zip(a[:3], b[:3]))
     with pytest.raises(ValueError, match="foreground"):
         next(bank.batches(4, 16, 7, 1.5))
+
+
+def test_collapsed_trainings_are_named_in_the_report():
+    import study
+
+    runs = [
+        {"source": "camera", "seed": 0, "iou": v} for v in (0.9, 0.95, 0.97)
+    ] + [{"source": "paper", "seed": 1, "iou": v} for v in (0.0, 0.02, 0.6)]
+    assert study.collapsed_trainings(runs) == [("paper", 1, 0.02)]
+    settings = {
+        "parameters": 1, "steps": 150, "batch": 8, "crop": 96, "foreground": 1 / 3, "pairs": 128,
+        "size": 384, "seeds": 1, "target": "sharp", "torch": "x", "threads": 2, "machine": "m",
+        "wall_s": 60.0, "quick": True,
+    }
+    r = {"settings": settings, "runs": runs, "segmentation": {}, "denoising": {},
+         "paired_tests_camera_minus": {}, "targets": {}, "truth": []}
+    md = study.report_md(r, [])
+    assert "paper seed 1 (0.020)" in md and "camera seed 0" not in md
+    assert "checks the pipeline; it is not a result" in md
+    settings["quick"] = False
+    assert "not a result" not in study.report_md(r, [])

@@ -23,7 +23,8 @@ pub struct Args {
     /// Results folder (camera models in OUT/camera and OUT/camera_white, reused by reruns).
     #[arg(long, default_value = "results/sim2real")]
     pub out: PathBuf,
-    /// A quarter of the training steps and pairs (about 8 min instead of 30 on 2 cores).
+    /// A quarter of the training steps and pairs: a check of the pipeline (5.5 min instead of
+    /// 30 on 2 cores; its networks have not converged).
     #[arg(long)]
     pub quick: bool,
     /// Seeds per source (network initialisation, training data and crop order).

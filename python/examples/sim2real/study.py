@@ -406,6 +406,23 @@ def _fmt(v: Any, nd: int = 3) -> str:
     return f"{v:.{nd}f}"
 
 
+COLLAPSED_IOU = 0.1
+
+
+def collapsed_trainings(runs: Sequence[Dict[str, Any]]) -> List[Tuple[str, int, float]]:
+    """(source, seed, median IoU) of each training whose median IoU over the test frames is
+    below ``COLLAPSED_IOU``, in the order the runs list them."""
+    by: Dict[Tuple[str, int], List[float]] = {}
+    for run in runs:
+        by.setdefault((run["source"], run["seed"]), []).append(run["iou"])
+    out = []
+    for (src, seed), ious in by.items():
+        med = float(np.median(ious))
+        if med < COLLAPSED_IOU:
+            out.append((src, seed, med))
+    return out
+
+
 def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
     s = r["settings"]
     lines = [
@@ -417,6 +434,23 @@ def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
         f"{s['threads']} threads, {s['machine']}; {s['wall_s'] / 60:.1f} min. Medians over (test frame, seed); "
         "± is the range of the per-seed medians.",
         "",
+    ]
+    if s.get("quick"):
+        lines += [
+            "**`--quick` checks the pipeline; it is not a result.** At a quarter of the steps the "
+            "networks have not converged, and some predict no drop at all: read the full run "
+            "(without `--quick`) for the comparison.",
+            "",
+        ]
+    collapsed = collapsed_trainings(r.get("runs", []))
+    if collapsed:
+        lines += [
+            "Trainings whose median IoU over the test frames is below "
+            f"{COLLAPSED_IOU}: " + ", ".join(f"{src} seed {seed} ({iou:.3f})" for src, seed, iou in collapsed)
+            + ". They predict no drop, or drop everywhere, on the real frames.",
+            "",
+        ]
+    lines += [
         "## Segmentation (truth: dgmn.eval.segment of the real frame at half the backlight)",
         "",
         "| source | IoU ↑ | diameter error px ↓ | centroid error px ↓ |",

@@ -20,7 +20,8 @@ pub struct Args {
     /// Frames of the same camera that the model never saw: every score comes from these.
     #[arg(long)]
     pub test_frames: PathBuf,
-    /// Results folder (camera models in OUT/camera and OUT/camera_white, reused by reruns).
+    /// Results folder (camera models in OUT/camera and OUT/camera_white, finished trainings in
+    /// OUT/trainings: a rerun with the same settings reuses them; `-- --fresh` trains again).
     #[arg(long, default_value = "results/sim2real")]
     pub out: PathBuf,
     /// A quarter of the training steps and pairs: a check of the pipeline (5.5 min instead of

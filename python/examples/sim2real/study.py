@@ -38,6 +38,7 @@ import dgmn
 from dgmn import eval as ev
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import checkpoint  # noqa: E402
 from nets import PairBank, UNet, parameter_count, predict, train  # noqa: E402
 
 SOURCES = ("camera", "paper", "generic", "camera_white")
@@ -231,6 +232,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--test-frames", required=True, help="folder of real frames the camera model never saw")
     ap.add_argument("--out", required=True)
     ap.add_argument("--quick", action="store_true", help="a quarter of the steps and pairs")
+    ap.add_argument(
+        "--fresh",
+        action="store_true",
+        help="train every network again (default: reuse OUT/trainings/ of an earlier run with the same settings)",
+    )
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--steps", type=int, default=None, help="training steps per network (default 600, quick 150)")
     ap.add_argument("--pairs", type=int, default=None, help="training pairs per source and seed (default 384, quick 128)")
@@ -285,8 +291,30 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     banks: Dict[str, Any] = {}
     figs: Dict[str, List[List[np.ndarray]]] = {}
     train_log: Dict[str, List[Dict[str, Any]]] = {}
+    frames_digest = checkpoint.digest(
+        [t["name"].encode() for t in truths]
+        + [np.ascontiguousarray(t[k]).tobytes() for t in truths for k in ("image", "mask", "dont_care")]
+    )
+    here = os.path.dirname(os.path.abspath(__file__))
+    code_digest = checkpoint.file_digest([os.path.join(here, "nets.py"), os.path.abspath(__file__)])
+    kept_count = 0
     for source in sources:
         for seed in range(args.seeds):
+            key = training_key(args, source, seed, frames_digest, code_digest)
+            kept_path = checkpoint.path_of(args.out, source, seed)
+            kept, why = (None, "--fresh") if args.fresh else checkpoint.load(kept_path, key)
+            if kept is not None:
+                record, tiles = kept
+                banks.setdefault(source, record["bank"])
+                train_log.setdefault(source, []).append(record["log"])
+                runs.extend(record["runs"])
+                if seed == 0:
+                    figs[source] = tiles
+                log(f"{source} seed {seed}: kept from {kept_path} (trained before with these settings)")
+                kept_count += 1
+                continue
+            if why != "none kept":
+                log(f"{source} seed {seed}: training again ({kept_path}: {why})")
             tb = time.time()
             bank, info = make_bank(source, args, seed)
             banks.setdefault(source, info)
@@ -312,6 +340,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                         [_rgb(t["image"]), _rgb(clean), overlay(t["image"], mask, t["mask"], t["dont_care"])]
                     )
             sel = [r for r in runs if r["source"] == source and r["seed"] == seed]
+            checkpoint.save(
+                kept_path,
+                key,
+                {"bank": info, "log": train_log[source][-1], "runs": sel},
+                figs.get(source) if seed == 0 else None,
+            )
             log(
                 f"{source} seed {seed}: data {tt - tb:.0f} s, train {te - tt:.0f} s (loss {last['loss']:.4f}); "
                 f"IoU {median([r['iou'] for r in sel]):.3f}, noise left {median([r['noise_left'] for r in sel])}, "
@@ -388,6 +422,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "machine": f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)",
         "camera": args.camera, "camera_white": args.camera_white, "test_frames": args.test_frames,
         "quick": args.quick, "wall_s": time.time() - t0,
+        "kept_trainings": kept_count, "trainings": len(sources) * args.seeds,
     }
     with open(os.path.join(args.out, "sim2real.json"), "w", encoding="utf-8") as f:
         json.dump(result, f, indent=1)
@@ -404,6 +439,24 @@ def _fmt(v: Any, nd: int = 3) -> str:
     if isinstance(v, bool):
         return "met" if v else "missed"
     return f"{v:.{nd}f}"
+
+
+def training_key(
+    args: argparse.Namespace, source: str, seed: int, frames_digest: str, code_digest: str
+) -> Dict[str, Any]:
+    """Everything that decides one training's record: a kept record is reused only under the
+    same key (``checkpoint``)."""
+    key: Dict[str, Any] = {
+        "version": checkpoint.VERSION, "source": source, "seed": seed, "steps": args.steps,
+        "pairs": args.pairs, "size": args.size, "crop": args.crop, "batch": args.batch,
+        "foreground": args.foreground, "width": args.width, "target": args.target,
+        "threads": torch.get_num_threads(), "torch": torch.__version__, "dgmn": dgmn.__version__,
+        "test_frames": frames_digest, "code": code_digest,
+    }
+    if source in ("camera", "camera_white"):
+        cam = args.camera if source == "camera" else args.camera_white
+        key["camera_model"] = checkpoint.file_digest([os.path.join(cam, "camera.toml")])
+    return key
 
 
 COLLAPSED_IOU = 0.1
@@ -431,7 +484,9 @@ def report_md(r: Dict[str, Any], sources: Sequence[str]) -> str:
         f"U-Net of {s['parameters']} parameters, {s['steps']} steps of batch {s['batch']} on {s['crop']}² crops "
         f"({s.get('foreground', 0.0):.2f} of them centred on a drop) of "
         f"{s['pairs']} pairs ({s['size']}²) per source and seed, {s['seeds']} seeds, target {s['target']}; torch {s['torch']} on "
-        f"{s['threads']} threads, {s['machine']}; {s['wall_s'] / 60:.1f} min. Medians over (test frame, seed); "
+        f"{s['threads']} threads, {s['machine']}; {s['wall_s'] / 60:.1f} min"
+        + (f" ({s['kept_trainings']} of {s['trainings']} trainings kept from an earlier run)" if s.get("kept_trainings") else "")
+        + ". Medians over (test frame, seed); "
         "± is the range of the per-seed medians.",
         "",
     ]

@@ -302,7 +302,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for seed in range(args.seeds):
             key = training_key(args, source, seed, frames_digest, code_digest)
             kept_path = checkpoint.path_of(args.out, source, seed)
-            kept, why = (None, "--fresh") if args.fresh else checkpoint.load(kept_path, key)
+            if args.fresh:
+                kept, why = None, ("--fresh" if os.path.exists(kept_path) else "none kept")
+            else:
+                kept, why = checkpoint.load(kept_path, key)
             if kept is not None:
                 record, tiles = kept
                 banks.setdefault(source, record["bank"])

@@ -469,8 +469,8 @@ pub fn markdown(r: &StudyResult) -> String {
          photographs (sources differ from each other); target: camera ≤ floor + 0.1. *Grouped \
          by state*: the same samples, grouped by the camera state (train photograph) each was \
          drawn from, as the floor's crops are grouped by frame (like with like).\n\n\
-         | features × classifier | camera samples | procedural (before) | floor: train photos | camera − floor | target met in splits | camera, grouped by state | grouped − floor | target met (grouped) | compare's own floor (test 2 × 2) |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         | features × classifier | camera samples | procedural (before) | floor: train photos | camera − floor | target met in splits | camera, grouped by state | grouped − floor | target met (grouped) | compare's own floor (test 2 × 2) | ≤ own floor + 0.1: samples / grouped |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let range = |v: &[f64]| -> String {
         let m = median(v.to_vec());
@@ -534,8 +534,25 @@ pub fn markdown(r: &StudyResult) -> String {
                         .and_then(|t| t.floor.as_ref().map(|fl| fl.mean))
                 })
                 .collect();
+            // Against compare's own floor (the test photographs split 2 + 2 in the same run).
+            let own_met = |pick: &dyn Fn(&SplitResult) -> Option<&DatasetComparison>| {
+                let ex: Vec<f64> = r
+                    .splits
+                    .iter()
+                    .filter_map(|s| {
+                        pick(s)?
+                            .tests
+                            .iter()
+                            .find(|t| t.feature_set == f && t.classifier == k)?
+                            .excess
+                    })
+                    .collect();
+                format!("{}/{}", ex.iter().filter(|e| **e <= 0.1).count(), ex.len())
+            };
+            let om = own_met(&|s| Some(&s.camera));
+            let gom = own_met(&|s| s.camera_by_state.as_ref());
             t.push_str(&format!(
-                "| {} × {} | {} | {} | {} | {} | {met}/{} | {} | {} | {gmet}/{} | {} |\n",
+                "| {} × {} | {} | {} | {} | {} | {met}/{} | {} | {} | {gmet}/{} | {} | {om} / {gom} |\n",
                 f.name(),
                 k.name(),
                 range(&cam),
@@ -546,7 +563,7 @@ pub fn markdown(r: &StudyResult) -> String {
                 range(&grouped),
                 range(&gdiffs),
                 gdiffs.len(),
-                range(&own)
+                range(&own),
             ));
         }
     }

@@ -96,10 +96,10 @@
 //! `1 / (1 + permutations)`. With few groups, out-of-fold scores *pooled* over folds
 //! ([`AucPooling::Pooled`], the estimator before) pull AUCs below 0.5 even where nothing
 //! differs, because each fold's model leans away from the class of the groups it left out: on
-//! the 8 InkJetDroplet frames the pooled floor's mean was 0.26–0.51, and in sklearn null
-//! simulations two halves of 2 + 2 groups gave a mean of 0.19 pooled and 0.44 within folds
-//! ([`AucPooling`] gives the figures). The default compares only scores of one model; read
-//! `auc − floor` with the floor's spread all the same.
+//! the 8 InkJetDroplet frames the pooled floor's mean was 0.26–0.51. On null data of two halves
+//! of 2 + 2 groups this module gave a mean of 0.23 pooled and 0.51 within folds (1000 sets), and
+//! sklearn 0.19 and 0.44 (100 sets; [`AucPooling`] gives more figures). The default compares
+//! only scores of one model; read `auc − floor` with the floor's spread all the same.
 //!
 //! # Cost
 //!

@@ -622,4 +622,13 @@ fn within_fold_auc_is_unbiased_where_pooled_is_not() {
     let labels = [true, false, false, true, false];
     let auc = within_fold_auc(&[0.9, 0.1, 0.2, 0.1, 0.8], &labels, &folds).unwrap();
     assert!((auc - 2.0 / 3.0).abs() < 1e-12, "{auc}");
+    // Bad input is an error naming it, never a panic.
+    assert!(matches!(
+        within_fold_auc(&[0.9, 0.1], &labels, &folds),
+        Err(TwoSampleError::LengthMismatch { what: "labels", .. })
+    ));
+    assert!(matches!(
+        within_fold_auc(&[0.9, 0.1, 0.2, 0.1], &labels[..4], &folds),
+        Err(TwoSampleError::InvalidParameter { name: "folds", .. })
+    ));
 }

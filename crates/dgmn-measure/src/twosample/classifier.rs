@@ -406,17 +406,18 @@ fn repeat_aucs(
     fit_base: u64,
     p: usize,
 ) -> Result<Vec<(f64, usize)>> {
+    // Within folds, every test fold must be able to hold both classes (the caller has checked
+    // that each class has at least 2 groups).
+    let k = match options.pooling {
+        AucPooling::Pooled => options.k,
+        AucPooling::WithinFold => options
+            .k
+            .min(groups_with(groups, labels, false))
+            .min(groups_with(groups, labels, true)),
+    };
     let per: Vec<Result<(f64, usize)>> = (0..options.repeats)
         .into_par_iter()
         .map(|r| {
-            let k = match options.pooling {
-                AucPooling::Pooled => options.k,
-                AucPooling::WithinFold => options
-                    .k
-                    .min(groups_with(groups, labels, false))
-                    .min(groups_with(groups, labels, true))
-                    .max(2),
-            };
             let folds = grouped_folds(
                 labels,
                 groups,
@@ -441,8 +442,26 @@ fn repeat_aucs(
 /// `Σ_f U_f / Σ_f n₊_f n₋_f` over the test folds `f` that hold both classes ([`roc_auc`] of
 /// the fold's scores is `U_f / (n₊_f n₋_f)`).
 ///
-/// Errors: no test fold holds both classes.
+/// Errors: `labels` not of the length of `scores`, a test index beyond them, or no test fold
+/// that holds both classes.
 pub fn within_fold_auc(scores: &[f64], labels: &[bool], folds: &[Fold]) -> Result<f64> {
+    if labels.len() != scores.len() {
+        return Err(TwoSampleError::LengthMismatch {
+            what: "labels",
+            got: labels.len(),
+            expected: scores.len(),
+        });
+    }
+    if let Some(&i) = folds
+        .iter()
+        .flat_map(|f| &f.test)
+        .find(|&&i| i >= scores.len())
+    {
+        return Err(TwoSampleError::InvalidParameter {
+            name: "folds",
+            reason: format!("test sample {i} does not exist ({} scores)", scores.len()),
+        });
+    }
     let (mut u, mut pairs) = (0.0, 0.0);
     for fold in folds {
         let s: Vec<f64> = fold.test.iter().map(|&i| scores[i]).collect();
